@@ -1,0 +1,10 @@
+# One binary; every cmd_*.cc registers one subcommand.
+file(GLOB LT3D_COMMAND_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cc)
+add_executable(lt3d main.cc commands.cc ${LT3D_COMMAND_SRCS})
+target_compile_definitions(lt3d PRIVATE LT3D_VERSION="${PROJECT_VERSION}")
+target_link_libraries(lt3d PRIVATE CLI11::CLI11)
+foreach(module core synth loaders data_manifest lifting metrics baselines tracker reports)
+  if(TARGET lt3d_${module})
+    target_link_libraries(lt3d PRIVATE lt3d_${module})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+# Benchmarks (throughput against naive references in the same process).

@@ -1,0 +1,73 @@
+#include "core/atomic_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace lt3d {
+namespace fs = std::filesystem;
+
+namespace {
+std::atomic<unsigned> g_counter{0};
+}
+
+AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
+  if (target_.has_parent_path() && !target_.parent_path().empty()) {
+    std::error_code ec;
+    fs::create_directories(target_.parent_path(), ec);
+    if (ec) throw IoError(fmt::format("{}: cannot create folder: {}", target_.parent_path().string(), ec.message()));
+  }
+  temp_ = target_;
+  temp_ += fmt::format(".tmp.{}.{}", ::getpid(), g_counter++);
+}
+
+AtomicFile::~AtomicFile() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove(temp_, ec);
+  }
+}
+
+void AtomicFile::Commit() {
+  int fd = ::open(temp_.c_str(), O_RDONLY);
+  if (fd < 0) throw IoError(fmt::format("{}: output was not written ({})", target_.string(), std::strerror(errno)));
+  ::fsync(fd);
+  ::close(fd);
+  std::error_code ec;
+  fs::rename(temp_, target_, ec);
+  if (ec) throw IoError(fmt::format("{}: cannot move the finished file into place: {}", target_.string(), ec.message()));
+  committed_ = true;
+}
+
+void WriteFileAtomic(const fs::path& path, const std::string& bytes) {
+  AtomicFile file(path);
+  {
+    std::ofstream out(file.TempPath(), std::ios::binary);
+    if (!out) throw IoError(fmt::format("{}: cannot open for writing", path.string()));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!out) throw IoError(fmt::format("{}: write failed", path.string()));
+  }
+  file.Commit();
+}
+
+std::string ReadFileBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw IoError(fmt::format("{}: cannot open ({})", path.string(),
+                              fs::exists(path) ? "permission denied or not a file" : "no such file"));
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace lt3d

@@ -1,0 +1,35 @@
+// Atomic output files: data are written to a temporary file beside the target and renamed over
+// it on Commit(), so an interrupted run never leaves a truncated output. An AtomicFile that is
+// destroyed without Commit() removes its temporary file.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace lt3d {
+
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::filesystem::path target);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  // Where the writer should write (same folder as the target, so rename is atomic).
+  const std::filesystem::path& TempPath() const { return temp_; }
+  const std::filesystem::path& Target() const { return target_; }
+  // fsyncs and renames the temporary file over the target. Throws IoError on failure.
+  void Commit();
+
+ private:
+  std::filesystem::path target_;
+  std::filesystem::path temp_;
+  bool committed_ = false;
+};
+
+// Writes `bytes` to `path` atomically.
+void WriteFileAtomic(const std::filesystem::path& path, const std::string& bytes);
+// Reads a whole file; throws IoError naming the file when it cannot be read.
+std::string ReadFileBytes(const std::filesystem::path& path);
+
+}  // namespace lt3d

@@ -1,0 +1,37 @@
+#include "core/parallel.h"
+
+#include <memory>
+#include <thread>
+
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+
+namespace lt3d {
+
+namespace {
+std::unique_ptr<tbb::global_control> g_control;
+int g_threads = 0;
+}  // namespace
+
+int SetNumThreads(int n) {
+  const int hw = tbb::info::default_concurrency();
+  g_threads = n > 0 ? n : hw;
+  g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<size_t>(g_threads));
+  return g_threads;
+}
+
+int NumThreads() {
+  return g_threads > 0 ? g_threads : tbb::info::default_concurrency();
+}
+
+void ParallelFor(std::ptrdiff_t begin, std::ptrdiff_t end, const std::function<void(std::ptrdiff_t)>& fn) {
+  if (end <= begin) return;
+  tbb::parallel_for(tbb::blocked_range<std::ptrdiff_t>(begin, end),
+                    [&](const tbb::blocked_range<std::ptrdiff_t>& r) {
+                      for (std::ptrdiff_t i = r.begin(); i != r.end(); ++i) fn(i);
+                    });
+}
+
+}  // namespace lt3d

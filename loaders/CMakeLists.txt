@@ -1,0 +1,1 @@
+# lt3d_loaders: see README, Architecture. (Filled in as the module lands.)

@@ -1,0 +1,1 @@
+# lt3d_reports: see README, Architecture. (Filled in as the module lands.)

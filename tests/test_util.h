@@ -1,0 +1,20 @@
+// Helpers shared by the test suites: paths of the shared data and scratch folders.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace lt3d::test {
+
+// ../shared as seen from the repository root (set by CMake).
+inline std::filesystem::path SharedDir() { return std::filesystem::path(LT3D_SHARED_DIR); }
+
+// A fresh, empty scratch directory under the build tree, unique per name.
+inline std::filesystem::path ScratchDir(const std::string& name) {
+  auto dir = std::filesystem::path(LT3D_BINARY_DIR) / "test_scratch" / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace lt3d::test
