@@ -1,0 +1,272 @@
+#include "loaders/registry.h"
+
+#include <algorithm>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/hdf5_io.h"
+
+#if __has_include("loaders/kubric.h")
+#include "loaders/kubric.h"
+#define LT3D_HAVE_KUBRIC 1
+#endif
+#if __has_include("loaders/flyingthings.h")
+#include "loaders/flyingthings.h"
+#define LT3D_HAVE_FLYINGTHINGS 1
+#endif
+
+namespace lt3d {
+namespace fs = std::filesystem;
+
+namespace {
+
+bool IsDir(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec);
+}
+
+bool IsFile(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
+// Sub-folders of `dir` in name order (empty when it is not a readable folder).
+std::vector<fs::path> SubDirs(const fs::path& dir) {
+  std::vector<fs::path> dirs;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (IsDir(it->path())) dirs.push_back(it->path());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  return dirs;
+}
+
+// Files of `dir` with extension `ext` in name order.
+std::vector<fs::path> FilesWithExt(const fs::path& dir, const std::string& ext) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().extension() == ext && IsFile(it->path())) files.push_back(it->path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// True when `dir` holds `marker` (a file or folder name) itself or in a sub-folder up to
+// `depth` levels down.
+bool HoldsMarker(const fs::path& dir, const std::string& marker, int depth) {
+  std::error_code ec;
+  if (!IsDir(dir)) return false;
+  if (fs::exists(dir / marker, ec)) return true;
+  if (depth == 0) return false;
+  for (const auto& sub : SubDirs(dir)) {
+    if (HoldsMarker(sub, marker, depth - 1)) return true;
+  }
+  return false;
+}
+
+bool IsHdf5Name(const fs::path& path) {
+  return path.extension() == ".h5" || path.extension() == ".hdf5";
+}
+
+std::vector<VideoEntry> ListHdf5(const fs::path& path) {
+  std::vector<fs::path> files;
+  if (IsDir(path)) {
+    for (const auto& ext : {".h5", ".hdf5"}) {
+      for (const auto& file : FilesWithExt(path, ext)) files.push_back(file);
+    }
+  } else {
+    files.push_back(path);
+  }
+  std::vector<VideoEntry> videos;
+  for (const auto& file : files) {
+    const Hdf5Header header = ReadHdf5Header(file);
+    if (header.kind != "sequence") continue;
+    videos.push_back({header.name.empty() ? file.stem().string() : header.name, file});
+  }
+  return videos;
+}
+
+std::vector<SceneFlowPair> OpenHdf5Pairs(const fs::path& path, size_t max_pairs) {
+  const Hdf5Header header = ReadHdf5Header(path);
+  LT3D_CHECK_INPUT(header.kind == "sceneflow", InvalidArgument,
+                   "{}: an lt3d HDF5 file of kind '{}' (expected kind 'sceneflow')",
+                   path.string(), header.kind);
+  std::vector<SceneFlowPair> pairs = ReadSceneFlowPairsHdf5(path);
+  if (max_pairs > 0 && pairs.size() > max_pairs) pairs.resize(max_pairs);
+  return pairs;
+}
+
+std::vector<LoaderInfo> MakeLoaders() {
+  std::vector<LoaderInfo> loaders;
+
+  LoaderInfo hdf5;
+  hdf5.name = "hdf5";
+  hdf5.description = "lt3d canonical HDF5 (a sequence, a folder of them, or scene-flow pairs)";
+  hdf5.kind = DataKind::kBoth;
+  hdf5.detect = [](const fs::path& p) {
+    return (IsFile(p) && IsHdf5Name(p)) ||
+           (IsDir(p) && (!FilesWithExt(p, ".h5").empty() || !FilesWithExt(p, ".hdf5").empty()));
+  };
+  hdf5.list = ListHdf5;
+  hdf5.open = [](const VideoEntry& video) { return ReadSequenceHdf5(video.path); };
+  hdf5.open_pairs = OpenHdf5Pairs;
+  loaders.push_back(std::move(hdf5));
+
+  LoaderInfo pointodyssey;
+  pointodyssey.name = "pointodyssey";
+  pointodyssey.description = "PointOdyssey v1.0/v1.1+ (a sequence folder, a split or the root)";
+  pointodyssey.detect = [](const fs::path& p) {
+    return HoldsMarker(p, "anno.npz", 2) || HoldsMarker(p, "annotations.npz", 2);
+  };
+  loaders.push_back(std::move(pointodyssey));
+
+  LoaderInfo lsfodyssey;
+  lsfodyssey.name = "lsfodyssey";
+  lsfodyssey.description = "LSFOdyssey / SceneTracker (track.npz, deps.npz, intris.npz, rgb.mp4)";
+  lsfodyssey.detect = [](const fs::path& p) { return HoldsMarker(p, "track.npz", 1); };
+  loaders.push_back(std::move(lsfodyssey));
+
+  LoaderInfo kubric;
+  kubric.name = "kubric";
+  kubric.description = "Kubric MOVi raw worker output (metadata.json + per-frame PNG/TIFF)";
+  kubric.detect = [](const fs::path& p) { return HoldsMarker(p, "metadata.json", 1); };
+#ifdef LT3D_HAVE_KUBRIC
+  kubric.list = [](const fs::path& p) {
+    std::vector<VideoEntry> videos;
+    for (const auto& name : ListKubricSequences(p)) {
+      videos.push_back({name, IsDir(p / name) ? p / name : p});
+    }
+    return videos;
+  };
+  kubric.open = [](const VideoEntry& video) { return LoadKubricSequence(video.path); };
+#endif
+  loaders.push_back(std::move(kubric));
+
+  LoaderInfo hpl;
+  hpl.name = "flyingthings-hpl";
+  hpl.description = "FlyingThings3D scene flow, HPLFlowNet preprocessed pc1.npy/pc2.npy folders";
+  hpl.kind = DataKind::kSceneFlow;
+  hpl.detect = [](const fs::path& p) { return HoldsMarker(p, "pc1.npy", 2); };
+#ifdef LT3D_HAVE_FLYINGTHINGS
+  hpl.open_pairs = [](const fs::path& p, size_t max_pairs) {
+    FlyingThingsOptions options;
+    options.max_pairs = max_pairs;
+    return LoadFlyingThingsHplPairs(p, options);
+  };
+#endif
+  loaders.push_back(std::move(hpl));
+
+  LoaderInfo flyingthings;
+  flyingthings.name = "flyingthings";
+  flyingthings.description = "FlyingThings3D scene flow, original PFM disparity/flow release";
+  flyingthings.kind = DataKind::kSceneFlow;
+  flyingthings.detect = [](const fs::path& p) { return HoldsMarker(p, "disparity", 2); };
+#ifdef LT3D_HAVE_FLYINGTHINGS
+  flyingthings.open_pairs = [](const fs::path& p, size_t max_pairs) {
+    FlyingThingsOptions options;
+    options.max_pairs = max_pairs;
+    return LoadFlyingThingsPairs(p, options);
+  };
+#endif
+  loaders.push_back(std::move(flyingthings));
+
+  // Keep KnownFormats() order.
+  std::vector<LoaderInfo> ordered;
+  for (const auto& format : KnownFormats()) {
+    for (auto& loader : loaders) {
+      if (loader.name == format) ordered.push_back(loader);
+    }
+  }
+  return ordered;
+}
+
+std::string LoaderNames() {
+  std::string names;
+  for (const auto& loader : Loaders()) names += (names.empty() ? "" : ", ") + loader.name;
+  return names;
+}
+
+std::vector<VideoEntry> ListVideos(const DataSpec& spec) {
+  const LoaderInfo& loader = FindLoader(spec.format);
+  LT3D_CHECK_INPUT(loader.kind != DataKind::kSceneFlow, InvalidArgument,
+                   "data spec '{}': {} holds scene-flow pairs, not tracked videos", spec.text,
+                   loader.name);
+  LT3D_CHECK_INPUT(loader.list && loader.open, InvalidArgument,
+                   "data spec '{}': the {} loader is not part of this build", spec.text,
+                   loader.name);
+  std::vector<VideoEntry> videos = loader.list(spec.path);
+  std::sort(videos.begin(), videos.end(),
+            [](const VideoEntry& a, const VideoEntry& b) { return a.name < b.name; });
+  LT3D_CHECK_INPUT(!videos.empty(), FormatError, "data spec '{}': no {} video found in {}",
+                   spec.text, loader.name, spec.path.string());
+  return videos;
+}
+
+}  // namespace
+
+const std::vector<LoaderInfo>& Loaders() {
+  static const std::vector<LoaderInfo> loaders = MakeLoaders();
+  return loaders;
+}
+
+const LoaderInfo& FindLoader(const std::string& format) {
+  for (const auto& loader : Loaders()) {
+    if (loader.name == format) return loader;
+  }
+  throw InvalidArgument(
+      fmt::format("unknown data format '{}' (expected one of {})", format, LoaderNames()));
+}
+
+std::vector<std::string> ListSequences(const DataSpec& spec) {
+  std::vector<std::string> names;
+  for (const auto& video : ListVideos(spec)) names.push_back(video.name);
+  return names;
+}
+
+Sequence OpenSequence(const DataSpec& spec, const std::string& sequence_name) {
+  const std::vector<VideoEntry> videos = ListVideos(spec);
+  const LoaderInfo& loader = FindLoader(spec.format);
+  if (sequence_name.empty()) {
+    LT3D_CHECK_INPUT(videos.size() == 1, InvalidArgument,
+                     "data spec '{}' names {} videos (first: '{}'); pick one by name", spec.text,
+                     videos.size(), videos.front().name);
+    return loader.open(videos.front());
+  }
+  for (const auto& video : videos) {
+    if (video.name == sequence_name) return loader.open(video);
+  }
+  // A bare video name ("ani11") also selects "test/ani11" when that is the only match.
+  const VideoEntry* match = nullptr;
+  int matches = 0;
+  for (const auto& video : videos) {
+    const std::string& name = video.name;
+    if (name.size() > sequence_name.size() &&
+        name.compare(name.size() - sequence_name.size(), sequence_name.size(), sequence_name) ==
+            0 &&
+        name[name.size() - sequence_name.size() - 1] == '/') {
+      match = &video;
+      ++matches;
+    }
+  }
+  LT3D_CHECK_INPUT(matches == 1, InvalidArgument,
+                   "data spec '{}': {} video '{}' (it has {} videos, first: '{}')", spec.text,
+                   matches == 0 ? "no" : "more than one", sequence_name, videos.size(),
+                   videos.front().name);
+  return loader.open(*match);
+}
+
+std::vector<SceneFlowPair> OpenSceneFlowPairs(const DataSpec& spec, size_t max_pairs) {
+  const LoaderInfo& loader = FindLoader(spec.format);
+  LT3D_CHECK_INPUT(loader.kind != DataKind::kTracks, InvalidArgument,
+                   "data spec '{}': {} holds tracked videos, not scene-flow pairs", spec.text,
+                   loader.name);
+  LT3D_CHECK_INPUT(static_cast<bool>(loader.open_pairs), InvalidArgument,
+                   "data spec '{}': the {} loader is not part of this build", spec.text,
+                   loader.name);
+  return loader.open_pairs(spec.path, max_pairs);
+}
+
+}  // namespace lt3d
