@@ -1,0 +1,536 @@
+#include "core/hdf5_io.h"
+
+#include <hdf5.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include <catch2/catch.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "tests/test_util.h"
+
+namespace lt3d {
+namespace {
+namespace fs = std::filesystem;
+
+bool SameBytes(const cv::Mat& a, const cv::Mat& b) {
+  if (a.type() != b.type() || a.size() != b.size()) return false;
+  const cv::Mat ca = a.isContinuous() ? a : a.clone(), cb = b.isContinuous() ? b : b.clone();
+  return std::memcmp(ca.data, cb.data, ca.total() * ca.elemSize()) == 0;
+}
+
+FrameData RandomFrame(std::mt19937& rng, int height, int width, bool optional_images) {
+  std::uniform_real_distribution<float> depth(0.5f, 20.f), unit(-1.f, 1.f);
+  FrameData f;
+  f.rgb.create(height, width, CV_8UC3);
+  for (size_t i = 0; i < f.rgb.total() * 3; ++i) f.rgb.data[i] = static_cast<uint8_t>(rng());
+  f.depth.create(height, width, CV_32FC1);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) f.depth.at<float>(y, x) = depth(rng);
+  if (optional_images) {
+    f.mask.create(height, width, CV_32SC1);
+    f.normals.create(height, width, CV_32FC3);
+    for (int y = 0; y < height; ++y) {
+      for (int x = 0; x < width; ++x) {
+        f.mask.at<int32_t>(y, x) = static_cast<int32_t>(rng() % 7);
+        f.normals.at<cv::Vec3f>(y, x) = cv::Vec3f(unit(rng), unit(rng), unit(rng));
+      }
+    }
+  }
+  return f;
+}
+
+TrackSet RandomTracks(std::mt19937& rng, int n, int t) {
+  std::uniform_real_distribution<float> coord(-5.f, 5.f), pixel(0.f, 40.f);
+  TrackSet tracks(n, t);
+  for (float& v : tracks.xyz) v = coord(rng);
+  for (float& v : tracks.uv) v = pixel(rng);
+  for (uint8_t& v : tracks.occluded) v = rng() % 2;
+  for (uint8_t& v : tracks.valid) v = rng() % 4 != 0;
+  for (int i = 0; i < n; ++i) tracks.query_frame[i] = static_cast<int32_t>(rng() % (t + 1)) - 1;
+  for (float& v : tracks.query_xyz) v = coord(rng);
+  for (float& v : tracks.query_uv) v = pixel(rng);
+  return tracks;
+}
+
+// A small random sequence: frames in memory, one camera per frame, optional GT tracks.
+Sequence RandomSequence(unsigned seed, int num_frames, int height, int width, bool optional_images,
+                        int num_tracks) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Sequence seq;
+  seq.name = "random_" + std::to_string(seed);
+  seq.source_format = "synth";
+  seq.width = width;
+  seq.height = height;
+  std::vector<FrameData> frames;
+  for (int t = 0; t < num_frames; ++t) {
+    frames.push_back(RandomFrame(rng, height, width, optional_images));
+    Camera cam;
+    cam.intrinsics = Intrinsics::FromMatrix(Eigen::Matrix3d::Identity(), width, height);
+    cam.intrinsics.fx = 30 + u(rng);
+    cam.intrinsics.fy = 31 + u(rng);
+    cam.intrinsics.cx = width / 2.0 + u(rng);
+    cam.intrinsics.cy = height / 2.0 + u(rng);
+    cam.cam_from_world = Rigid3(Eigen::Quaterniond(1, u(rng), u(rng), u(rng)), Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    seq.cameras.push_back(cam);
+  }
+  seq.frames = std::make_shared<InMemoryFrames>(std::move(frames));
+  if (num_tracks > 0) seq.gt = RandomTracks(rng, num_tracks, num_frames);
+  return seq;
+}
+
+void RequireSameTracks(const TrackSet& a, const TrackSet& b) {
+  REQUIRE(a.num_tracks == b.num_tracks);
+  REQUIRE(a.num_frames == b.num_frames);
+  CHECK(a.xyz == b.xyz);
+  CHECK(a.uv == b.uv);
+  CHECK(a.occluded == b.occluded);
+  CHECK(a.valid == b.valid);
+  CHECK(a.query_frame == b.query_frame);
+  CHECK(a.query_xyz == b.query_xyz);
+  CHECK(a.query_uv == b.query_uv);
+}
+
+// The message of the lt3d::Error that `f` throws, or "" when it throws none.
+template <typename ErrorType, typename F>
+std::string ErrorMessage(F&& f) {
+  try {
+    f();
+  } catch (const ErrorType& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Runs one HDF5 C API edit on an existing file (the tests' way to damage files on purpose).
+template <typename F>
+void EditFile(const fs::path& path, F&& edit) {
+  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(file >= 0);
+  edit(file);
+  REQUIRE(H5Fclose(file) >= 0);
+}
+
+TEST_CASE("hdf5 sequence round trip is bit-exact", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_round_trip");
+  const fs::path path = dir / "seq.h5";
+  Sequence seq = RandomSequence(7, 5, 12, 17, true, 9);
+  seq.query_mode = QueryMode::kStrided;
+  WriteSequenceHdf5(path, seq);
+
+  const Sequence back = ReadSequenceHdf5(path);
+  CHECK(back.name == seq.name);
+  CHECK(back.source_format == "synth");
+  CHECK(back.width == 17);
+  CHECK(back.height == 12);
+  CHECK(back.query_mode == QueryMode::kStrided);
+  REQUIRE(back.NumFrames() == 5);
+  REQUIRE(back.frames->NumFrames() == 5);
+  for (int t = 0; t < 5; ++t) {
+    CHECK(back.cameras[t].intrinsics.Matrix() == seq.cameras[t].intrinsics.Matrix());
+    CHECK(back.cameras[t].intrinsics.width == 17);
+    CHECK(back.cameras[t].intrinsics.height == 12);
+    CHECK(back.cameras[t].cam_from_world.Matrix().isApprox(seq.cameras[t].cam_from_world.Matrix(), 1e-12));
+    const FrameData a = seq.Frame(t), b = back.Frame(t);
+    CHECK(SameBytes(a.rgb, b.rgb));
+    CHECK(SameBytes(a.depth, b.depth));
+    CHECK(SameBytes(a.mask, b.mask));
+    CHECK(SameBytes(a.normals, b.normals));
+  }
+  REQUIRE(back.gt.has_value());
+  RequireSameTracks(*seq.gt, *back.gt);
+  CHECK(back.Validate().empty());
+
+  QueryMode mode = QueryMode::kFirst;
+  RequireSameTracks(*seq.gt, ReadTrackSetHdf5(path, &mode));
+  CHECK(mode == QueryMode::kStrided);
+
+  const Hdf5Header header = ReadHdf5Header(path);
+  CHECK(header.schema_version == 1);
+  CHECK(header.kind == "sequence");
+  CHECK(header.name == seq.name);
+  CHECK(IsLt3dHdf5(path));
+}
+
+TEST_CASE("hdf5 sequence without optional images or tracks", "[hdf5]") {
+  const fs::path path = test::ScratchDir("hdf5_minimal") / "seq.h5";
+  const Sequence seq = RandomSequence(3, 2, 4, 6, false, 0);
+  WriteSequenceHdf5(path, seq, {0, "", QueryMode::kFirst});
+  const Sequence back = ReadSequenceHdf5(path);
+  CHECK_FALSE(back.gt.has_value());
+  const FrameData f = back.Frame(1);
+  CHECK(SameBytes(f.rgb, seq.Frame(1).rgb));
+  CHECK(SameBytes(f.depth, seq.Frame(1).depth));
+  CHECK(f.mask.empty());
+  CHECK(f.normals.empty());
+  CHECK_THROWS_AS(back.Frame(2), InvalidArgument);
+  CHECK_THROWS_AS(ReadTrackSetHdf5(path), FormatError);
+}
+
+TEST_CASE("hdf5 prediction round trip is bit-exact", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_prediction");
+  std::mt19937 rng(11);
+  Prediction pred;
+  pred.tracks = RandomTracks(rng, 13, 6);
+  pred.method = "static_baseline";
+  std::uniform_real_distribution<float> p01(0.f, 1.f);
+  for (int i = 0; i < 13 * 6; ++i) pred.occlusion_score.push_back(p01(rng));
+
+  WritePredictionHdf5(dir / "with_score.h5", pred, "video/a");
+  std::string video;
+  const Prediction back = ReadPredictionHdf5(dir / "with_score.h5", &video);
+  CHECK(video == "video/a");
+  CHECK(back.method == "static_baseline");
+  RequireSameTracks(pred.tracks, back.tracks);
+  CHECK(back.occlusion_score == pred.occlusion_score);
+
+  pred.occlusion_score.clear();
+  WritePredictionHdf5(dir / "no_score.h5", pred, "video/b");
+  CHECK(ReadPredictionHdf5(dir / "no_score.h5").occlusion_score.empty());
+
+  // A prediction is not a sequence.
+  const std::string msg = ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "no_score.h5"); });
+  CHECK_THAT(msg, Catch::Contains("kind") && Catch::Contains("prediction") && Catch::Contains("no_score.h5"));
+
+  pred.occlusion_score.assign(5, 0.f);
+  CHECK_THROWS_AS(WritePredictionHdf5(dir / "bad.h5", pred, "v"), InvalidArgument);
+  CHECK_FALSE(fs::exists(dir / "bad.h5"));
+}
+
+TEST_CASE("hdf5 scene-flow pairs round trip", "[hdf5]") {
+  const fs::path path = test::ScratchDir("hdf5_sceneflow") / "pairs.h5";
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-3.f, 3.f);
+  std::vector<SceneFlowPair> pairs(3);
+  for (int i = 0; i < 3; ++i) {
+    SceneFlowPair& p = pairs[i];
+    p.name = "ft3d/" + std::to_string(i);
+    p.pc1.resize(20 + i, 3);
+    p.flow.resize(20 + i, 3);
+    p.pc2.resize(15, 3);
+    for (int r = 0; r < p.pc1.rows(); ++r)
+      for (int c = 0; c < 3; ++c) p.pc1(r, c) = u(rng), p.flow(r, c) = u(rng);
+    for (int r = 0; r < 15; ++r)
+      for (int c = 0; c < 3; ++c) p.pc2(r, c) = u(rng);
+    if (i == 1) {
+      p.rgb1 = p.pc1.cwiseAbs() / 3.f;
+      p.rgb2 = p.pc2.cwiseAbs() / 3.f;
+      p.valid.assign(p.pc1.rows(), 1);
+      p.valid[3] = 0;
+      p.intrinsics = Intrinsics::FromMatrix(Eigen::Matrix3d::Identity() * 2, 64, 48);
+    }
+  }
+  WriteSceneFlowPairsHdf5(path, pairs);
+  const std::vector<SceneFlowPair> back = ReadSceneFlowPairsHdf5(path);
+  REQUIRE(back.size() == 3);
+  for (int i = 0; i < 3; ++i) {
+    CHECK(back[i].name == pairs[i].name);
+    CHECK(back[i].pc1 == pairs[i].pc1);
+    CHECK(back[i].pc2 == pairs[i].pc2);
+    CHECK(back[i].flow == pairs[i].flow);
+    CHECK(back[i].rgb1 == pairs[i].rgb1);
+    CHECK(back[i].rgb2 == pairs[i].rgb2);
+    CHECK(back[i].valid == pairs[i].valid);
+    CHECK(back[i].intrinsics.Matrix() == pairs[i].intrinsics.Matrix());
+    CHECK(back[i].intrinsics.width == pairs[i].intrinsics.width);
+  }
+  CHECK(ReadHdf5Header(path).kind == "sceneflow");
+
+  WriteSceneFlowPairsHdf5(path, {});
+  CHECK(ReadSceneFlowPairsHdf5(path).empty());
+}
+
+TEST_CASE("hdf5 frames are read lazily, one hyperslab per frame", "[hdf5]") {
+  const fs::path path = test::ScratchDir("hdf5_lazy") / "seq.h5";
+  const Sequence seq = RandomSequence(21, 10, 8, 10, false, 4);
+  // The writer pulls each frame exactly once.
+  std::vector<std::atomic<int>> loads(10);
+  Sequence counted = seq;
+  counted.frames = std::make_shared<LambdaFrames>(10, [&](int t) {
+    ++loads[t];
+    return seq.Frame(t);
+  });
+  WriteSequenceHdf5(path, counted);
+  for (int t = 0; t < 10; ++t) CHECK(loads[t] == 1);
+
+  // Overwrite the stored chunk of frame 0 of /frames/rgb with garbage: frame 3 still reads,
+  // which it could not if the reader touched frame 0; frame 0 fails with a FormatError.
+  haddr_t address = 0;
+  hsize_t chunk_bytes = 0;
+  EditFile(path, [&](hid_t file) {
+    const hid_t ds = H5Dopen2(file, "/frames/rgb", H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    const hsize_t offset[4] = {0, 0, 0, 0};
+    unsigned filter_mask = 0;
+    REQUIRE(H5Dget_chunk_info_by_coord(ds, offset, &filter_mask, &address, &chunk_bytes) >= 0);
+    H5Dclose(ds);
+  });
+  REQUIRE(chunk_bytes > 0);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(address));
+    const std::string garbage(chunk_bytes, '\x5a');
+    f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+
+  const Sequence back = ReadSequenceHdf5(path);
+  CHECK(SameBytes(back.Frame(3).rgb, seq.Frame(3).rgb));
+  CHECK(SameBytes(back.Frame(3).depth, seq.Frame(3).depth));
+  const std::string msg = ErrorMessage<FormatError>([&] { back.Frame(0); });
+  CHECK_THAT(msg, Catch::Contains("frame 0") && Catch::Contains("/frames/rgb"));
+}
+
+TEST_CASE("hdf5 frames can be loaded from several threads", "[hdf5]") {
+  const fs::path path = test::ScratchDir("hdf5_threads") / "seq.h5";
+  const Sequence seq = RandomSequence(8, 12, 6, 9, true, 0);
+  WriteSequenceHdf5(path, seq);
+  const Sequence back = ReadSequenceHdf5(path);
+  std::atomic<int> mismatches{0};
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 4; ++k) {
+    threads.emplace_back([&, k] {
+      for (int round = 0; round < 3; ++round) {
+        for (int t = k; t < 12; t += 2) {
+          const FrameData a = back.Frame(t), b = seq.Frame(t);
+          if (!SameBytes(a.rgb, b.rgb) || !SameBytes(a.normals, b.normals)) ++mismatches;
+        }
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  CHECK(mismatches == 0);
+}
+
+// Checks the layout with the HDF5 C API alone, independent of ReadSequenceHdf5.
+TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
+  const fs::path path = test::ScratchDir("hdf5_layout") / "seq.h5";
+  const Sequence seq = RandomSequence(2, 4, 6, 8, true, 3);
+  WriteSequenceHdf5(path, seq);
+
+  std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(file >= 0);
+
+  const hid_t version_attr = H5Aopen(file, "lt3d_schema_version", H5P_DEFAULT);
+  REQUIRE(version_attr >= 0);
+  int version = 0;
+  REQUIRE(H5Aread(version_attr, H5T_NATIVE_INT, &version) >= 0);
+  CHECK(version == 1);
+  H5Aclose(version_attr);
+  for (const char* name : {"kind", "source_format", "name", "units", "pixel_convention", "camera_convention"}) {
+    CHECK(H5Aexists(file, name) > 0);
+  }
+
+  struct Expected {
+    const char* name;
+    std::vector<hsize_t> dims;
+    H5T_class_t cls;
+    size_t size;
+    bool is_signed;
+    bool frame_chunked;
+  };
+  const std::vector<Expected> expected = {
+      {"/camera/K", {4, 3, 3}, H5T_FLOAT, 8, true, false},
+      {"/camera/cam_from_world", {4, 4, 4}, H5T_FLOAT, 8, true, false},
+      {"/frames/rgb", {4, 6, 8, 3}, H5T_INTEGER, 1, false, true},
+      {"/frames/depth", {4, 6, 8}, H5T_FLOAT, 4, true, true},
+      {"/frames/mask", {4, 6, 8}, H5T_INTEGER, 4, true, true},
+      {"/frames/normals", {4, 6, 8, 3}, H5T_FLOAT, 4, true, true},
+      {"/tracks/xyz", {3, 4, 3}, H5T_FLOAT, 4, true, false},
+      {"/tracks/uv", {3, 4, 2}, H5T_FLOAT, 4, true, false},
+      {"/tracks/occluded", {3, 4}, H5T_INTEGER, 1, false, false},
+      {"/tracks/valid", {3, 4}, H5T_INTEGER, 1, false, false},
+      {"/tracks/query_frame", {3}, H5T_INTEGER, 4, true, false},
+      {"/tracks/query_xyz", {3, 3}, H5T_FLOAT, 4, true, false},
+      {"/tracks/query_uv", {3, 2}, H5T_FLOAT, 4, true, false},
+  };
+  for (const Expected& e : expected) {
+    INFO(e.name);
+    const hid_t ds = H5Dopen2(file, e.name, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    const hid_t type = H5Dget_type(ds);
+    CHECK(H5Tget_class(type) == e.cls);
+    CHECK(H5Tget_size(type) == e.size);
+    if (e.cls == H5T_INTEGER) CHECK((H5Tget_sign(type) == H5T_SGN_2) == e.is_signed);
+    CHECK(H5Tget_order(type) == H5T_ORDER_LE);
+    H5Tclose(type);
+
+    const hid_t space = H5Dget_space(ds);
+    std::vector<hsize_t> dims(H5Sget_simple_extent_ndims(space));
+    H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+    CHECK(dims == e.dims);
+    H5Sclose(space);
+
+    if (e.frame_chunked) {
+      const hid_t dcpl = H5Dget_create_plist(ds);
+      REQUIRE(H5Pget_layout(dcpl) == H5D_CHUNKED);
+      std::vector<hsize_t> chunk(dims.size());
+      REQUIRE(H5Pget_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()) == static_cast<int>(dims.size()));
+      std::vector<hsize_t> one_frame = dims;
+      one_frame[0] = 1;
+      CHECK(chunk == one_frame);
+      bool deflate = false, shuffle = false;
+      for (int i = 0; i < H5Pget_nfilters(dcpl); ++i) {
+        unsigned flags = 0;
+        size_t num_values = 1;
+        unsigned values[1] = {0};
+        char filter_name[64];
+        unsigned config = 0;
+        const H5Z_filter_t filter =
+            H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &num_values, values, sizeof(filter_name),
+                           filter_name, &config);
+        if (filter == H5Z_FILTER_DEFLATE) {
+          deflate = true;
+          CHECK(values[0] == 4);
+        }
+        if (filter == H5Z_FILTER_SHUFFLE) shuffle = true;
+      }
+      CHECK(deflate);
+      CHECK(shuffle);
+      H5Pclose(dcpl);
+    }
+    H5Dclose(ds);
+  }
+
+  const hid_t camera = H5Gopen2(file, "/camera", H5P_DEFAULT);
+  REQUIRE(camera >= 0);
+  for (const auto& [name, value] : std::vector<std::pair<const char*, int>>{{"width", 8}, {"height", 6}}) {
+    const hid_t attr = H5Aopen(camera, name, H5P_DEFAULT);
+    REQUIRE(attr >= 0);
+    int v = 0;
+    H5Aread(attr, H5T_NATIVE_INT, &v);
+    CHECK(v == value);
+    H5Aclose(attr);
+  }
+  H5Gclose(camera);
+
+  // K is stored row-major, as numpy reads it: K[0] = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]].
+  const hid_t k = H5Dopen2(file, "/camera/K", H5P_DEFAULT);
+  std::vector<double> K(4 * 9);
+  REQUIRE(H5Dread(k, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, K.data()) >= 0);
+  H5Dclose(k);
+  CHECK(K[0] == seq.cameras[0].intrinsics.fx);
+  CHECK(K[2] == seq.cameras[0].intrinsics.cx);
+  CHECK(K[5] == seq.cameras[0].intrinsics.cy);
+  CHECK(K[8] == 1.0);
+
+  CHECK(H5Fclose(file) >= 0);
+}
+
+TEST_CASE("hdf5 readers reject damaged and foreign files with a FormatError", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_damaged");
+  const Sequence seq = RandomSequence(4, 6, 8, 8, false, 5);
+  WriteSequenceHdf5(dir / "seq.h5", seq);
+  const std::string bytes = ReadFileBytes(dir / "seq.h5");
+
+  for (const size_t keep : {size_t{0}, size_t{7}, size_t{600}, bytes.size() / 2, bytes.size() - 100}) {
+    INFO("truncated to " << keep << " bytes");
+    const fs::path cut = dir / "cut.h5";
+    WriteFileAtomic(cut, bytes.substr(0, keep));
+    const std::string msg = ErrorMessage<FormatError>([&] {
+      const Sequence s = ReadSequenceHdf5(cut);
+      for (int t = 0; t < s.NumFrames(); ++t) s.Frame(t);
+    });
+    CHECK_THAT(msg, Catch::Contains("cut.h5"));
+    CHECK_FALSE(IsLt3dHdf5(cut));
+  }
+
+  WriteFileAtomic(dir / "text.h5", "just some text\n");
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "text.h5"); }),
+             Catch::Contains("text.h5") && Catch::Contains("not an HDF5 file"));
+  CHECK_THROWS_AS(ReadSequenceHdf5(dir / "absent.h5"), IoError);
+}
+
+TEST_CASE("hdf5 readers name a missing or misshapen dataset", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_schema_errors");
+  const Sequence seq = RandomSequence(9, 5, 4, 4, false, 3);
+
+  WriteSequenceHdf5(dir / "a.h5", seq);
+  EditFile(dir / "a.h5", [](hid_t file) { REQUIRE(H5Ldelete(file, "/tracks/uv", H5P_DEFAULT) >= 0); });
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "a.h5"); }),
+             Catch::Contains("a.h5") && Catch::Contains("/tracks/uv") && Catch::Contains("missing"));
+
+  WriteSequenceHdf5(dir / "b.h5", seq);
+  EditFile(dir / "b.h5", [](hid_t file) {
+    REQUIRE(H5Ldelete(file, "/camera/cam_from_world", H5P_DEFAULT) >= 0);
+    const hsize_t dims[3] = {5, 3, 4};
+    const hid_t space = H5Screate_simple(3, dims, nullptr);
+    const hid_t ds = H5Dcreate2(file, "/camera/cam_from_world", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                                H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+  });
+  CHECK(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "b.h5"); }) ==
+        (dir / "b.h5").string() + ": /camera/cam_from_world has shape (5, 3, 4), expected (T, 4, 4) with T = 5");
+
+  WriteSequenceHdf5(dir / "c.h5", seq);
+  EditFile(dir / "c.h5", [](hid_t file) {
+    REQUIRE(H5Ldelete(file, "/tracks/occluded", H5P_DEFAULT) >= 0);
+    const hsize_t dims[2] = {3, 4};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t ds = H5Dcreate2(file, "/tracks/occluded", H5T_STD_U8LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+  });
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "c.h5"); }),
+             Catch::Contains("/tracks/occluded has shape (3, 4), expected (N, T) with") && Catch::Contains("T = 5"));
+
+  WriteSequenceHdf5(dir / "d.h5", seq);
+  EditFile(dir / "d.h5", [](hid_t file) {
+    const hid_t attr = H5Aopen(file, "lt3d_schema_version", H5P_DEFAULT);
+    const int newer = kHdf5SchemaVersion + 1;
+    REQUIRE(H5Awrite(attr, H5T_NATIVE_INT, &newer) >= 0);
+    H5Aclose(attr);
+  });
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "d.h5"); }),
+             Catch::Contains("d.h5") && Catch::Contains("lt3d_schema_version is 2"));
+
+  WriteSequenceHdf5(dir / "e.h5", seq);
+  EditFile(dir / "e.h5", [](hid_t file) { REQUIRE(H5Ldelete(file, "/frames/rgb", H5P_DEFAULT) >= 0); });
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "e.h5"); }),
+             Catch::Contains("/frames/rgb") && Catch::Contains("(T, H, W, 3)"));
+}
+
+TEST_CASE("an interrupted hdf5 write leaves no output", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_interrupted");
+  const Sequence seq = RandomSequence(12, 8, 5, 5, false, 2);
+  Sequence failing = seq;
+  failing.frames = std::make_shared<LambdaFrames>(8, [&](int t) {
+    if (t == 5) throw IoError("frame 5 cannot be decoded");
+    return seq.Frame(t);
+  });
+  CHECK_THROWS_WITH(WriteSequenceHdf5(dir / "seq.h5", failing), "frame 5 cannot be decoded");
+  CHECK(fs::is_empty(dir));
+
+  // A frame of the wrong size is reported and also leaves nothing behind.
+  Sequence wrong = seq;
+  wrong.frames = std::make_shared<LambdaFrames>(8, [&](int t) {
+    FrameData f = seq.Frame(t);
+    if (t == 2) f.depth = cv::Mat(3, 3, CV_32FC1, cv::Scalar(1));
+    return f;
+  });
+  CHECK_THAT(ErrorMessage<InvalidArgument>([&] { WriteSequenceHdf5(dir / "seq.h5", wrong); }),
+             Catch::Contains("frame 2") && Catch::Contains("depth"));
+  CHECK(fs::is_empty(dir));
+
+  // A failed rewrite keeps the previous file intact.
+  WriteSequenceHdf5(dir / "seq.h5", seq);
+  CHECK_THROWS(WriteSequenceHdf5(dir / "seq.h5", failing));
+  CHECK(ReadSequenceHdf5(dir / "seq.h5").NumFrames() == 8);
+  CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);
+}
+
+}  // namespace
+}  // namespace lt3d
