@@ -43,7 +43,7 @@ uint16_t FloatToHalf(float value);
 
 struct NpyArray {
   DType dtype = DType::kFloat32;
-  size_t item_size = 4;  // bytes per element (n for |S<n>)
+  size_t item_size = 4;       // bytes per element (n for |S<n>)
   std::vector<size_t> shape;  // empty for a 0-d (scalar) array
   bool fortran_order = false;
   std::vector<uint8_t> data;  // NumElements() * item_size bytes, native little-endian
