@@ -1,1 +1,21 @@
-# lt3d_metrics: see README, Architecture. (Filled in as the module lands.)
+# lt3d_metrics: every benchmark metric of spec/metrics.md on flat arrays, TrackSet entry points,
+# aggregation over videos and the golden-vector runner.
+lt3d_add_library(NAME metrics
+  SRCS
+    aggregate.cc
+    common.cc
+    golden.cc
+    pointodyssey.cc
+    sceneflow.cc
+    seed3d.cc
+    tapvid.cc
+    tapvid3d.cc
+  DEPS
+    lt3d_core
+    nlohmann_json::nlohmann_json)
+
+lt3d_add_test(MODULE metrics
+  SRCS
+    golden_test.cc
+  DEPS
+    lt3d_metrics)

@@ -1,0 +1,167 @@
+#include "metrics/seed3d.h"
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace lt3d::metrics {
+
+void Seed3dOptions::Validate() const {
+  LT3D_CHECK_INPUT(survival_threshold_m > 0 && std::isfinite(survival_threshold_m),
+                   InvalidArgument,
+                   "seed3d: survival_threshold_m must be a positive number, got {}",
+                   survival_threshold_m);
+}
+
+Seed3dCounts& Seed3dCounts::operator+=(const Seed3dCounts& other) {
+  mask += other.mask;
+  occlusion_correct += other.occlusion_correct;
+  visible += other.visible;
+  occluded += other.occluded;
+  for (int k = 0; k < kNumThresholds; ++k) {
+    visible_within[k] += other.visible_within[k];
+    occluded_within[k] += other.occluded_within[k];
+  }
+  survival_sum += other.survival_sum;
+  survival_tracks += other.survival_tracks;
+  return *this;
+}
+
+Seed3dResult Seed3dResult::FromCounts(const Seed3dCounts& counts) {
+  Seed3dResult r;
+  r.counts = counts;
+  r.occlusion_accuracy = Ratio(counts.occlusion_correct, counts.mask);
+  for (int k = 0; k < kNumThresholds; ++k) {
+    r.delta[k] = Ratio(counts.visible_within[k], counts.visible);
+    r.delta_occluded[k] = Ratio(counts.occluded_within[k], counts.occluded);
+  }
+  r.delta_avg = MeanOf(r.delta);
+  r.delta_avg_occluded = MeanOf(r.delta_occluded);
+  r.survival_rate = Ratio(counts.survival_sum, counts.survival_tracks);
+  return r;
+}
+
+MetricMap Seed3dResult::Values() const {
+  MetricMap m;
+  m["occlusion_accuracy"] = occlusion_accuracy;
+  for (int k = 0; k < kNumThresholds; ++k) {
+    m[fmt::format("delta_{}cm", kThresholds[k])] = delta[k];
+    m[fmt::format("delta_occluded_{}cm", kThresholds[k])] = delta_occluded[k];
+  }
+  m["delta_avg"] = delta_avg;
+  m["delta_avg_occluded"] = delta_avg_occluded;
+  m["survival_rate"] = survival_rate;
+  return m;
+}
+
+nlohmann::json Seed3dResult::ToJson() const { return MetricMapToJson(Values()); }
+
+template <typename Real>
+Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
+                              const Seed3dOptions& options,
+                              int track_begin,
+                              int track_end) {
+  const int T = in.num_frames;
+  std::array<Real, kNumThresholds> thr2;
+  for (int k = 0; k < kNumThresholds; ++k) {
+    thr2[k] = static_cast<Real>(kSeed3dThresholdsM[k] * kSeed3dThresholdsM[k]);
+  }
+  const Real survival2 =
+      static_cast<Real>(options.survival_threshold_m * options.survival_threshold_m);
+  const bool strided = options.query_mode == QueryMode::kStrided;
+
+  Seed3dCounts out;
+  for (int i = track_begin; i < track_end; ++i) {
+    const int q = in.query_frame[i];
+    if (q < 0) continue;
+    const size_t row = static_cast<size_t>(i) * T;
+    const Real* g = in.gt_xyz + 3 * row;
+    const Real* p = in.pred_xyz + 3 * row;
+    const uint8_t* go = in.gt_occluded + row;
+    const uint8_t* po = in.pred_occluded + row;
+    const uint8_t* v = in.valid ? in.valid + row : nullptr;
+
+    // [0] = GT visible, [1] = GT occluded; kept per track in registers, added once.
+    int64_t num[2] = {0, 0};
+    int64_t within[2][kNumThresholds] = {};
+    int64_t correct = 0;
+    // Backward walk (strided only): frames survived since the last failure before q.
+    int64_t back_run = 0, back_total = 0;
+    int64_t fwd_survived = 0, fwd_total = 0;
+    bool fwd_alive = true;
+
+    auto score = [&](int t) -> bool {
+      const Real dx = p[3 * t] - g[3 * t];
+      const Real dy = p[3 * t + 1] - g[3 * t + 1];
+      const Real dz = p[3 * t + 2] - g[3 * t + 2];
+      const Real d2 = dx * dx + dy * dy + dz * dz;
+      const int o = go[t] != 0;
+      correct += (po[t] != 0) == (o != 0);
+      num[o] += 1;
+      for (int k = 0; k < kNumThresholds; ++k) within[o][k] += d2 < thr2[k];
+      // Written so that a NaN error fails the walk.
+      return !(d2 <= survival2);
+    };
+
+    if (strided) {
+      for (int t = 0; t < std::min(q, T); ++t) {
+        if (v && !v[t]) continue;
+        const bool fail = score(t);
+        back_run = fail ? 0 : back_run + 1;
+        ++back_total;
+      }
+    }
+    for (int t = q + 1; t < T; ++t) {
+      if (v && !v[t]) continue;
+      const bool fail = score(t);
+      fwd_alive = fwd_alive && !fail;
+      fwd_survived += fwd_alive;
+      ++fwd_total;
+    }
+
+    const int64_t n = num[0] + num[1];
+    out.mask += n;
+    out.occlusion_correct += correct;
+    out.visible += num[0];
+    out.occluded += num[1];
+    for (int k = 0; k < kNumThresholds; ++k) {
+      out.visible_within[k] += within[0][k];
+      out.occluded_within[k] += within[1][k];
+    }
+    if (n > 0) {
+      out.survival_sum +=
+          static_cast<double>(back_run + fwd_survived) / static_cast<double>(back_total + fwd_total);
+      ++out.survival_tracks;
+    }
+  }
+  return out;
+}
+
+template <typename Real>
+Seed3dResult ComputeSeed3d(const Seed3dInput<Real>& input, const Seed3dOptions& options) {
+  options.Validate();
+  return Seed3dResult::FromCounts(SumOverTrackBlocks<Seed3dCounts>(
+      input.num_tracks,
+      [&](int begin, int end) { return AccumulateSeed3d(input, options, begin, end); }));
+}
+
+Seed3dResult ComputeSeed3d(const TrackSet& gt, const TrackSet& pred, const Seed3dOptions& options) {
+  CheckSameShape(gt, pred, "seed3d");
+  Seed3dInput<float> in;
+  in.num_tracks = gt.num_tracks;
+  in.num_frames = gt.num_frames;
+  in.gt_xyz = gt.xyz.data();
+  in.pred_xyz = pred.xyz.data();
+  in.gt_occluded = gt.occluded.data();
+  in.pred_occluded = pred.occluded.data();
+  in.valid = gt.valid.data();
+  in.query_frame = gt.query_frame.data();
+  return ComputeSeed3d(in, options);
+}
+
+template Seed3dCounts AccumulateSeed3d(const Seed3dInput<float>&, const Seed3dOptions&, int, int);
+template Seed3dCounts AccumulateSeed3d(const Seed3dInput<double>&, const Seed3dOptions&, int, int);
+template Seed3dResult ComputeSeed3d(const Seed3dInput<float>&, const Seed3dOptions&);
+template Seed3dResult ComputeSeed3d(const Seed3dInput<double>&, const Seed3dOptions&);
+
+}  // namespace lt3d::metrics

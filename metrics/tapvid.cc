@@ -1,0 +1,163 @@
+#include "metrics/tapvid.h"
+
+#include "core/error.h"
+
+namespace lt3d::metrics {
+
+TapvidCounts& TapvidCounts::operator+=(const TapvidCounts& other) {
+  evaluated += other.evaluated;
+  occlusion_correct += other.occlusion_correct;
+  visible += other.visible;
+  for (int k = 0; k < kNumThresholds; ++k) {
+    within[k] += other.within[k];
+    true_positives[k] += other.true_positives[k];
+    false_positives[k] += other.false_positives[k];
+  }
+  return *this;
+}
+
+TapvidResult TapvidResult::FromCounts(const TapvidCounts& counts) {
+  TapvidResult r;
+  r.counts = counts;
+  r.occlusion_accuracy = Ratio(counts.occlusion_correct, counts.evaluated);
+  for (int k = 0; k < kNumThresholds; ++k) {
+    r.pts_within[k] = Ratio(counts.within[k], counts.visible);
+    r.jaccard[k] = Ratio(counts.true_positives[k], counts.visible + counts.false_positives[k]);
+  }
+  r.average_jaccard = MeanOf(r.jaccard);
+  r.average_pts_within_thresh = MeanOf(r.pts_within);
+  return r;
+}
+
+MetricMap TapvidResult::Values() const {
+  MetricMap m;
+  m["occlusion_accuracy"] = occlusion_accuracy;
+  for (int k = 0; k < kNumThresholds; ++k) {
+    m[fmt::format("pts_within_{}", kThresholds[k])] = pts_within[k];
+    m[fmt::format("jaccard_{}", kThresholds[k])] = jaccard[k];
+  }
+  m["average_jaccard"] = average_jaccard;
+  m["average_pts_within_thresh"] = average_pts_within_thresh;
+  return m;
+}
+
+nlohmann::json TapvidResult::ToJson() const { return MetricMapToJson(Values()); }
+
+std::map<std::string, std::vector<double>> TrackwiseValues(const std::vector<TapvidResult>& tracks) {
+  std::map<std::string, std::vector<double>> out;
+  for (const TapvidResult& r : tracks) {
+    for (const auto& [name, value] : r.Values()) out[name].push_back(value);
+  }
+  return out;
+}
+
+void Tapvid2dOptions::Validate() const {
+  LT3D_CHECK_INPUT((image_width == 0) == (image_height == 0) && image_width >= 0 && image_height >= 0,
+                   InvalidArgument,
+                   "tapvid2d: image size {}x{}: give both (positive) or neither",
+                   image_width,
+                   image_height);
+}
+
+template <typename Real>
+TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<Real>& in, QueryMode mode, int i) {
+  const int T = in.num_frames;
+  const int q = in.query_frame[i];
+  const size_t row = static_cast<size_t>(i) * T;
+  const Real* g = in.gt_uv + 2 * row;
+  const Real* p = in.pred_uv + 2 * row;
+  const uint8_t* go = in.gt_occluded + row;
+  const uint8_t* po = in.pred_occluded + row;
+  const uint8_t* v = in.valid ? in.valid + row : nullptr;
+  const Real sx = static_cast<Real>(in.scale_x), sy = static_cast<Real>(in.scale_y);
+
+  int64_t evaluated = 0, correct = 0, visible = 0;
+  int64_t within[kNumThresholds] = {}, tp[kNumThresholds] = {}, fp[kNumThresholds] = {};
+  for (int t = 0; t < T; ++t) {
+    if (!InEvalMask(mode, t, q) || (v && !v[t])) continue;
+    const Real dx = (p[2 * t] - g[2 * t]) * sx;
+    const Real dy = (p[2 * t + 1] - g[2 * t + 1]) * sy;
+    const Real d2 = dx * dx + dy * dy;
+    const bool gt_vis = go[t] == 0, pred_vis = po[t] == 0;
+    ++evaluated;
+    correct += gt_vis == pred_vis;
+    visible += gt_vis;
+    for (int k = 0; k < kNumThresholds; ++k) {
+      const bool close = d2 < static_cast<Real>(kThresholds[k] * kThresholds[k]);
+      within[k] += close && gt_vis;
+      tp[k] += close && gt_vis && pred_vis;
+      fp[k] += pred_vis && (!gt_vis || !close);
+    }
+  }
+  TapvidCounts c;
+  c.evaluated = static_cast<double>(evaluated);
+  c.occlusion_correct = static_cast<double>(correct);
+  c.visible = static_cast<double>(visible);
+  for (int k = 0; k < kNumThresholds; ++k) {
+    c.within[k] = static_cast<double>(within[k]);
+    c.true_positives[k] = static_cast<double>(tp[k]);
+    c.false_positives[k] = static_cast<double>(fp[k]);
+  }
+  return c;
+}
+
+template <typename Real>
+TapvidResult ComputeTapvid2d(const Tapvid2dInput<Real>& input, QueryMode mode) {
+  return TapvidResult::FromCounts(
+      SumOverTrackBlocks<TapvidCounts>(input.num_tracks, [&](int begin, int end) {
+        TapvidCounts c;
+        for (int i = begin; i < end; ++i) c += AccumulateTapvid2dTrack(input, mode, i);
+        return c;
+      }));
+}
+
+template <typename Real>
+std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<Real>& input, QueryMode mode) {
+  std::vector<TapvidResult> out(input.num_tracks);
+  ParallelFor(0, input.num_tracks, [&](std::ptrdiff_t i) {
+    out[i] = TapvidResult::FromCounts(AccumulateTapvid2dTrack(input, mode, static_cast<int>(i)));
+  });
+  return out;
+}
+
+namespace {
+
+Tapvid2dInput<float> MakeInput(const TrackSet& gt, const TrackSet& pred, const Tapvid2dOptions& options) {
+  options.Validate();
+  CheckSameShape(gt, pred, "tapvid2d");
+  Tapvid2dInput<float> in;
+  in.num_tracks = gt.num_tracks;
+  in.num_frames = gt.num_frames;
+  in.gt_uv = gt.uv.data();
+  in.pred_uv = pred.uv.data();
+  in.gt_occluded = gt.occluded.data();
+  in.pred_occluded = pred.occluded.data();
+  in.valid = gt.valid.data();
+  in.query_frame = gt.query_frame.data();
+  if (options.image_width > 0) {
+    in.scale_x = 256.0 / options.image_width;
+    in.scale_y = 256.0 / options.image_height;
+  }
+  return in;
+}
+
+}  // namespace
+
+TapvidResult ComputeTapvid2d(const TrackSet& gt, const TrackSet& pred, const Tapvid2dOptions& options) {
+  return ComputeTapvid2d(MakeInput(gt, pred, options), options.query_mode);
+}
+
+std::vector<TapvidResult> ComputeTapvid2dTrackwise(const TrackSet& gt,
+                                                   const TrackSet& pred,
+                                                   const Tapvid2dOptions& options) {
+  return ComputeTapvid2dTrackwise(MakeInput(gt, pred, options), options.query_mode);
+}
+
+template TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<float>&, QueryMode, int);
+template TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<double>&, QueryMode, int);
+template TapvidResult ComputeTapvid2d(const Tapvid2dInput<float>&, QueryMode);
+template TapvidResult ComputeTapvid2d(const Tapvid2dInput<double>&, QueryMode);
+template std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<float>&, QueryMode);
+template std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<double>&, QueryMode);
+
+}  // namespace lt3d::metrics
