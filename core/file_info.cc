@@ -91,31 +91,44 @@ Range ChannelRange(const cv::Mat& image, int channel) {
 }
 
 // One range per channel ("value range" for single-channel images), named by `channel_names`.
-void AddChannelRanges(FileInfo& info, const cv::Mat& image, const std::vector<std::string>& channel_names) {
+void AddChannelRanges(FileInfo& info,
+                      const cv::Mat& image,
+                      const std::vector<std::string>& channel_names) {
   if (image.channels() == 1) {
     AddRange(info, "value range", ChannelRange(image, 0));
     return;
   }
   for (int c = 0; c < image.channels(); ++c) {
-    const std::string name = c < static_cast<int>(channel_names.size()) ? channel_names[c] : std::to_string(c);
+    const std::string name =
+        c < static_cast<int>(channel_names.size()) ? channel_names[c] : std::to_string(c);
     AddRange(info, name + " range", ChannelRange(image, c));
   }
 }
 
 std::string CvDepthName(int depth) {
   switch (depth) {
-    case CV_8U: return "8-bit unsigned";
-    case CV_8S: return "8-bit signed";
-    case CV_16U: return "16-bit unsigned";
-    case CV_16S: return "16-bit signed";
-    case CV_32S: return "32-bit signed";
-    case CV_32F: return "32-bit float";
-    case CV_64F: return "64-bit float";
-    default: return "other";
+    case CV_8U:
+      return "8-bit unsigned";
+    case CV_8S:
+      return "8-bit signed";
+    case CV_16U:
+      return "16-bit unsigned";
+    case CV_16S:
+      return "16-bit signed";
+    case CV_32S:
+      return "32-bit signed";
+    case CV_32F:
+      return "32-bit float";
+    case CV_64F:
+      return "64-bit float";
+    default:
+      return "other";
   }
 }
 
-std::string SizeText(int width, int height) { return fmt::format("{} x {} (W x H)", width, height); }
+std::string SizeText(int width, int height) {
+  return fmt::format("{} x {} (W x H)", width, height);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Format recognition
@@ -123,11 +136,14 @@ std::string SizeText(int width, int height) { return fmt::format("{} x {} (W x H
 enum class Kind { kHdf5, kNpy, kNpz, kPfm, kFlo, kExr, kPng, kJpeg, kTiff, kBmp, kUnknown };
 
 Kind Recognise(const fs::path& path, const std::string& head) {
-  auto starts = [&](const char* magic, size_t n) { return head.size() >= n && head.compare(0, n, magic, n) == 0; };
+  auto starts = [&](const char* magic, size_t n) {
+    return head.size() >= n && head.compare(0, n, magic, n) == 0;
+  };
   if (starts("\x89HDF\r\n\x1a\n", 8)) return Kind::kHdf5;
   if (starts("\x93NUMPY", 6)) return Kind::kNpy;
   if (starts("PK\x03\x04", 4) || starts("PK\x05\x06", 4)) return Kind::kNpz;
-  if ((starts("PF", 2) || starts("Pf", 2)) && head.size() > 2 && std::isspace(static_cast<unsigned char>(head[2]))) {
+  if ((starts("PF", 2) || starts("Pf", 2)) && head.size() > 2 &&
+      std::isspace(static_cast<unsigned char>(head[2]))) {
     return Kind::kPfm;
   }
   if (starts("PIEH", 4)) return Kind::kFlo;
@@ -153,8 +169,10 @@ std::string H5TypeName(hid_t type) {
   switch (H5Tget_class(type)) {
     case H5T_INTEGER:
       return fmt::format("{}int{}", H5Tget_sign(type) == H5T_SGN_NONE ? "u" : "", 8 * size);
-    case H5T_FLOAT: return fmt::format("float{}", 8 * size);
-    case H5T_STRING: return H5Tis_variable_str(type) > 0 ? "string" : fmt::format("string{}", size);
+    case H5T_FLOAT:
+      return fmt::format("float{}", 8 * size);
+    case H5T_STRING:
+      return H5Tis_variable_str(type) > 0 ? "string" : fmt::format("string{}", size);
     case H5T_ENUM: {
       // h5py stores numpy bools as an enum of int8 with members FALSE and TRUE.
       char* first = H5Tget_nmembers(type) == 2 ? H5Tget_member_name(type, 0) : nullptr;
@@ -162,13 +180,20 @@ std::string H5TypeName(hid_t type) {
       if (first != nullptr) H5free_memory(first);
       return is_bool ? "bool" : "enum";
     }
-    case H5T_COMPOUND: return "compound";
-    case H5T_ARRAY: return "array";
-    case H5T_VLEN: return "vlen";
-    case H5T_OPAQUE: return "opaque";
-    case H5T_REFERENCE: return "reference";
-    case H5T_BITFIELD: return "bitfield";
-    default: return "unknown";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_ARRAY:
+      return "array";
+    case H5T_VLEN:
+      return "vlen";
+    case H5T_OPAQUE:
+      return "opaque";
+    case H5T_REFERENCE:
+      return "reference";
+    case H5T_BITFIELD:
+      return "bitfield";
+    default:
+      return "unknown";
   }
 }
 
@@ -211,9 +236,16 @@ FileInfo DescribeDataset(hid_t ds, const std::string& name) {
       size_t num_values = 4;
       unsigned values[4] = {0, 0, 0, 0};
       char filter_name[64] = {0};
-      const H5Z_filter_t filter = H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &num_values, values,
-                                                 sizeof(filter_name), filter_name, &config);
-      std::string text = filter == H5Z_FILTER_DEFLATE   ? fmt::format("gzip {}", num_values > 0 ? values[0] : 0)
+      const H5Z_filter_t filter = H5Pget_filter2(dcpl,
+                                                 static_cast<unsigned>(i),
+                                                 &flags,
+                                                 &num_values,
+                                                 values,
+                                                 sizeof(filter_name),
+                                                 filter_name,
+                                                 &config);
+      std::string text = filter == H5Z_FILTER_DEFLATE
+                             ? fmt::format("gzip {}", num_values > 0 ? values[0] : 0)
                          : filter == H5Z_FILTER_SHUFFLE ? "shuffle"
                                                         : std::string(filter_name);
       filters += (filters.empty() ? "" : " + ") + text;
@@ -306,7 +338,9 @@ void ListHdf5(const fs::path& path, FileInfo& info, bool with_attributes) {
   std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file < 0) throw FormatError(fmt::format("{}: damaged or truncated HDF5 file (cannot open it)", path.string()));
+  if (file < 0)
+    throw FormatError(
+        fmt::format("{}: damaged or truncated HDF5 file (cannot open it)", path.string()));
   if (with_attributes) {
     hsize_t index = 0;
     H5Aiterate2(file, H5_INDEX_NAME, H5_ITER_INC, &index, VisitAttribute, &info);
@@ -317,7 +351,8 @@ void ListHdf5(const fs::path& path, FileInfo& info, bool with_attributes) {
   info.Add("groups", std::to_string(listing.num_groups));
   info.Add("datasets", std::to_string(listing.num_datasets));
   if (listing.num_datasets > listing.datasets.size()) {
-    info.Add("datasets listed", fmt::format("first {} of {}", listing.datasets.size(), listing.num_datasets));
+    info.Add("datasets listed",
+             fmt::format("first {} of {}", listing.datasets.size(), listing.num_datasets));
   }
   for (FileInfo& entry : listing.datasets) info.entries.push_back(std::move(entry));
 }
@@ -356,7 +391,8 @@ void DescribeLt3dSequence(const fs::path& path, FileInfo& info) {
   info.Add("image size", SizeText(seq.width, seq.height));
   if (seq.NumFrames() > 0) {
     const Intrinsics& k = seq.cameras[0].intrinsics;
-    info.Add("intrinsics (frame 0)", fmt::format("fx {:.6g}, fy {:.6g}, cx {:.6g}, cy {:.6g}", k.fx, k.fy, k.cx, k.cy));
+    info.Add("intrinsics (frame 0)",
+             fmt::format("fx {:.6g}, fy {:.6g}, cx {:.6g}, cy {:.6g}", k.fx, k.fy, k.cx, k.cy));
     const FrameData frame = seq.Frame(0);
     std::string images = "rgb";
     if (!frame.depth.empty()) images += ", depth";
@@ -375,8 +411,10 @@ void DescribeLt3dSequence(const fs::path& path, FileInfo& info) {
           }
         }
       }
-      info.Add("depth (frame 0, m)", fmt::format("{}, {:.1f}% of pixels with depth", range.Text(),
-                                                 100.0 * positive / frame.depth.total()));
+      info.Add("depth (frame 0, m)",
+               fmt::format("{}, {:.1f}% of pixels with depth",
+                           range.Text(),
+                           100.0 * positive / frame.depth.total()));
     }
   }
   if (seq.gt) {
@@ -537,7 +575,8 @@ FileInfo DescribeFlo(const fs::path& path) {
 
 FileInfo DescribeImage(const fs::path& path, const char* format) {
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  if (image.empty()) throw FormatError(fmt::format("{}: cannot be decoded as a {}", path.string(), format));
+  if (image.empty())
+    throw FormatError(fmt::format("{}: cannot be decoded as a {}", path.string(), format));
   // OpenCV decodes colour as BGR(A); lt3d reports channels in RGB(A) order.
   if (image.channels() == 3) cv::cvtColor(image, image, cv::COLOR_BGR2RGB);
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2RGBA);
@@ -548,9 +587,11 @@ FileInfo DescribeImage(const fs::path& path, const char* format) {
   info.Add("size", SizeText(image.cols, image.rows));
   info.Add("channels", std::to_string(image.channels()));
   info.Add("depth", CvDepthName(image.depth()));
-  const std::vector<std::string> names = image.channels() <= 4 ? std::vector<std::string>{"R", "G", "B", "A"}
-                                                                : std::vector<std::string>{};
-  AddChannelRanges(info, image, image.channels() == 2 ? std::vector<std::string>{"grey", "alpha"} : names);
+  const std::vector<std::string> names = image.channels() <= 4
+                                             ? std::vector<std::string>{"R", "G", "B", "A"}
+                                             : std::vector<std::string>{};
+  AddChannelRanges(
+      info, image, image.channels() == 2 ? std::vector<std::string>{"grey", "alpha"} : names);
   return info;
 }
 
@@ -579,8 +620,12 @@ FileInfo DescribeExr(const fs::path& path) {
     }
     size_t c = 0;
     for (auto it = header.channels().begin(); it != header.channels().end(); ++it, ++c) {
-      frame_buffer.insert(it.name(), Imf::Slice::Make(Imf::FLOAT, values[c].data(), window, sizeof(float),
-                                                      sizeof(float) * static_cast<size_t>(width)));
+      frame_buffer.insert(it.name(),
+                          Imf::Slice::Make(Imf::FLOAT,
+                                           values[c].data(),
+                                           window,
+                                           sizeof(float),
+                                           sizeof(float) * static_cast<size_t>(width)));
     }
     info.Add("channels", std::to_string(values.size()));
     file.setFrameBuffer(frame_buffer);
@@ -589,7 +634,8 @@ FileInfo DescribeExr(const fs::path& path) {
       Range range;
       for (float v : values[c]) range.Add(v);
       info.entries[c].Add("range", range.Text());
-      if (range.non_finite > 0) info.entries[c].Add("non-finite values", std::to_string(range.non_finite));
+      if (range.non_finite > 0)
+        info.entries[c].Add("non-finite values", std::to_string(range.non_finite));
     }
   } catch (const std::exception& e) {
     throw FormatError(fmt::format("{}: not a readable OpenEXR file ({})", path.string(), e.what()));
@@ -600,7 +646,8 @@ FileInfo DescribeExr(const fs::path& path) {
 std::string ReadHead(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError(fmt::format("{}: no such file", path.string()));
-  if (fs::is_directory(path, ec)) throw IoError(fmt::format("{}: is a folder, expected a file", path.string()));
+  if (fs::is_directory(path, ec))
+    throw IoError(fmt::format("{}: is a folder, expected a file", path.string()));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(fmt::format("{}: cannot open for reading", path.string()));
   std::string head(16, '\0');
@@ -611,7 +658,9 @@ std::string ReadHead(const fs::path& path) {
 
 }  // namespace
 
-void FileInfo::Add(std::string key, std::string value) { fields.emplace_back(std::move(key), std::move(value)); }
+void FileInfo::Add(std::string key, std::string value) {
+  fields.emplace_back(std::move(key), std::move(value));
+}
 
 std::string FileInfo::Field(const std::string& key) const {
   for (const auto& [k, v] : fields) {
@@ -633,7 +682,8 @@ std::string FileInfo::ToString() const {
   if (!entries.empty()) out += "  entries:\n";
   for (const FileInfo& e : entries) {
     std::string line;
-    for (const auto& [key, value] : e.fields) line += fmt::format("{}{} {}", line.empty() ? "" : ", ", key, value);
+    for (const auto& [key, value] : e.fields)
+      line += fmt::format("{}{} {}", line.empty() ? "" : ", ", key, value);
     out += fmt::format("    {}: {}\n", e.name, line.empty() ? e.format : line);
   }
   return out;
@@ -651,27 +701,39 @@ nlohmann::ordered_json FileInfo::ToJson() const {
 }
 
 std::string DescribableFormats() {
-  return "HDF5 (.h5; lt3d sequence, prediction and sceneflow files in detail), .npy, .npz, .pfm, .flo, "
+  return "HDF5 (.h5; lt3d sequence, prediction and sceneflow files in detail), .npy, .npz, .pfm, "
+         ".flo, "
          "PNG, JPEG, TIFF, BMP and OpenEXR (.exr)";
 }
 
 FileInfo DescribeFile(const fs::path& path) {
   const std::string head = ReadHead(path);
   switch (Recognise(path, head)) {
-    case Kind::kHdf5: return DescribeHdf5(path);
-    case Kind::kNpy: return DescribeNpy(path);
-    case Kind::kNpz: return DescribeNpz(path);
-    case Kind::kPfm: return DescribePfm(path);
-    case Kind::kFlo: return DescribeFlo(path);
-    case Kind::kExr: return DescribeExr(path);
-    case Kind::kPng: return DescribeImage(path, "PNG image");
-    case Kind::kJpeg: return DescribeImage(path, "JPEG image");
-    case Kind::kTiff: return DescribeImage(path, "TIFF image");
-    case Kind::kBmp: return DescribeImage(path, "BMP image");
-    case Kind::kUnknown: break;
+    case Kind::kHdf5:
+      return DescribeHdf5(path);
+    case Kind::kNpy:
+      return DescribeNpy(path);
+    case Kind::kNpz:
+      return DescribeNpz(path);
+    case Kind::kPfm:
+      return DescribePfm(path);
+    case Kind::kFlo:
+      return DescribeFlo(path);
+    case Kind::kExr:
+      return DescribeExr(path);
+    case Kind::kPng:
+      return DescribeImage(path, "PNG image");
+    case Kind::kJpeg:
+      return DescribeImage(path, "JPEG image");
+    case Kind::kTiff:
+      return DescribeImage(path, "TIFF image");
+    case Kind::kBmp:
+      return DescribeImage(path, "BMP image");
+    case Kind::kUnknown:
+      break;
   }
-  throw FormatError(fmt::format("{}: unrecognised file format; lt3d info reads {}", path.string(),
-                                DescribableFormats()));
+  throw FormatError(fmt::format(
+      "{}: unrecognised file format; lt3d info reads {}", path.string(), DescribableFormats()));
 }
 
 }  // namespace lt3d

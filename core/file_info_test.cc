@@ -88,7 +88,9 @@ TEST_CASE("file info describes lt3d sequence files", "[file_info]") {
   const std::string text = info.ToString();
   CHECK_THAT(text, Catch::StartsWith(path.string() + ": lt3d HDF5 sequence\n"));
   CHECK_THAT(text, Catch::Contains("\n  frames: 4\n"));
-  CHECK_THAT(text, Catch::Contains("    /frames/rgb: shape (4, 6, 8, 3), dtype uint8, chunks (1, 6, 8, 3)"));
+  CHECK_THAT(
+      text,
+      Catch::Contains("    /frames/rgb: shape (4, 6, 8, 3), dtype uint8, chunks (1, 6, 8, 3)"));
 
   const nlohmann::ordered_json json = info.ToJson();
   CHECK(json["format"] == "lt3d HDF5 sequence");
@@ -159,7 +161,8 @@ TEST_CASE("file info lists the datasets of any HDF5 file", "[file_info]") {
     const hid_t group = H5Gcreate2(file, "a", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     const hsize_t dims[2] = {5, 2};
     const hid_t space = H5Screate_simple(2, dims, nullptr);
-    const hid_t ds = H5Dcreate2(group, "b", H5T_STD_I16LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t ds =
+        H5Dcreate2(group, "b", H5T_STD_I16LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     const hid_t scalar = H5Screate(H5S_SCALAR);
     const hid_t attr = H5Acreate2(file, "answer", H5T_STD_I32LE, scalar, H5P_DEFAULT, H5P_DEFAULT);
     const int answer = 42;
@@ -212,7 +215,8 @@ TEST_CASE("file info describes npy and npz arrays", "[file_info]") {
   CHECK(info.entries[0].Field("value range") == "[0, 1]");
   CHECK(info.Entry("ids")->Field("shape") == "(3,)");
   CHECK(info.Entry("ids")->Field("value range") == "[7, 9]");
-  CHECK_THAT(info.ToString(), Catch::Contains("    ids: dtype <i4, shape (3,), value range [7, 9]\n"));
+  CHECK_THAT(info.ToString(),
+             Catch::Contains("    ids: dtype <i4, shape (3,), value range [7, 9]\n"));
 }
 
 TEST_CASE("file info describes pfm and flo files", "[file_info]") {
@@ -267,8 +271,10 @@ TEST_CASE("file info describes images and EXR files", "[file_info]") {
     header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
     Imf::OutputFile out((dir / "z.exr").c_str(), header);
     Imf::FrameBuffer frame_buffer;
-    frame_buffer.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float),
-                                        sizeof(float) * width));
+    frame_buffer.insert(
+        "Z",
+        Imf::Slice(
+            Imf::FLOAT, reinterpret_cast<char*>(z.data()), sizeof(float), sizeof(float) * width));
     out.setFrameBuffer(frame_buffer);
     out.writePixels(height);
   }
@@ -289,7 +295,8 @@ TEST_CASE("file info rejects unknown formats and missing files", "[file_info]") 
     DescribeFile(dir / "notes.txt");
     FAIL("no error");
   } catch (const FormatError& e) {
-    CHECK_THAT(e.what(), Catch::Contains("notes.txt: unrecognised file format") && Catch::Contains(".npz"));
+    CHECK_THAT(e.what(),
+               Catch::Contains("notes.txt: unrecognised file format") && Catch::Contains(".npz"));
   }
   CHECK_THROWS_AS(DescribeFile(dir / "absent.h5"), IoError);
   CHECK_THROWS_AS(DescribeFile(dir), IoError);

@@ -173,8 +173,8 @@ class Writer {
   }
 
   Handle CreateGroup(hid_t parent, const std::string& name) const {
-    return Checked(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-                   name);
+    return Checked(
+        H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, name);
   }
 
   void StringAttr(hid_t loc, const std::string& name, const std::string& value) const {
@@ -183,17 +183,20 @@ class Writer {
     Check(H5Tset_size(type.Id(), H5T_VARIABLE), name);
     Check(H5Tset_cset(type.Id(), H5T_CSET_UTF8), name);
     Handle space = Checked(H5Screate(H5S_SCALAR), H5Sclose, name);
-    Handle attr = Checked(H5Acreate2(loc, name.c_str(), type.Id(), space.Id(), H5P_DEFAULT, H5P_DEFAULT),
-                          H5Aclose, "attribute " + name);
+    Handle attr =
+        Checked(H5Acreate2(loc, name.c_str(), type.Id(), space.Id(), H5P_DEFAULT, H5P_DEFAULT),
+                H5Aclose,
+                "attribute " + name);
     const char* data = value.c_str();
     Check(H5Awrite(attr.Id(), type.Id(), &data), "attribute " + name);
   }
 
   void IntAttr(hid_t loc, const std::string& name, int32_t value) const {
     Handle space = Checked(H5Screate(H5S_SCALAR), H5Sclose, name);
-    Handle attr = Checked(
-        H5Acreate2(loc, name.c_str(), H5T_STD_I32LE, space.Id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-        "attribute " + name);
+    Handle attr =
+        Checked(H5Acreate2(loc, name.c_str(), H5T_STD_I32LE, space.Id(), H5P_DEFAULT, H5P_DEFAULT),
+                H5Aclose,
+                "attribute " + name);
     Check(H5Awrite(attr.Id(), H5T_NATIVE_INT32, &value), "attribute " + name);
   }
 
@@ -208,8 +211,8 @@ class Writer {
     for (hsize_t d : dims) {
       if (d == 0) chunk.clear();
     }
-    Handle space = Checked(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                           H5Sclose, name);
+    Handle space = Checked(
+        H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, name);
     Handle dcpl = Checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, name);
     if (!chunk.empty()) {
       Check(H5Pset_chunk(dcpl.Id(), static_cast<int>(chunk.size()), chunk.data()), name);
@@ -218,12 +221,15 @@ class Writer {
         Check(H5Pset_deflate(dcpl.Id(), static_cast<unsigned>(gzip_level)), name);
       }
     }
-    return Checked(H5Dcreate2(loc, name.c_str(), FileType<T>(), space.Id(), H5P_DEFAULT, dcpl.Id(),
-                              H5P_DEFAULT),
-                   H5Dclose, name);
+    return Checked(
+        H5Dcreate2(
+            loc, name.c_str(), FileType<T>(), space.Id(), H5P_DEFAULT, dcpl.Id(), H5P_DEFAULT),
+        H5Dclose,
+        name);
   }
 
-  // Writes a whole array, chunked by rows of the first dimension to about kTrackChunkBytes.
+  // Writes a whole array: contiguous when uncompressed, else chunked by rows of the first
+  // dimension to about kTrackChunkBytes.
   template <typename T>
   void Array(hid_t loc,
              const std::string& name,
@@ -232,12 +238,17 @@ class Writer {
              int gzip_level) const {
     size_t row_bytes = sizeof(T);
     for (size_t i = 1; i < dims.size(); ++i) row_bytes *= dims[i];
-    std::vector<hsize_t> chunk = dims;
-    chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], kTrackChunkBytes / std::max<size_t>(row_bytes, 1)));
+    std::vector<hsize_t> chunk;
+    if (gzip_level > 0) {
+      chunk = dims;
+      chunk[0] = std::max<hsize_t>(
+          1, std::min<hsize_t>(dims[0], kTrackChunkBytes / std::max<size_t>(row_bytes, 1)));
+    }
     Handle ds = CreateDataset<T>(loc, name, dims, chunk, gzip_level);
     hsize_t count = 1;
     for (hsize_t d : dims) count *= d;
-    if (count > 0) Check(H5Dwrite(ds.Id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+    if (count > 0)
+      Check(H5Dwrite(ds.Id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
   }
 
   // Writes element [t] of the first dimension of `ds` (one frame) from `data`.
@@ -249,15 +260,17 @@ class Writer {
     std::vector<hsize_t> start(rank, 0), count = dims;
     start[0] = static_cast<hsize_t>(t);
     count[0] = 1;
-    Check(H5Sselect_hyperslab(file_space.Id(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                              nullptr),
+    Check(H5Sselect_hyperslab(
+              file_space.Id(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
           name);
     Handle mem_space = Checked(H5Screate_simple(rank, count.data(), nullptr), H5Sclose, name);
     Check(H5Dwrite(ds, mem_type, mem_space.Id(), file_space.Id(), H5P_DEFAULT, data),
           fmt::format("frame {} of {}", t, name));
   }
 
-  void RootAttrs(const std::string& kind, const std::string& source_format, const std::string& name) const {
+  void RootAttrs(const std::string& kind,
+                 const std::string& source_format,
+                 const std::string& name) const {
     IntAttr(Root(), "lt3d_schema_version", kHdf5SchemaVersion);
     StringAttr(Root(), "kind", kind);
     StringAttr(Root(), "source_format", source_format);
@@ -267,9 +280,11 @@ class Writer {
     StringAttr(Root(), "camera_convention", kCameraConvention);
   }
 
-  // Flushes and closes the file; HDF5 writes metadata on close, so a failure here is a failed write.
+  // Flushes and closes the file; HDF5 writes metadata on close, so a failure here is a failed
+  // write.
   void Finish() {
-    if (!root_.Close()) throw IoError(fmt::format("{}: cannot finish writing the HDF5 file", file_));
+    if (!root_.Close())
+      throw IoError(fmt::format("{}: cannot finish writing the HDF5 file", file_));
   }
 
  private:
@@ -283,7 +298,8 @@ void WriteTrackGroup(const Writer& w,
                      const std::vector<float>* occlusion_score,
                      int gzip_level) {
   Handle group = w.CreateGroup(w.Root(), "tracks");
-  const hsize_t n = static_cast<hsize_t>(tracks.num_tracks), t = static_cast<hsize_t>(tracks.num_frames);
+  const hsize_t n = static_cast<hsize_t>(tracks.num_tracks),
+                t = static_cast<hsize_t>(tracks.num_frames);
   w.StringAttr(group.Id(), "query_mode", QueryModeName(mode));
   w.Array(group.Id(), "xyz", {n, t, 3}, tracks.xyz.data(), gzip_level);
   w.Array(group.Id(), "uv", {n, t, 2}, tracks.uv.data(), gzip_level);
@@ -318,7 +334,8 @@ class Reader {
   explicit Reader(const fs::path& path) : file_(path.string()) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw IoError(fmt::format("{}: no such file", file_));
-    if (fs::is_directory(path, ec)) throw IoError(fmt::format("{}: is a folder, expected an HDF5 file", file_));
+    if (fs::is_directory(path, ec))
+      throw IoError(fmt::format("{}: is a folder, expected an HDF5 file", file_));
     const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
     if (is_hdf5 < 0) throw IoError(fmt::format("{}: cannot open for reading", file_));
     if (is_hdf5 == 0) throw FormatError(fmt::format("{}: not an HDF5 file", file_));
@@ -371,13 +388,15 @@ class Reader {
                      bool required = true) const {
     if (!Exists(loc, path)) {
       if (!required) return {};
-      Fail(fmt::format("required dataset {} is missing, expected {} {}", path, PatternText(pattern), dtype));
+      Fail(fmt::format(
+          "required dataset {} is missing, expected {} {}", path, PatternText(pattern), dtype));
     }
     Handle ds(H5Dopen2(loc, path.c_str(), H5P_DEFAULT), H5Dclose);
-    if (!ds.Valid()) Fail(fmt::format("{} is not a dataset, expected {} {}", path, PatternText(pattern), dtype));
+    if (!ds.Valid())
+      Fail(fmt::format("{} is not a dataset, expected {} {}", path, PatternText(pattern), dtype));
     Handle type(H5Dget_type(ds.Id()), H5Tclose);
     const H5T_class_t cls = type.Valid() ? H5Tget_class(type.Id()) : H5T_NO_CLASS;
-    if (cls != H5T_INTEGER && cls != H5T_FLOAT) {
+    if (cls != H5T_INTEGER && cls != H5T_FLOAT && cls != H5T_ENUM) {
       Fail(fmt::format("{} does not hold numbers, expected {}", path, dtype));
     }
     const std::vector<hsize_t> dims = Dims(ds.Id(), path);
@@ -400,7 +419,8 @@ class Reader {
           with += fmt::format("{}{} = {}", with.empty() ? " with " : ", ", p, it->second);
         }
       }
-      Fail(fmt::format("{} has shape {}, expected {}{}", path, ShapeText(dims), PatternText(pattern), with));
+      Fail(fmt::format(
+          "{} has shape {}, expected {}{}", path, ShapeText(dims), PatternText(pattern), with));
     }
     sizes = std::move(bound);
     return ds;
@@ -436,10 +456,13 @@ class Reader {
     return ReadAll<T>(ds.Id(), path);
   }
 
-  bool HasAttr(hid_t loc, const std::string& name) const { return H5Aexists(loc, name.c_str()) > 0; }
+  bool HasAttr(hid_t loc, const std::string& name) const {
+    return H5Aexists(loc, name.c_str()) > 0;
+  }
 
   std::string StringAttr(hid_t loc, const std::string& owner, const std::string& name) const {
-    const std::string where = owner == "/" ? "root attribute " + name : owner + " attribute " + name;
+    const std::string where =
+        owner == "/" ? "root attribute " + name : owner + " attribute " + name;
     if (!HasAttr(loc, name)) Fail(fmt::format("{} is missing", where));
     Handle attr(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
     Handle type(attr.Valid() ? H5Aget_type(attr.Id()) : -1, H5Tclose);
@@ -453,20 +476,23 @@ class Reader {
       H5Tset_size(mem.Id(), H5T_VARIABLE);
       H5Tset_cset(mem.Id(), H5Tget_cset(type.Id()));
       char* data = nullptr;
-      if (H5Aread(attr.Id(), mem.Id(), &data) < 0 || data == nullptr) Fail(fmt::format("cannot read {}", where));
+      if (H5Aread(attr.Id(), mem.Id(), &data) < 0 || data == nullptr)
+        Fail(fmt::format("cannot read {}", where));
       std::string value(data);
       H5free_memory(data);
       return value;
     }
     const size_t size = H5Tget_size(type.Id());
     std::string value(size, '\0');
-    if (size > 0 && H5Aread(attr.Id(), type.Id(), value.data()) < 0) Fail(fmt::format("cannot read {}", where));
+    if (size > 0 && H5Aread(attr.Id(), type.Id(), value.data()) < 0)
+      Fail(fmt::format("cannot read {}", where));
     value.resize(std::strlen(value.c_str()));
     return value;
   }
 
   long long IntAttr(hid_t loc, const std::string& owner, const std::string& name) const {
-    const std::string where = owner == "/" ? "root attribute " + name : owner + " attribute " + name;
+    const std::string where =
+        owner == "/" ? "root attribute " + name : owner + " attribute " + name;
     if (!HasAttr(loc, name)) Fail(fmt::format("{} is missing", where));
     Handle attr(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
     Handle type(attr.Valid() ? H5Aget_type(attr.Id()) : -1, H5Tclose);
@@ -476,7 +502,8 @@ class Reader {
       Fail(fmt::format("{} is not an integer", where));
     }
     long long value = 0;
-    if (H5Aread(attr.Id(), H5T_NATIVE_LLONG, &value) < 0) Fail(fmt::format("cannot read {}", where));
+    if (H5Aread(attr.Id(), H5T_NATIVE_LLONG, &value) < 0)
+      Fail(fmt::format("cannot read {}", where));
     return value;
   }
 
@@ -487,19 +514,22 @@ class Reader {
     Hdf5Header h;
     const long long version = IntAttr(Root(), "/", "lt3d_schema_version");
     if (version < 1 || version > kHdf5SchemaVersion) {
-      Fail(fmt::format("lt3d_schema_version is {}, this build reads versions 1 to {}", version,
+      Fail(fmt::format("lt3d_schema_version is {}, this build reads versions 1 to {}",
+                       version,
                        kHdf5SchemaVersion));
     }
     h.schema_version = static_cast<int>(version);
     h.kind = StringAttr(Root(), "/", "kind");
-    h.source_format = HasAttr(Root(), "source_format") ? StringAttr(Root(), "/", "source_format") : "";
+    h.source_format =
+        HasAttr(Root(), "source_format") ? StringAttr(Root(), "/", "source_format") : "";
     h.name = HasAttr(Root(), "name") ? StringAttr(Root(), "/", "name") : "";
     return h;
   }
 
   Hdf5Header ExpectKind(const std::string& kind) const {
     Hdf5Header h = Header();
-    if (h.kind != kind) Fail(fmt::format("root attribute kind is \"{}\", expected \"{}\"", h.kind, kind));
+    if (h.kind != kind)
+      Fail(fmt::format("root attribute kind is \"{}\", expected \"{}\"", h.kind, kind));
     return h;
   }
 
@@ -534,8 +564,10 @@ TrackSet ReadTrackGroup(const Reader& r,
   tracks.query_uv = r.Read<float>(g, "/tracks/query_uv", {"N", "2"}, sizes);
   for (int32_t q : tracks.query_frame) {
     if (q < -1 || q >= tracks.num_frames) {
-      r.Fail(fmt::format("/tracks/query_frame holds {}, expected -1 (never visible) or a frame in [0, {})", q,
-                         tracks.num_frames));
+      r.Fail(fmt::format(
+          "/tracks/query_frame holds {}, expected -1 (never visible) or a frame in [0, {})",
+          q,
+          tracks.num_frames));
     }
   }
   if (mode != nullptr) {
@@ -543,7 +575,8 @@ TrackSet ReadTrackGroup(const Reader& r,
     if (r.HasAttr(g, "query_mode")) {
       const std::string text = r.StringAttr(g, "/tracks", "query_mode");
       if (text != "first" && text != "strided") {
-        r.Fail(fmt::format("/tracks attribute query_mode is \"{}\", expected \"first\" or \"strided\"", text));
+        r.Fail(fmt::format(
+            "/tracks attribute query_mode is \"{}\", expected \"first\" or \"strided\"", text));
       }
       *mode = ParseQueryMode(text);
     }
@@ -559,8 +592,15 @@ TrackSet ReadTrackGroup(const Reader& r,
 // else; every call holds the HDF5 lock.
 class Hdf5Frames : public FrameSource {
  public:
-  Hdf5Frames(std::string file, std::shared_ptr<Handle> root, int num_frames, int height, int width,
-             Handle rgb, Handle depth, Handle mask, Handle normals)
+  Hdf5Frames(std::string file,
+             std::shared_ptr<Handle> root,
+             int num_frames,
+             int height,
+             int width,
+             Handle rgb,
+             Handle depth,
+             Handle mask,
+             Handle normals)
       : file_(std::move(file)),
         root_(std::move(root)),
         num_frames_(num_frames),
@@ -583,19 +623,26 @@ class Hdf5Frames : public FrameSource {
   int NumFrames() const override { return num_frames_; }
 
   FrameData Load(int t) const override {
-    LT3D_CHECK_INPUT(t >= 0 && t < num_frames_, InvalidArgument, "{}: frame {} requested, the file has {} frames",
-                     file_, t, num_frames_);
+    LT3D_CHECK_INPUT(t >= 0 && t < num_frames_,
+                     InvalidArgument,
+                     "{}: frame {} requested, the file has {} frames",
+                     file_,
+                     t,
+                     num_frames_);
     Hdf5Lock lock;
     FrameData f;
     f.rgb = ReadFrame(rgb_, "/frames/rgb", t, CV_8UC3, H5T_NATIVE_UINT8, 3);
-    if (depth_.Valid()) f.depth = ReadFrame(depth_, "/frames/depth", t, CV_32FC1, H5T_NATIVE_FLOAT, 1);
+    if (depth_.Valid())
+      f.depth = ReadFrame(depth_, "/frames/depth", t, CV_32FC1, H5T_NATIVE_FLOAT, 1);
     if (mask_.Valid()) f.mask = ReadFrame(mask_, "/frames/mask", t, CV_32SC1, H5T_NATIVE_INT32, 1);
-    if (normals_.Valid()) f.normals = ReadFrame(normals_, "/frames/normals", t, CV_32FC3, H5T_NATIVE_FLOAT, 3);
+    if (normals_.Valid())
+      f.normals = ReadFrame(normals_, "/frames/normals", t, CV_32FC3, H5T_NATIVE_FLOAT, 3);
     return f;
   }
 
  private:
-  cv::Mat ReadFrame(const Handle& ds, const char* name, int t, int cv_type, hid_t mem_type, int channels) const {
+  cv::Mat ReadFrame(
+      const Handle& ds, const char* name, int t, int cv_type, hid_t mem_type, int channels) const {
     cv::Mat m(height_, width_, cv_type);
     std::vector<hsize_t> start = {static_cast<hsize_t>(t), 0, 0};
     std::vector<hsize_t> count = {1, static_cast<hsize_t>(height_), static_cast<hsize_t>(width_)};
@@ -604,12 +651,16 @@ class Hdf5Frames : public FrameSource {
       count.push_back(static_cast<hsize_t>(channels));
     }
     Handle file_space(H5Dget_space(ds.Id()), H5Sclose);
-    Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose);
-    const bool ok = file_space.Valid() && mem_space.Valid() &&
-                    H5Sselect_hyperslab(file_space.Id(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
-                                        nullptr) >= 0 &&
-                    H5Dread(ds.Id(), mem_type, mem_space.Id(), file_space.Id(), H5P_DEFAULT, m.data) >= 0;
-    if (!ok) throw FormatError(fmt::format("{}: cannot read frame {} of {} (damaged or truncated file)", file_, t, name));
+    Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
+                     H5Sclose);
+    const bool ok =
+        file_space.Valid() && mem_space.Valid() &&
+        H5Sselect_hyperslab(
+            file_space.Id(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) >= 0 &&
+        H5Dread(ds.Id(), mem_type, mem_space.Id(), file_space.Id(), H5P_DEFAULT, m.data) >= 0;
+    if (!ok)
+      throw FormatError(fmt::format(
+          "{}: cannot read frame {} of {} (damaged or truncated file)", file_, t, name));
     return m;
   }
 
@@ -627,11 +678,14 @@ std::recursive_mutex& Hdf5Mutex() {
 }
 
 std::string Hdf5WriteOptions::Check() const {
-  if (gzip_level < 0 || gzip_level > 9) return fmt::format("gzip_level is {}, expected 0 to 9", gzip_level);
+  if (gzip_level < 0 || gzip_level > 9)
+    return fmt::format("gzip_level is {}, expected 0 to 9", gzip_level);
   return "";
 }
 
-std::string QueryModeName(QueryMode mode) { return mode == QueryMode::kStrided ? "strided" : "first"; }
+std::string QueryModeName(QueryMode mode) {
+  return mode == QueryMode::kStrided ? "strided" : "first";
+}
 
 QueryMode ParseQueryMode(const std::string& text) {
   if (text == "first") return QueryMode::kFirst;
@@ -643,9 +697,15 @@ void WriteSequenceHdf5(const fs::path& path, const Sequence& seq, const Hdf5Writ
   const std::string file = path.string();
   CheckOptions(file, options);
   const std::string why = seq.Validate();
-  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "{}: cannot write sequence {}: {}", file, seq.name, why);
-  LT3D_CHECK_INPUT(seq.width > 0 && seq.height > 0, InvalidArgument,
-                   "{}: cannot write sequence {}: image size {}x{}", file, seq.name, seq.width, seq.height);
+  LT3D_CHECK_INPUT(
+      why.empty(), InvalidArgument, "{}: cannot write sequence {}: {}", file, seq.name, why);
+  LT3D_CHECK_INPUT(seq.width > 0 && seq.height > 0,
+                   InvalidArgument,
+                   "{}: cannot write sequence {}: image size {}x{}",
+                   file,
+                   seq.name,
+                   seq.width,
+                   seq.height);
   const int num_frames = seq.NumFrames();
   const hsize_t T = static_cast<hsize_t>(num_frames), H = static_cast<hsize_t>(seq.height),
                 W = static_cast<hsize_t>(seq.width);
@@ -685,19 +745,33 @@ void WriteSequenceHdf5(const fs::path& path, const Sequence& seq, const Hdf5Writ
   for (int t = 0; t < num_frames; ++t) {
     const FrameData f = seq.Frame(t);
     auto check = [&](const cv::Mat& m, int type, const char* what, const char* type_name) {
-      LT3D_CHECK_INPUT(m.type() == type && m.rows == seq.height && m.cols == seq.width, InvalidArgument,
-                       "{}: frame {} of {}: {} is {}x{} of OpenCV type {}, expected {}x{} {}", file, t, seq.name,
-                       what, m.cols, m.rows, m.type(), seq.width, seq.height, type_name);
+      LT3D_CHECK_INPUT(m.type() == type && m.rows == seq.height && m.cols == seq.width,
+                       InvalidArgument,
+                       "{}: frame {} of {}: {} is {}x{} of OpenCV type {}, expected {}x{} {}",
+                       file,
+                       t,
+                       seq.name,
+                       what,
+                       m.cols,
+                       m.rows,
+                       m.type(),
+                       seq.width,
+                       seq.height,
+                       type_name);
     };
     if (t == 0) {
       // Frame 0 decides which optional images the sequence has; every frame must then have them.
-      rgb = w.CreateDataset<uint8_t>(frames.Id(), "rgb", {T, H, W, 3}, {1, H, W, 3}, options.gzip_level);
+      rgb = w.CreateDataset<uint8_t>(
+          frames.Id(), "rgb", {T, H, W, 3}, {1, H, W, 3}, options.gzip_level);
       if (!f.depth.empty())
-        depth = w.CreateDataset<float>(frames.Id(), "depth", {T, H, W}, {1, H, W}, options.gzip_level);
+        depth =
+            w.CreateDataset<float>(frames.Id(), "depth", {T, H, W}, {1, H, W}, options.gzip_level);
       if (!f.mask.empty())
-        mask = w.CreateDataset<int32_t>(frames.Id(), "mask", {T, H, W}, {1, H, W}, options.gzip_level);
+        mask =
+            w.CreateDataset<int32_t>(frames.Id(), "mask", {T, H, W}, {1, H, W}, options.gzip_level);
       if (!f.normals.empty())
-        normals = w.CreateDataset<float>(frames.Id(), "normals", {T, H, W, 3}, {1, H, W, 3}, options.gzip_level);
+        normals = w.CreateDataset<float>(
+            frames.Id(), "normals", {T, H, W, 3}, {1, H, W, 3}, options.gzip_level);
     }
     check(f.rgb, CV_8UC3, "rgb", "CV_8UC3");
     w.Frame(rgb.Id(), "/frames/rgb", t, H5T_NATIVE_UINT8, Continuous(f.rgb).data);
@@ -738,8 +812,10 @@ Sequence ReadSequenceHdf5(const fs::path& path) {
     const long long width = r.IntAttr(camera.Id(), "/camera", "width");
     const long long height = r.IntAttr(camera.Id(), "/camera", "height");
     if (width <= 0 || height <= 0 || width > (1 << 20) || height > (1 << 20)) {
-      r.Fail(fmt::format("/camera attributes width, height are {}, {}, expected positive image sizes", width,
-                         height));
+      r.Fail(
+          fmt::format("/camera attributes width, height are {}, {}, expected positive image sizes",
+                      width,
+                      height));
     }
     seq.width = static_cast<int>(width);
     seq.height = static_cast<int>(height);
@@ -751,7 +827,8 @@ Sequence ReadSequenceHdf5(const fs::path& path) {
     const int num_frames = static_cast<int>(sizes.at("T"));
     seq.cameras.resize(num_frames);
     for (int t = 0; t < num_frames; ++t) {
-      const Eigen::Matrix3d k = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&K[9 * t]);
+      const Eigen::Matrix3d k =
+          Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&K[9 * t]);
       const Eigen::Matrix4d m =
           Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&cam_from_world[16 * t]);
       seq.cameras[t].intrinsics = Intrinsics::FromMatrix(k, seq.width, seq.height);
@@ -761,14 +838,22 @@ Sequence ReadSequenceHdf5(const fs::path& path) {
 
   Handle frames = r.OpenGroup(r.Root(), "/frames");
   Handle rgb = r.OpenDataset(frames.Id(), "/frames/rgb", {"T", "H", "W", "3"}, sizes, "uint8");
-  Handle depth = r.OpenDataset(frames.Id(), "/frames/depth", {"T", "H", "W"}, sizes, "float32", false);
+  Handle depth =
+      r.OpenDataset(frames.Id(), "/frames/depth", {"T", "H", "W"}, sizes, "float32", false);
   Handle mask = r.OpenDataset(frames.Id(), "/frames/mask", {"T", "H", "W"}, sizes, "int32", false);
-  Handle normals = r.OpenDataset(frames.Id(), "/frames/normals", {"T", "H", "W", "3"}, sizes, "float32", false);
+  Handle normals =
+      r.OpenDataset(frames.Id(), "/frames/normals", {"T", "H", "W", "3"}, sizes, "float32", false);
 
   if (r.Exists(r.Root(), "/tracks")) seq.gt = ReadTrackGroup(r, sizes, &seq.query_mode, nullptr);
 
-  seq.frames = std::make_shared<Hdf5Frames>(r.File(), r.SharedRoot(), seq.NumFrames(), seq.height, seq.width,
-                                            std::move(rgb), std::move(depth), std::move(mask),
+  seq.frames = std::make_shared<Hdf5Frames>(r.File(),
+                                            r.SharedRoot(),
+                                            seq.NumFrames(),
+                                            seq.height,
+                                            seq.width,
+                                            std::move(rgb),
+                                            std::move(depth),
+                                            std::move(mask),
                                             std::move(normals));
   return seq;
 }
@@ -780,16 +865,21 @@ void WritePredictionHdf5(const fs::path& path,
   const std::string file = path.string();
   CheckOptions(file, options);
   CheckTracksForWrite(file, prediction.tracks, "prediction");
-  const size_t nt = static_cast<size_t>(prediction.tracks.num_tracks) * prediction.tracks.num_frames;
-  LT3D_CHECK_INPUT(prediction.occlusion_score.empty() || prediction.occlusion_score.size() == nt, InvalidArgument,
-                   "{}: cannot write prediction: occlusion_score has {} values, expected N*T = {}", file,
-                   prediction.occlusion_score.size(), nt);
+  const size_t nt =
+      static_cast<size_t>(prediction.tracks.num_tracks) * prediction.tracks.num_frames;
+  LT3D_CHECK_INPUT(prediction.occlusion_score.empty() || prediction.occlusion_score.size() == nt,
+                   InvalidArgument,
+                   "{}: cannot write prediction: occlusion_score has {} values, expected N*T = {}",
+                   file,
+                   prediction.occlusion_score.size(),
+                   nt);
   AtomicFile out(path);
   Hdf5Lock lock;
   Writer w(path, out.TempPath());
   w.RootAttrs("prediction", prediction.method, video_name);
   w.StringAttr(w.Root(), "method", prediction.method);
-  WriteTrackGroup(w, prediction.tracks, options.query_mode, &prediction.occlusion_score, options.gzip_level);
+  WriteTrackGroup(
+      w, prediction.tracks, options.query_mode, &prediction.occlusion_score, options.gzip_level);
   w.Finish();
   out.Commit();
 }
@@ -799,7 +889,8 @@ Prediction ReadPredictionHdf5(const fs::path& path, std::string* video_name) {
   Reader r(path);
   const Hdf5Header h = r.ExpectKind("prediction");
   Prediction p;
-  p.method = r.HasAttr(r.Root(), "method") ? r.StringAttr(r.Root(), "/", "method") : h.source_format;
+  p.method =
+      r.HasAttr(r.Root(), "method") ? r.StringAttr(r.Root(), "/", "method") : h.source_format;
   std::map<std::string, hsize_t> sizes;
   p.tracks = ReadTrackGroup(r, sizes, nullptr, &p.occlusion_score);
   if (video_name != nullptr) *video_name = h.name;
@@ -811,11 +902,13 @@ TrackSet ReadTrackSetHdf5(const fs::path& path, QueryMode* query_mode) {
   Reader r(path);
   const Hdf5Header h = r.Header();
   if (h.kind != "sequence" && h.kind != "prediction") {
-    r.Fail(fmt::format("root attribute kind is \"{}\", expected \"sequence\" or \"prediction\"", h.kind));
+    r.Fail(fmt::format("root attribute kind is \"{}\", expected \"sequence\" or \"prediction\"",
+                       h.kind));
   }
   std::map<std::string, hsize_t> sizes;
   if (h.kind == "sequence") {
-    if (!r.Exists(r.Root(), "/tracks")) r.Fail("the sequence has no GT tracks (group /tracks is missing)");
+    if (!r.Exists(r.Root(), "/tracks"))
+      r.Fail("the sequence has no GT tracks (group /tracks is missing)");
     // A sequence's tracks must span its frames.
     Handle camera = r.OpenGroup(r.Root(), "/camera");
     r.OpenDataset(camera.Id(), "/camera/K", {"T", "3", "3"}, sizes, "float64");
@@ -832,11 +925,14 @@ void WriteSceneFlowPairsHdf5(const fs::path& path,
     const SceneFlowPair& p = pairs[i];
     const auto n1 = p.pc1.rows(), n2 = p.pc2.rows();
     auto fail = [&](const std::string& what) {
-      throw InvalidArgument(fmt::format("{}: cannot write scene-flow pair {} ({}): {}", file, i, p.name, what));
+      throw InvalidArgument(
+          fmt::format("{}: cannot write scene-flow pair {} ({}): {}", file, i, p.name, what));
     };
     if (p.flow.rows() != n1) fail(fmt::format("flow has {} rows, pc1 {}", p.flow.rows(), n1));
-    if (p.rgb1.rows() != 0 && p.rgb1.rows() != n1) fail(fmt::format("rgb1 has {} rows, pc1 {}", p.rgb1.rows(), n1));
-    if (p.rgb2.rows() != 0 && p.rgb2.rows() != n2) fail(fmt::format("rgb2 has {} rows, pc2 {}", p.rgb2.rows(), n2));
+    if (p.rgb1.rows() != 0 && p.rgb1.rows() != n1)
+      fail(fmt::format("rgb1 has {} rows, pc1 {}", p.rgb1.rows(), n1));
+    if (p.rgb2.rows() != 0 && p.rgb2.rows() != n2)
+      fail(fmt::format("rgb2 has {} rows, pc2 {}", p.rgb2.rows(), n2));
     if (!p.valid.empty() && static_cast<Eigen::Index>(p.valid.size()) != n1) {
       fail(fmt::format("valid has {} values, pc1 {} points", p.valid.size(), n1));
     }
@@ -877,7 +973,8 @@ std::vector<SceneFlowPair> ReadSceneFlowPairsHdf5(const fs::path& path) {
   Reader r(path);
   r.ExpectKind("sceneflow");
   const long long num_pairs = r.IntAttr(r.Root(), "/", "num_pairs");
-  if (num_pairs < 0) r.Fail(fmt::format("root attribute num_pairs is {}, expected >= 0", num_pairs));
+  if (num_pairs < 0)
+    r.Fail(fmt::format("root attribute num_pairs is {}, expected >= 0", num_pairs));
   std::vector<SceneFlowPair> pairs;
   if (num_pairs == 0) return pairs;
   Handle all = r.OpenGroup(r.Root(), "/pairs");
@@ -906,9 +1003,10 @@ std::vector<SceneFlowPair> ReadSceneFlowPairsHdf5(const fs::path& path) {
     if (k.Valid()) {
       const std::vector<double> K = r.ReadAll<double>(k.Id(), gname + "/K");
       const std::string kname = gname + "/K";
-      p.intrinsics = Intrinsics::FromMatrix(Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(K.data()),
-                                            static_cast<int>(r.IntAttr(k.Id(), kname, "width")),
-                                            static_cast<int>(r.IntAttr(k.Id(), kname, "height")));
+      p.intrinsics = Intrinsics::FromMatrix(
+          Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(K.data()),
+          static_cast<int>(r.IntAttr(k.Id(), kname, "width")),
+          static_cast<int>(r.IntAttr(k.Id(), kname, "height")));
     }
     pairs.push_back(std::move(p));
   }

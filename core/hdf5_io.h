@@ -82,8 +82,7 @@ void WritePredictionHdf5(const std::filesystem::path& path,
                          const std::string& video_name,
                          const Hdf5WriteOptions& options = {});
 // `video_name`, when given, receives the root attribute name.
-Prediction ReadPredictionHdf5(const std::filesystem::path& path,
-                              std::string* video_name = nullptr);
+Prediction ReadPredictionHdf5(const std::filesystem::path& path, std::string* video_name = nullptr);
 
 // Reads the /tracks group of a sequence or prediction file without touching the frames.
 // `query_mode`, when given, receives the group's query_mode attribute.

@@ -60,8 +60,8 @@ TrackSet RandomTracks(std::mt19937& rng, int n, int t) {
 }
 
 // A small random sequence: frames in memory, one camera per frame, optional GT tracks.
-Sequence RandomSequence(unsigned seed, int num_frames, int height, int width, bool optional_images,
-                        int num_tracks) {
+Sequence RandomSequence(
+    unsigned seed, int num_frames, int height, int width, bool optional_images, int num_tracks) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Sequence seq;
@@ -78,7 +78,8 @@ Sequence RandomSequence(unsigned seed, int num_frames, int height, int width, bo
     cam.intrinsics.fy = 31 + u(rng);
     cam.intrinsics.cx = width / 2.0 + u(rng);
     cam.intrinsics.cy = height / 2.0 + u(rng);
-    cam.cam_from_world = Rigid3(Eigen::Quaterniond(1, u(rng), u(rng), u(rng)), Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    cam.cam_from_world = Rigid3(Eigen::Quaterniond(1, u(rng), u(rng), u(rng)),
+                                Eigen::Vector3d(u(rng), u(rng), u(rng)));
     seq.cameras.push_back(cam);
   }
   seq.frames = std::make_shared<InMemoryFrames>(std::move(frames));
@@ -139,7 +140,8 @@ TEST_CASE("hdf5 sequence round trip is bit-exact", "[hdf5]") {
     CHECK(back.cameras[t].intrinsics.Matrix() == seq.cameras[t].intrinsics.Matrix());
     CHECK(back.cameras[t].intrinsics.width == 17);
     CHECK(back.cameras[t].intrinsics.height == 12);
-    CHECK(back.cameras[t].cam_from_world.Matrix().isApprox(seq.cameras[t].cam_from_world.Matrix(), 1e-12));
+    CHECK(back.cameras[t].cam_from_world.Matrix().isApprox(seq.cameras[t].cam_from_world.Matrix(),
+                                                           1e-12));
     const FrameData a = seq.Frame(t), b = back.Frame(t);
     CHECK(SameBytes(a.rgb, b.rgb));
     CHECK(SameBytes(a.depth, b.depth));
@@ -199,7 +201,9 @@ TEST_CASE("hdf5 prediction round trip is bit-exact", "[hdf5]") {
 
   // A prediction is not a sequence.
   const std::string msg = ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "no_score.h5"); });
-  CHECK_THAT(msg, Catch::Contains("kind") && Catch::Contains("prediction") && Catch::Contains("no_score.h5"));
+  CHECK_THAT(
+      msg,
+      Catch::Contains("kind") && Catch::Contains("prediction") && Catch::Contains("no_score.h5"));
 
   pred.occlusion_score.assign(5, 0.f);
   CHECK_THROWS_AS(WritePredictionHdf5(dir / "bad.h5", pred, "v"), InvalidArgument);
@@ -327,7 +331,8 @@ TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
   REQUIRE(H5Aread(version_attr, H5T_NATIVE_INT, &version) >= 0);
   CHECK(version == 1);
   H5Aclose(version_attr);
-  for (const char* name : {"kind", "source_format", "name", "units", "pixel_convention", "camera_convention"}) {
+  for (const char* name :
+       {"kind", "source_format", "name", "units", "pixel_convention", "camera_convention"}) {
     CHECK(H5Aexists(file, name) > 0);
   }
 
@@ -375,7 +380,8 @@ TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
       const hid_t dcpl = H5Dget_create_plist(ds);
       REQUIRE(H5Pget_layout(dcpl) == H5D_CHUNKED);
       std::vector<hsize_t> chunk(dims.size());
-      REQUIRE(H5Pget_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()) == static_cast<int>(dims.size()));
+      REQUIRE(H5Pget_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data()) ==
+              static_cast<int>(dims.size()));
       std::vector<hsize_t> one_frame = dims;
       one_frame[0] = 1;
       CHECK(chunk == one_frame);
@@ -386,9 +392,14 @@ TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
         unsigned values[1] = {0};
         char filter_name[64];
         unsigned config = 0;
-        const H5Z_filter_t filter =
-            H5Pget_filter2(dcpl, static_cast<unsigned>(i), &flags, &num_values, values, sizeof(filter_name),
-                           filter_name, &config);
+        const H5Z_filter_t filter = H5Pget_filter2(dcpl,
+                                                   static_cast<unsigned>(i),
+                                                   &flags,
+                                                   &num_values,
+                                                   values,
+                                                   sizeof(filter_name),
+                                                   filter_name,
+                                                   &config);
         if (filter == H5Z_FILTER_DEFLATE) {
           deflate = true;
           CHECK(values[0] == 4);
@@ -404,7 +415,8 @@ TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
 
   const hid_t camera = H5Gopen2(file, "/camera", H5P_DEFAULT);
   REQUIRE(camera >= 0);
-  for (const auto& [name, value] : std::vector<std::pair<const char*, int>>{{"width", 8}, {"height", 6}}) {
+  for (const auto& [name, value] :
+       std::vector<std::pair<const char*, int>>{{"width", 8}, {"height", 6}}) {
     const hid_t attr = H5Aopen(camera, name, H5P_DEFAULT);
     REQUIRE(attr >= 0);
     int v = 0;
@@ -433,7 +445,8 @@ TEST_CASE("hdf5 readers reject damaged and foreign files with a FormatError", "[
   WriteSequenceHdf5(dir / "seq.h5", seq);
   const std::string bytes = ReadFileBytes(dir / "seq.h5");
 
-  for (const size_t keep : {size_t{0}, size_t{7}, size_t{600}, bytes.size() / 2, bytes.size() - 100}) {
+  for (const size_t keep :
+       {size_t{0}, size_t{7}, size_t{600}, bytes.size() / 2, bytes.size() - 100}) {
     INFO("truncated to " << keep << " bytes");
     const fs::path cut = dir / "cut.h5";
     WriteFileAtomic(cut, bytes.substr(0, keep));
@@ -456,36 +469,46 @@ TEST_CASE("hdf5 readers name a missing or misshapen dataset", "[hdf5]") {
   const Sequence seq = RandomSequence(9, 5, 4, 4, false, 3);
 
   WriteSequenceHdf5(dir / "a.h5", seq);
-  EditFile(dir / "a.h5", [](hid_t file) { REQUIRE(H5Ldelete(file, "/tracks/uv", H5P_DEFAULT) >= 0); });
-  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "a.h5"); }),
-             Catch::Contains("a.h5") && Catch::Contains("/tracks/uv") && Catch::Contains("missing"));
+  EditFile(dir / "a.h5",
+           [](hid_t file) { REQUIRE(H5Ldelete(file, "/tracks/uv", H5P_DEFAULT) >= 0); });
+  CHECK_THAT(
+      ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "a.h5"); }),
+      Catch::Contains("a.h5") && Catch::Contains("/tracks/uv") && Catch::Contains("missing"));
 
   WriteSequenceHdf5(dir / "b.h5", seq);
   EditFile(dir / "b.h5", [](hid_t file) {
     REQUIRE(H5Ldelete(file, "/camera/cam_from_world", H5P_DEFAULT) >= 0);
     const hsize_t dims[3] = {5, 3, 4};
     const hid_t space = H5Screate_simple(3, dims, nullptr);
-    const hid_t ds = H5Dcreate2(file, "/camera/cam_from_world", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+    const hid_t ds = H5Dcreate2(file,
+                                "/camera/cam_from_world",
+                                H5T_IEEE_F64LE,
+                                space,
+                                H5P_DEFAULT,
+                                H5P_DEFAULT,
                                 H5P_DEFAULT);
     REQUIRE(ds >= 0);
     H5Dclose(ds);
     H5Sclose(space);
   });
   CHECK(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "b.h5"); }) ==
-        (dir / "b.h5").string() + ": /camera/cam_from_world has shape (5, 3, 4), expected (T, 4, 4) with T = 5");
+        (dir / "b.h5").string() +
+            ": /camera/cam_from_world has shape (5, 3, 4), expected (T, 4, 4) with T = 5");
 
   WriteSequenceHdf5(dir / "c.h5", seq);
   EditFile(dir / "c.h5", [](hid_t file) {
     REQUIRE(H5Ldelete(file, "/tracks/occluded", H5P_DEFAULT) >= 0);
     const hsize_t dims[2] = {3, 4};
     const hid_t space = H5Screate_simple(2, dims, nullptr);
-    const hid_t ds = H5Dcreate2(file, "/tracks/occluded", H5T_STD_U8LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t ds = H5Dcreate2(
+        file, "/tracks/occluded", H5T_STD_U8LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     REQUIRE(ds >= 0);
     H5Dclose(ds);
     H5Sclose(space);
   });
   CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "c.h5"); }),
-             Catch::Contains("/tracks/occluded has shape (3, 4), expected (N, T) with") && Catch::Contains("T = 5"));
+             Catch::Contains("/tracks/occluded has shape (3, 4), expected (N, T) with") &&
+                 Catch::Contains("T = 5"));
 
   WriteSequenceHdf5(dir / "d.h5", seq);
   EditFile(dir / "d.h5", [](hid_t file) {
@@ -498,9 +521,65 @@ TEST_CASE("hdf5 readers name a missing or misshapen dataset", "[hdf5]") {
              Catch::Contains("d.h5") && Catch::Contains("lt3d_schema_version is 2"));
 
   WriteSequenceHdf5(dir / "e.h5", seq);
-  EditFile(dir / "e.h5", [](hid_t file) { REQUIRE(H5Ldelete(file, "/frames/rgb", H5P_DEFAULT) >= 0); });
+  EditFile(dir / "e.h5",
+           [](hid_t file) { REQUIRE(H5Ldelete(file, "/frames/rgb", H5P_DEFAULT) >= 0); });
   CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(dir / "e.h5"); }),
              Catch::Contains("/frames/rgb") && Catch::Contains("(T, H, W, 3)"));
+}
+
+// What h5py writes for numpy defaults: float64 arrays and bools as an int8 enum FALSE/TRUE.
+TEST_CASE("hdf5 readers convert other numeric dtypes and numpy bools", "[hdf5]") {
+  const fs::path path = test::ScratchDir("hdf5_numpy_dtypes") / "seq.h5";
+  const Sequence seq = RandomSequence(17, 3, 4, 5, false, 4);
+  WriteSequenceHdf5(path, seq);
+  const TrackSet& gt = *seq.gt;
+  EditFile(path, [&](hid_t file) {
+    REQUIRE(H5Ldelete(file, "/tracks/occluded", H5P_DEFAULT) >= 0);
+    REQUIRE(H5Ldelete(file, "/tracks/xyz", H5P_DEFAULT) >= 0);
+    const hid_t bool_type = H5Tenum_create(H5T_NATIVE_INT8);
+    int8_t value = 0;
+    H5Tenum_insert(bool_type, "FALSE", &value);
+    value = 1;
+    H5Tenum_insert(bool_type, "TRUE", &value);
+    const hsize_t nt[2] = {4, 3}, nt3[3] = {4, 3, 3};
+    const hid_t nt_space = H5Screate_simple(2, nt, nullptr),
+                nt3_space = H5Screate_simple(3, nt3, nullptr);
+    const hid_t occluded = H5Dcreate2(
+        file, "/tracks/occluded", bool_type, nt_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const std::vector<int8_t> occluded_values(gt.occluded.begin(), gt.occluded.end());
+    REQUIRE(H5Dwrite(occluded, bool_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, occluded_values.data()) >=
+            0);
+    const hid_t xyz = H5Dcreate2(
+        file, "/tracks/xyz", H5T_IEEE_F64LE, nt3_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const std::vector<double> xyz_values(gt.xyz.begin(), gt.xyz.end());
+    REQUIRE(H5Dwrite(xyz, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, xyz_values.data()) >=
+            0);
+    H5Dclose(xyz);
+    H5Dclose(occluded);
+    H5Sclose(nt3_space);
+    H5Sclose(nt_space);
+    H5Tclose(bool_type);
+  });
+  const TrackSet back = ReadTrackSetHdf5(path);
+  CHECK(back.occluded == gt.occluded);
+  CHECK(back.xyz == gt.xyz);
+
+  // A string dataset is not a track array.
+  EditFile(path, [](hid_t file) {
+    REQUIRE(H5Ldelete(file, "/tracks/valid", H5P_DEFAULT) >= 0);
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, 8);
+    const hsize_t dims[2] = {4, 3};
+    const hid_t space = H5Screate_simple(2, dims, nullptr);
+    const hid_t ds =
+        H5Dcreate2(file, "/tracks/valid", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+    H5Tclose(type);
+  });
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadTrackSetHdf5(path); }),
+             Catch::Contains("/tracks/valid does not hold numbers"));
 }
 
 TEST_CASE("an interrupted hdf5 write leaves no output", "[hdf5]") {
