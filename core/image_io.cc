@@ -1,0 +1,358 @@
+#include "core/image_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <exception>
+#include <string_view>
+#include <vector>
+
+#include <Iex.h>
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfIO.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace lt3d {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kPngSignature[] = "\x89PNG\r\n\x1a\n";
+// Depth maps this large (8192 x 8192) are far beyond any data set lt3d reads; the bound keeps a
+// corrupt EXR header from requesting gigabytes before its pixels are read.
+constexpr int64_t kMaxExrPixels = int64_t{1} << 26;
+
+bool StartsWith(std::string_view bytes, const char* prefix, size_t n) {
+  return bytes.size() >= n && bytes.compare(0, n, std::string_view(prefix, n)) == 0;
+}
+
+bool IsPng(std::string_view bytes) { return StartsWith(bytes, kPngSignature, 8); }
+bool IsJpeg(std::string_view bytes) { return StartsWith(bytes, "\xFF\xD8", 2); }
+
+// Decodes with OpenCV, turning its exceptions and empty results into a FormatError.
+cv::Mat Decode(std::string_view bytes, int flags, const std::string& name, const char* expected) {
+  LT3D_CHECK_INPUT(!bytes.empty(), FormatError, "{}: empty data (expected {})", name, expected);
+  LT3D_CHECK_INPUT(bytes.size() <= static_cast<size_t>(INT32_MAX),
+                   FormatError,
+                   "{}: {} bytes is too large (expected {} under 2 GiB)",
+                   name,
+                   bytes.size(),
+                   expected);
+  cv::Mat image;
+  try {
+    // imdecode only reads the buffer; the cast is for cv::Mat's constructor.
+    cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
+    image = cv::imdecode(buffer, flags);
+  } catch (const cv::Exception& e) {
+    throw FormatError(fmt::format("{}: cannot decode (expected {}): {}", name, expected, e.msg));
+  }
+  LT3D_CHECK_INPUT(!image.empty(), FormatError, "{}: cannot decode (expected {})", name, expected);
+  return image;
+}
+
+std::string Encode(const std::string& extension,
+                   const cv::Mat& image,
+                   const std::vector<int>& params,
+                   const std::string& name) {
+  std::vector<uchar> buffer;
+  bool ok = false;
+  try {
+    ok = cv::imencode(extension, image, buffer, params);
+  } catch (const cv::Exception& e) {
+    throw InvalidArgument(fmt::format("{}: cannot encode as '{}': {}", name, extension, e.msg));
+  }
+  LT3D_CHECK_INPUT(ok, InvalidArgument, "{}: cannot encode as '{}'", name, extension);
+  return std::string(buffer.begin(), buffer.end());
+}
+
+std::string LowerExtension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(
+      ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+// OpenCV's channel order (BGR / BGRA) <-> lt3d's (RGB / RGBA); 1-channel images pass through.
+cv::Mat SwapRedBlue(const cv::Mat& image) {
+  if (image.channels() == 3) {
+    cv::Mat out;
+    cv::cvtColor(image, out, cv::COLOR_BGR2RGB);
+    return out;
+  }
+  if (image.channels() == 4) {
+    cv::Mat out;
+    cv::cvtColor(image, out, cv::COLOR_BGRA2RGBA);
+    return out;
+  }
+  return image;
+}
+
+// Reads the file (IoError when it cannot) for decoding in memory, so that "missing" and
+// "undecodable" are told apart, which cv::imread cannot do.
+std::string ReadForDecode(const fs::path& path) {
+  LT3D_CHECK_INPUT(
+      !fs::is_directory(path), IoError, "{}: is a folder (expected an image file)", path.string());
+  return ReadFileBytes(path);
+}
+
+// Imf::IStream over bytes in memory.
+class MemoryIStream : public Imf::IStream {
+ public:
+  MemoryIStream(const std::string& bytes, const std::string& name)
+      : Imf::IStream(name.c_str()), bytes_(bytes) {}
+
+  bool read(char c[], int n) override {
+    if (n < 0 || static_cast<uint64_t>(n) > bytes_.size() - pos_) {
+      throw IEX_NAMESPACE::InputExc("unexpected end of file");
+    }
+    std::memcpy(c, bytes_.data() + pos_, static_cast<size_t>(n));
+    pos_ += static_cast<uint64_t>(n);
+    return pos_ < bytes_.size();
+  }
+  uint64_t tellg() override { return pos_; }
+  void seekg(uint64_t pos) override { pos_ = std::min<uint64_t>(pos, bytes_.size()); }
+
+ private:
+  const std::string& bytes_;
+  uint64_t pos_ = 0;
+};
+
+}  // namespace
+
+cv::Mat DecodeImage8(const std::string& bytes, const std::string& name, ColorMode mode) {
+  // JPEG ends with the EOI marker (FF D9) and PNG with the IEND chunk's CRC, so zero bytes after
+  // them are padding (numpy |S<n> arrays pad to a fixed width) and never data.
+  std::string_view view(bytes);
+  if (IsJpeg(bytes) || IsPng(bytes)) {
+    while (!view.empty() && view.back() == '\0') view.remove_suffix(1);
+  }
+  const std::string_view trimmed = view;
+  const char* expected = "an 8-bit PNG or JPEG image";
+  switch (mode) {
+    case ColorMode::kRgb:
+      return SwapRedBlue(Decode(trimmed, cv::IMREAD_COLOR, name, expected));
+    case ColorMode::kGray:
+      return Decode(trimmed, cv::IMREAD_GRAYSCALE, name, expected);
+    case ColorMode::kRgba: {
+      cv::Mat image = Decode(trimmed, cv::IMREAD_UNCHANGED, name, expected);
+      if (image.depth() == CV_16U) {
+        image.convertTo(image, CV_8U, 1.0 / 256.0);
+      } else if (image.depth() != CV_8U) {
+        throw FormatError(fmt::format(
+            "{}: samples of OpenCV depth {} (expected {})", name, image.depth(), expected));
+      }
+      cv::Mat out;
+      switch (image.channels()) {
+        case 1:
+          cv::cvtColor(image, out, cv::COLOR_GRAY2RGBA);
+          return out;
+        case 3:
+          cv::cvtColor(image, out, cv::COLOR_BGR2RGBA);
+          return out;
+        case 4:
+          cv::cvtColor(image, out, cv::COLOR_BGRA2RGBA);
+          return out;
+        default:
+          throw FormatError(fmt::format(
+              "{}: {} channels (expected 1, 3 or 4 in {})", name, image.channels(), expected));
+      }
+    }
+  }
+  throw InvalidArgument(fmt::format("{}: unknown colour mode", name));
+}
+
+cv::Mat ReadImage8(const fs::path& path, ColorMode mode) {
+  return DecodeImage8(ReadForDecode(path), path.string(), mode);
+}
+
+std::string EncodeJpeg(const cv::Mat& image, int quality) {
+  LT3D_CHECK_INPUT(quality >= 0 && quality <= 100,
+                   InvalidArgument,
+                   "JPEG quality {} (expected 0..100)",
+                   quality);
+  LT3D_CHECK_INPUT(
+      !image.empty() && (image.type() == CV_8UC3 || image.type() == CV_8UC1),
+      InvalidArgument,
+      "JPEG input must be a non-empty CV_8UC3 (RGB) or CV_8UC1 image (got OpenCV type {})",
+      image.type());
+  return Encode(".jpg", SwapRedBlue(image), {cv::IMWRITE_JPEG_QUALITY, quality}, "JPEG buffer");
+}
+
+void WriteImage8(const fs::path& path, const cv::Mat& image) {
+  const std::string name = path.string();
+  LT3D_CHECK_INPUT(!image.empty() && (image.type() == CV_8UC1 || image.type() == CV_8UC3 ||
+                                      image.type() == CV_8UC4),
+                   InvalidArgument,
+                   "{}: 8-bit images must be non-empty CV_8UC1, CV_8UC3 (RGB) or CV_8UC4 (RGBA) "
+                   "(got OpenCV type {})",
+                   name,
+                   image.type());
+  std::string ext = LowerExtension(path);
+  std::vector<int> params;
+  if (ext == ".jpg" || ext == ".jpeg") params = {cv::IMWRITE_JPEG_QUALITY, 95};
+  WriteFileAtomic(path, Encode(ext, SwapRedBlue(image), params, name));
+}
+
+cv::Mat ReadPng16(const fs::path& path) {
+  const std::string name = path.string();
+  std::string bytes = ReadForDecode(path);
+  const char* expected = "a 16-bit PNG";
+  LT3D_CHECK_INPUT(IsPng(bytes), FormatError, "{}: not a PNG file (expected {})", name, expected);
+  cv::Mat image = Decode(bytes, cv::IMREAD_UNCHANGED, name, expected);
+  LT3D_CHECK_INPUT(image.depth() == CV_16U,
+                   FormatError,
+                   "{}: {}-bit samples (expected {})",
+                   name,
+                   image.depth() == CV_8U ? 8 : static_cast<int>(image.elemSize1() * 8),
+                   expected);
+  if (image.channels() == 4) {
+    cv::Mat rgb;
+    cv::cvtColor(image, rgb, cv::COLOR_BGRA2RGB);
+    return rgb;
+  }
+  LT3D_CHECK_INPUT(image.channels() == 1 || image.channels() == 3,
+                   FormatError,
+                   "{}: {} channels (expected 1, 3 or 4 in {})",
+                   name,
+                   image.channels(),
+                   expected);
+  return SwapRedBlue(image);
+}
+
+void WritePng16(const fs::path& path, const cv::Mat& image) {
+  const std::string name = path.string();
+  LT3D_CHECK_INPUT(!image.empty() && (image.type() == CV_16UC1 || image.type() == CV_16UC3),
+                   InvalidArgument,
+                   "{}: 16-bit PNGs are written from non-empty CV_16UC1 or CV_16UC3 (RGB) images "
+                   "(got OpenCV type {})",
+                   name,
+                   image.type());
+  WriteFileAtomic(path, Encode(".png", SwapRedBlue(image), {}, name));
+}
+
+cv::Mat ReadTiffFloat(const fs::path& path) {
+  const std::string name = path.string();
+  std::string bytes = ReadForDecode(path);
+  const char* expected = "a float32 TIFF";
+  LT3D_CHECK_INPUT(StartsWith(bytes, "II*\0", 4) || StartsWith(bytes, "MM\0*", 4),
+                   FormatError,
+                   "{}: not a TIFF file (expected {})",
+                   name,
+                   expected);
+  cv::Mat image = Decode(bytes, cv::IMREAD_UNCHANGED, name, expected);
+  LT3D_CHECK_INPUT(image.depth() == CV_32F,
+                   FormatError,
+                   "{}: samples of OpenCV depth {} (expected {})",
+                   name,
+                   image.depth(),
+                   expected);
+  return SwapRedBlue(image);
+}
+
+void WriteTiffFloat(const fs::path& path, const cv::Mat& image) {
+  const std::string name = path.string();
+  LT3D_CHECK_INPUT(!image.empty() && (image.type() == CV_32FC1 || image.type() == CV_32FC3),
+                   InvalidArgument,
+                   "{}: float TIFFs are written from non-empty CV_32FC1 or CV_32FC3 (RGB) images "
+                   "(got OpenCV type {})",
+                   name,
+                   image.type());
+  // Compression 1 = none: every TIFF reader handles it, and depth maps compress poorly anyway.
+  WriteFileAtomic(path,
+                  Encode(".tiff", SwapRedBlue(image), {cv::IMWRITE_TIFF_COMPRESSION, 1}, name));
+}
+
+cv::Mat ReadExrDepth(const fs::path& path) {
+  const std::string name = path.string();
+  std::string bytes = ReadForDecode(path);
+  LT3D_CHECK_INPUT(StartsWith(bytes, "\x76\x2f\x31\x01", 4),
+                   FormatError,
+                   "{}: not an OpenEXR file (expected the magic 76 2f 31 01)",
+                   name);
+  try {
+    MemoryIStream stream(bytes, name);
+    Imf::InputFile file(stream);
+    const Imf::ChannelList& channels = file.header().channels();
+    std::vector<std::string> names;
+    for (auto it = channels.begin(); it != channels.end(); ++it) names.emplace_back(it.name());
+    std::string channel;
+    if (names.size() == 1) {
+      channel = names[0];
+    } else if (channels.findChannel("Z")) {
+      channel = "Z";
+    } else {
+      std::string listed;
+      for (const auto& n : names) listed += (listed.empty() ? "" : ", ") + n;
+      throw FormatError(
+          fmt::format("{}: EXR channels {} (expected a single channel or one named 'Z')",
+                      name,
+                      listed.empty() ? std::string("(none)") : listed));
+    }
+    const Imf::Channel* info = channels.findChannel(channel.c_str());
+    LT3D_CHECK_INPUT(info->xSampling == 1 && info->ySampling == 1,
+                     FormatError,
+                     "{}: EXR channel '{}' is subsampled (expected full resolution)",
+                     name,
+                     channel);
+    const Imath::Box2i& window = file.header().dataWindow();
+    int64_t width = int64_t{window.max.x} - window.min.x + 1;
+    int64_t height = int64_t{window.max.y} - window.min.y + 1;
+    LT3D_CHECK_INPUT(width > 0 && height > 0 && width * height <= kMaxExrPixels,
+                     FormatError,
+                     "{}: EXR data window {}x{} (expected a non-empty image of at most {} pixels)",
+                     name,
+                     width,
+                     height,
+                     kMaxExrPixels);
+    cv::Mat depth(static_cast<int>(height), static_cast<int>(width), CV_32FC1);
+    Imf::FrameBuffer frame;
+    frame.insert(channel.c_str(),
+                 Imf::Slice::Make(Imf::FLOAT, depth.ptr(), window, sizeof(float), depth.step[0]));
+    file.setFrameBuffer(frame);
+    file.readPixels(window.min.y, window.max.y);
+    return depth;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw FormatError(fmt::format(
+        "{}: cannot decode (expected a single-channel OpenEXR depth map): {}", name, e.what()));
+  }
+}
+
+void WriteExrDepth(const fs::path& path, const cv::Mat& depth) {
+  const std::string name = path.string();
+  LT3D_CHECK_INPUT(!depth.empty() && depth.type() == CV_32FC1,
+                   InvalidArgument,
+                   "{}: EXR depth must be a non-empty CV_32FC1 image (got OpenCV type {})",
+                   name,
+                   depth.type());
+  AtomicFile out(path);
+  try {
+    Imf::Header header(depth.cols, depth.rows);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile file(out.TempPath().c_str(), header);
+    Imf::FrameBuffer frame;
+    frame.insert("Z",
+                 Imf::Slice(Imf::FLOAT,
+                            const_cast<char*>(reinterpret_cast<const char*>(depth.ptr())),
+                            sizeof(float),
+                            depth.step[0]));
+    file.setFrameBuffer(frame);
+    file.writePixels(depth.rows);
+  } catch (const std::exception& e) {
+    throw IoError(fmt::format("{}: cannot write EXR: {}", name, e.what()));
+  }
+  out.Commit();
+}
+
+}  // namespace lt3d
