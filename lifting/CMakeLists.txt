@@ -1,1 +1,17 @@
-# lt3d_lifting: see README, Architecture. (Filled in as the module lands.)
+lt3d_add_library(NAME lifting
+  SRCS
+    depth_sampling.cc
+    lift.cc
+    novel_view.cc
+    projection.cc
+  DEPS
+    lt3d_core)
+
+lt3d_add_test(MODULE lifting
+  SRCS
+    depth_sampling_test.cc
+    lift_test.cc
+    novel_view_test.cc
+    projection_test.cc
+  DEPS
+    lt3d_lifting)

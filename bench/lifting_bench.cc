@@ -1,0 +1,148 @@
+// Depth-sampling throughput on 960x540 depth maps at random sub-pixel positions, single core:
+// the lifting kernels (lifting/depth_sampling.h) next to a naive per-point reference written the
+// way a direct port of the numpy gather reads (cv::Mat::at, std::floor, a corner list), which
+// also checks that both agree. Usage: lt3d_bench_lifting [num_points]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/parallel.h"
+#include "lifting/depth_sampling.h"
+
+namespace {
+
+using lt3d::DepthSampleOptions;
+using lt3d::Interp;
+
+constexpr int kWidth = 960, kHeight = 540;
+constexpr int kRepeats = 5;
+
+// A scene of slanted planes with depth steps and 2% invalid pixels (0, NaN, inf).
+cv::Mat MakeDepth(std::mt19937& rng) {
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const float invalid[] = {
+      0.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()};
+  cv::Mat depth(kHeight, kWidth, CV_32FC1);
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      float z = 1.0f + 0.004f * y + static_cast<float>((x / 80 + y / 60) % 4) * 1.5f;
+      if (unit(rng) < 0.02f) z = invalid[static_cast<int>(unit(rng) * 2.999f)];
+      depth.at<float>(y, x) = z;
+    }
+  }
+  return depth;
+}
+
+// The reference: renormalised bilinear over valid corners of positive weight, in double.
+float NaiveBilinear(const cv::Mat& depth, float u, float v, float max_depth_m) {
+  if (!(u >= -0.5f && v >= -0.5f && u < depth.cols - 0.5f && v < depth.rows - 0.5f)) {
+    return std::numeric_limits<float>::quiet_NaN();
+  }
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  const double ax = u - x0, ay = v - y0;
+  struct Corner {
+    int x, y;
+    double w;
+  };
+  const std::vector<Corner> corners = {{x0, y0, (1 - ax) * (1 - ay)},
+                                       {x0 + 1, y0, ax * (1 - ay)},
+                                       {x0, y0 + 1, (1 - ax) * ay},
+                                       {x0 + 1, y0 + 1, ax * ay}};
+  double num = 0, den = 0;
+  for (const Corner& c : corners) {
+    if (c.x < 0 || c.y < 0 || c.x >= depth.cols || c.y >= depth.rows || c.w <= 0) continue;
+    const float z = depth.at<float>(c.y, c.x);
+    if (!std::isfinite(z) || z <= 0 || z > max_depth_m) continue;
+    num += c.w * z;
+    den += c.w;
+  }
+  return den > 0 ? static_cast<float>(num / den) : std::numeric_limits<float>::quiet_NaN();
+}
+
+template <typename Fn>
+double BestSeconds(Fn&& fn) {
+  double best = 1e30;
+  for (int r = 0; r < kRepeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    fn();
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
+    best = std::min(best, elapsed.count());
+  }
+  return best;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const size_t n = argc > 1 ? static_cast<size_t>(std::atol(argv[1])) : 4000000;
+  lt3d::SetNumThreads(1);
+  std::mt19937 rng(2024);
+  const cv::Mat depth = MakeDepth(rng);
+  const lt3d::DepthView view = lt3d::DepthView::FromMat(depth);
+  std::vector<float> uv(2 * n), previous_z(n);
+  std::uniform_real_distribution<float> ud(0.0f, kWidth - 1.0f), vd(0.0f, kHeight - 1.0f);
+  std::uniform_real_distribution<float> zd(1.0f, 7.0f);
+  for (size_t k = 0; k < n; ++k) {
+    uv[2 * k] = ud(rng);
+    uv[2 * k + 1] = vd(rng);
+    previous_z[k] = zd(rng);
+  }
+  std::vector<float> z(n), z_naive(n);
+  std::vector<uint8_t> has(n), edge(n);
+
+  std::printf("depth sampling, %dx%d map, %zu random sub-pixel positions, 1 thread, best of %d\n",
+              kWidth,
+              kHeight,
+              n,
+              kRepeats);
+  std::printf("%-28s %10s %12s\n", "kernel", "seconds", "M points/s");
+  auto report = [&](const char* name, double seconds) {
+    std::printf("%-28s %10.4f %12.1f\n", name, seconds, n / seconds / 1e6);
+  };
+  for (Interp interp : {Interp::kBilinear, Interp::kNearest, Interp::kEdgeAware}) {
+    DepthSampleOptions options;
+    options.interp = interp;
+    const double seconds = BestSeconds([&] {
+      lt3d::SampleDepths(
+          view, uv.data(), n, options, previous_z.data(), z.data(), has.data(), edge.data());
+    });
+    report(("lt3d " + lt3d::InterpName(interp)).c_str(), seconds);
+  }
+  DepthSampleOptions bilinear;
+  lt3d::SampleDepths(view, uv.data(), n, bilinear, nullptr, z.data(), has.data(), nullptr);
+  const double naive_seconds = BestSeconds([&] {
+    for (size_t k = 0; k < n; ++k) {
+      z_naive[k] = NaiveBilinear(depth, uv[2 * k], uv[2 * k + 1], bilinear.max_depth_m);
+    }
+  });
+  report("naive bilinear (reference)", naive_seconds);
+
+  double max_abs_diff = 0;
+  size_t disagreements = 0, no_depth = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (std::isnan(z[k]) != std::isnan(z_naive[k])) {
+      ++disagreements;
+      continue;
+    }
+    if (std::isnan(z[k])) {
+      ++no_depth;
+      continue;
+    }
+    max_abs_diff = std::max(max_abs_diff, static_cast<double>(std::abs(z[k] - z_naive[k])));
+  }
+  std::printf(
+      "fast vs naive bilinear: max |dz| = %.3g m, validity disagreements %zu, "
+      "no depth %zu of %zu\n",
+      max_abs_diff,
+      disagreements,
+      no_depth,
+      n);
+  return disagreements == 0 && max_abs_diff < 1e-4 ? 0 : 1;
+}

@@ -1,0 +1,258 @@
+#include "lifting/depth_sampling.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace lt3d {
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// floor(x) for x >= -1 without a libm call: the truncation of x + 1 is floor(x) + 1, or one more
+// when x + 1 rounds up to the next integer, which the comparison undoes.
+inline int FloorFromMinusOne(float x) {
+  int f = static_cast<int>(x + 1.0f) - 1;
+  return f - (static_cast<float>(f) > x);
+}
+
+inline bool InMap(const DepthView& d, float u, float v) {
+  // Written so that NaN coordinates fail.
+  return u >= -0.5f && v >= -0.5f && u < d.width - 0.5f && v < d.height - 0.5f;
+}
+
+// NaN fails both comparisons and a finite max_depth_m excludes +inf.
+inline bool ValidDepth(float z, float max_depth_m) { return z > 0.0f && z <= max_depth_m; }
+
+// The 4 pixels around (u, v), with bilinear weights; pixels outside the map get weight 0 and
+// clamped (in-bounds) indices so the loads are safe.
+struct Corners {
+  float z[4];
+  float w[4];
+  bool in_map[4];
+};
+
+inline Corners GatherCorners(const DepthView& d, float u, float v) {
+  const int x0 = FloorFromMinusOne(u);
+  const int y0 = FloorFromMinusOne(v);
+  const float ax = u - static_cast<float>(x0);
+  const float ay = v - static_cast<float>(y0);
+  const bool x0_in = x0 >= 0, x1_in = x0 + 1 < d.width;
+  const bool y0_in = y0 >= 0, y1_in = y0 + 1 < d.height;
+  const int xa = x0_in ? x0 : 0, xb = x1_in ? x0 + 1 : d.width - 1;
+  const float* row0 = d.data + static_cast<size_t>(y0_in ? y0 : 0) * d.stride;
+  const float* row1 = d.data + static_cast<size_t>(y1_in ? y0 + 1 : d.height - 1) * d.stride;
+  Corners c;
+  c.z[0] = row0[xa];
+  c.z[1] = row0[xb];
+  c.z[2] = row1[xa];
+  c.z[3] = row1[xb];
+  c.in_map[0] = x0_in && y0_in;
+  c.in_map[1] = x1_in && y0_in;
+  c.in_map[2] = x0_in && y1_in;
+  c.in_map[3] = x1_in && y1_in;
+  c.w[0] = (1.0f - ax) * (1.0f - ay);
+  c.w[1] = ax * (1.0f - ay);
+  c.w[2] = (1.0f - ax) * ay;
+  c.w[3] = ax * ay;
+  return c;
+}
+
+// Bilinear blend over the valid, in-map corners of positive weight; NaN when there is none.
+inline float BlendValid(const Corners& c, float max_depth_m) {
+  float num = 0.0f, den = 0.0f;
+  for (int k = 0; k < 4; ++k) {
+    const bool use = c.in_map[k] && ValidDepth(c.z[k], max_depth_m);
+    const float w = use ? c.w[k] : 0.0f;
+    num += w * (use ? c.z[k] : 0.0f);
+    den += w;
+  }
+  return den > 0.0f ? num / den : kNaN;
+}
+
+inline float Bilinear(const DepthView& d, float u, float v, float max_depth_m) {
+  if (!InMap(d, u, v)) return kNaN;
+  return BlendValid(GatherCorners(d, u, v), max_depth_m);
+}
+
+inline float Nearest(const DepthView& d, float u, float v, float max_depth_m) {
+  if (!InMap(d, u, v)) return kNaN;
+  // u + 0.5 >= 0 inside the map; the clamp guards u + 0.5 rounding up to the width.
+  const int xr = std::min(static_cast<int>(u + 0.5f), d.width - 1);
+  const int yr = std::min(static_cast<int>(v + 0.5f), d.height - 1);
+  const float centre = d.At(xr, yr);
+  if (ValidDepth(centre, max_depth_m)) return centre;
+  // Every pixel centre within 1 px of (u, v) lies in the 3x3 block around the rounded pixel.
+  float best = kNaN;
+  float best_d2 = 2.0f;
+  for (int dy = -1; dy <= 1; ++dy) {
+    const int y = yr + dy;
+    if (y < 0 || y >= d.height) continue;
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int x = xr + dx;
+      if (x < 0 || x >= d.width || (dx == 0 && dy == 0)) continue;
+      const float z = d.At(x, y);
+      if (!ValidDepth(z, max_depth_m)) continue;
+      const float ex = static_cast<float>(x) - u, ey = static_cast<float>(y) - v;
+      const float d2 = ex * ex + ey * ey;
+      if (d2 <= 1.0f && d2 < best_d2) {
+        best_d2 = d2;
+        best = z;
+      }
+    }
+  }
+  return best;
+}
+
+inline float EdgeAware(const DepthView& d,
+                       float u,
+                       float v,
+                       const DepthSampleOptions& o,
+                       float previous_z,
+                       bool* at_discontinuity) {
+  *at_discontinuity = false;
+  if (!InMap(d, u, v)) return kNaN;
+  const Corners c = GatherCorners(d, u, v);
+  float lo = std::numeric_limits<float>::max(), hi = 0.0f;
+  int num_valid = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (!c.in_map[k] || !ValidDepth(c.z[k], o.max_depth_m)) continue;
+    lo = std::min(lo, c.z[k]);
+    hi = std::max(hi, c.z[k]);
+    ++num_valid;
+  }
+  if (num_valid < 2 || (hi <= lo * o.edge_ratio && hi - lo <= o.edge_range_m)) {
+    return BlendValid(c, o.max_depth_m);
+  }
+  *at_discontinuity = true;
+  if (std::isnan(previous_z)) return Nearest(d, u, v, o.max_depth_m);
+  float best = kNaN, best_gap = std::numeric_limits<float>::infinity();
+  for (int k = 0; k < 4; ++k) {
+    if (!c.in_map[k] || !ValidDepth(c.z[k], o.max_depth_m)) continue;
+    const float gap = std::abs(c.z[k] - previous_z);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = c.z[k];
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+Interp ParseInterp(const std::string& name) {
+  if (name == "bilinear") return Interp::kBilinear;
+  if (name == "nearest") return Interp::kNearest;
+  if (name == "edge-aware") return Interp::kEdgeAware;
+  throw InvalidArgument(fmt::format(
+      "unknown depth interpolation '{}' (expected bilinear, nearest or edge-aware)", name));
+}
+
+std::string InterpName(Interp interp) {
+  switch (interp) {
+    case Interp::kBilinear:
+      return "bilinear";
+    case Interp::kNearest:
+      return "nearest";
+    case Interp::kEdgeAware:
+      return "edge-aware";
+  }
+  LT3D_ASSERT_MSG(false, "unhandled Interp value {}", static_cast<int>(interp));
+}
+
+std::string DepthSampleOptions::Validate() const {
+  if (!(max_depth_m > 0.0f && std::isfinite(max_depth_m))) {
+    return fmt::format("max_depth_m must be finite and positive (got {})", max_depth_m);
+  }
+  if (!(edge_ratio >= 1.0f && std::isfinite(edge_ratio))) {
+    return fmt::format("edge_ratio must be finite and at least 1 (got {})", edge_ratio);
+  }
+  if (!(edge_range_m >= 0.0f && std::isfinite(edge_range_m))) {
+    return fmt::format("edge_range_m must be finite and non-negative (got {})", edge_range_m);
+  }
+  return "";
+}
+
+DepthView DepthView::FromMat(const cv::Mat& depth) {
+  LT3D_CHECK_INPUT(!depth.empty() && depth.type() == CV_32FC1,
+                   InvalidArgument,
+                   "depth map must be a non-empty CV_32FC1 matrix (got {}x{}, type {})",
+                   depth.cols,
+                   depth.rows,
+                   depth.type());
+  DepthView view;
+  view.data = depth.ptr<float>(0);
+  view.width = depth.cols;
+  view.height = depth.rows;
+  view.stride = depth.step1();
+  return view;
+}
+
+DepthSample SampleDepth(const DepthView& depth,
+                        float u,
+                        float v,
+                        const DepthSampleOptions& options,
+                        std::optional<float> previous_z) {
+  float z = kNaN;
+  bool at_discontinuity = false;
+  switch (options.interp) {
+    case Interp::kBilinear:
+      z = Bilinear(depth, u, v, options.max_depth_m);
+      break;
+    case Interp::kNearest:
+      z = Nearest(depth, u, v, options.max_depth_m);
+      break;
+    case Interp::kEdgeAware:
+      z = EdgeAware(depth, u, v, options, previous_z.value_or(kNaN), &at_discontinuity);
+      break;
+  }
+  DepthSample sample;
+  if (!std::isnan(z)) sample.z = z;
+  sample.at_discontinuity = at_discontinuity;
+  return sample;
+}
+
+void SampleDepths(const DepthView& depth,
+                  const float* uv,
+                  size_t n,
+                  const DepthSampleOptions& options,
+                  const float* previous_z,
+                  float* z_out,
+                  uint8_t* has_depth_out,
+                  uint8_t* at_discontinuity_out) {
+  // One loop per mode so the bilinear kernel runs without per-point dispatch.
+  switch (options.interp) {
+    case Interp::kBilinear:
+      for (size_t k = 0; k < n; ++k) {
+        z_out[k] = Bilinear(depth, uv[2 * k], uv[2 * k + 1], options.max_depth_m);
+      }
+      break;
+    case Interp::kNearest:
+      for (size_t k = 0; k < n; ++k) {
+        z_out[k] = Nearest(depth, uv[2 * k], uv[2 * k + 1], options.max_depth_m);
+      }
+      break;
+    case Interp::kEdgeAware:
+      for (size_t k = 0; k < n; ++k) {
+        bool at_discontinuity = false;
+        z_out[k] = EdgeAware(depth,
+                             uv[2 * k],
+                             uv[2 * k + 1],
+                             options,
+                             previous_z ? previous_z[k] : kNaN,
+                             &at_discontinuity);
+        if (at_discontinuity_out) at_discontinuity_out[k] = at_discontinuity;
+      }
+      break;
+  }
+  for (size_t k = 0; k < n; ++k) has_depth_out[k] = !std::isnan(z_out[k]);
+  if (at_discontinuity_out && options.interp != Interp::kEdgeAware) {
+    std::fill(at_discontinuity_out, at_discontinuity_out + n, uint8_t{0});
+  }
+}
+
+}  // namespace lt3d
