@@ -1,1 +1,2 @@
 # Benchmarks (throughput against naive references in the same process).
+lt3d_add_bench(NAME lifting SRCS lifting_bench.cc DEPS lt3d_lifting)
