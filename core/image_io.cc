@@ -139,13 +139,17 @@ cv::Mat DecodeImage8(const std::string& bytes, const std::string& name, ColorMod
   const char* expected = "an 8-bit PNG or JPEG image";
   switch (mode) {
     case ColorMode::kRgb:
-      return SwapRedBlue(Decode(trimmed, cv::IMREAD_COLOR, name, expected));
+      return SwapRedBlue(
+          Decode(trimmed, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION, name, expected));
     case ColorMode::kGray:
-      return Decode(trimmed, cv::IMREAD_GRAYSCALE, name, expected);
+      return Decode(trimmed, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION, name, expected);
     case ColorMode::kRgba: {
       cv::Mat image = Decode(trimmed, cv::IMREAD_UNCHANGED, name, expected);
       if (image.depth() == CV_16U) {
-        image.convertTo(image, CV_8U, 1.0 / 256.0);
+        // Keep the high byte, as OpenCV does for the other modes.
+        cv::Mat high;
+        image.convertTo(high, CV_8U, 1.0 / 256.0, -127.5 / 256.0);
+        image = high;
       } else if (image.depth() != CV_8U) {
         throw FormatError(fmt::format(
             "{}: samples of OpenCV depth {} (expected {})", name, image.depth(), expected));

@@ -22,8 +22,9 @@ enum class ColorMode {
   kRgba,  // CV_8UC4, RGBA order (opaque alpha is added when the file has none)
 };
 
-// Reads an 8-bit image (PNG, JPEG, or any format OpenCV decodes). A 16-bit file is converted
-// to 8 bits by OpenCV's imread rules (value / 256).
+// Reads an 8-bit image (PNG, JPEG, or any format OpenCV decodes). A 16-bit file is reduced to
+// its high byte (value >> 8). Pixels are returned as stored: EXIF orientation is ignored, since
+// track coordinates refer to the stored pixel grid.
 cv::Mat ReadImage8(const std::filesystem::path& path, ColorMode mode = ColorMode::kRgb);
 // Decodes an encoded image held in memory. Trailing zero bytes are ignored, so a JPEG taken
 // from a fixed-width numpy |S<n> array decodes as is. `name_for_errors` names the source in

@@ -115,6 +115,12 @@ TEST_CASE("image_io_write_image8_round_trip_and_channel_order") {
   CHECK(red[0] > 200);
   CHECK(red[2] < 50);
 
+  // A 16-bit file read as 8 bits keeps the high byte in every mode.
+  WritePng16(dir / "w.png", cv::Mat(3, 3, CV_16UC3, cv::Scalar(0x12FF, 0x3400, 0xFFFF)));
+  CHECK(ReadImage8(dir / "w.png").at<cv::Vec3b>(1, 1) == cv::Vec3b(0x12, 0x34, 0xFF));
+  CHECK(ReadImage8(dir / "w.png", ColorMode::kRgba).at<cv::Vec4b>(1, 1) ==
+        cv::Vec4b(0x12, 0x34, 0xFF, 255));
+
   CHECK_THROWS_AS(WriteImage8(dir / "e.png", cv::Mat(4, 4, CV_16UC1)), InvalidArgument);
   CHECK_THROWS_AS(WriteImage8(dir / "e.unknownext", rgb), InvalidArgument);
   CHECK_FALSE(std::filesystem::exists(dir / "e.unknownext"));
