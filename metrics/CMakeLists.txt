@@ -5,7 +5,9 @@ lt3d_add_library(NAME metrics
     aggregate.cc
     common.cc
     golden.cc
+    novel_view.cc
     pointodyssey.cc
+    reference.cc
     sceneflow.cc
     seed3d.cc
     tapvid.cc
@@ -17,5 +19,6 @@ lt3d_add_library(NAME metrics
 lt3d_add_test(MODULE metrics
   SRCS
     golden_test.cc
+    metrics_test.cc
   DEPS
     lt3d_metrics)

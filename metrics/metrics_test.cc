@@ -1,0 +1,527 @@
+// Hand-made cases with known answers and edge cases (empty, all occluded, one frame, NaN
+// predictions), plus property tests of the fast kernels against metrics/reference.h.
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "metrics/aggregate.h"
+#include "metrics/golden.h"
+#include "metrics/novel_view.h"
+#include "metrics/pointodyssey.h"
+#include "metrics/reference.h"
+#include "metrics/sceneflow.h"
+#include "metrics/seed3d.h"
+#include "metrics/tapvid.h"
+#include "metrics/tapvid3d.h"
+#include "tests/test_util.h"
+
+namespace lt3d::metrics {
+namespace {
+
+using Catch::Matchers::WithinAbs;
+
+// Arrays of one synthetic video in double precision, track-major.
+struct Video {
+  int n = 0, T = 0;
+  std::vector<double> gt, pred;  // [n][T][dims]
+  std::vector<uint8_t> gt_occluded, pred_occluded, valid;
+  std::vector<int32_t> query_frame;
+
+  Video(int n_, int T_, int dims) : n(n_), T(T_) {
+    gt.assign(static_cast<size_t>(n) * T * dims, 0.0);
+    pred = gt;
+    gt_occluded.assign(static_cast<size_t>(n) * T, 0);
+    pred_occluded = gt_occluded;
+    valid.assign(static_cast<size_t>(n) * T, 1);
+    query_frame.assign(n, 0);
+  }
+
+  Seed3dInput<double> Seed3d() const {
+    Seed3dInput<double> in;
+    in.num_tracks = n;
+    in.num_frames = T;
+    in.gt_xyz = gt.data();
+    in.pred_xyz = pred.data();
+    in.gt_occluded = gt_occluded.data();
+    in.pred_occluded = pred_occluded.data();
+    in.valid = valid.data();
+    in.query_frame = query_frame.data();
+    return in;
+  }
+  Tapvid2dInput<double> Tapvid2d() const {
+    Tapvid2dInput<double> in;
+    in.num_tracks = n;
+    in.num_frames = T;
+    in.gt_uv = gt.data();
+    in.pred_uv = pred.data();
+    in.gt_occluded = gt_occluded.data();
+    in.pred_occluded = pred_occluded.data();
+    in.valid = valid.data();
+    in.query_frame = query_frame.data();
+    return in;
+  }
+  Tapvid3dInput<double> Tapvid3d() const {
+    Tapvid3dInput<double> in;
+    in.num_tracks = n;
+    in.num_frames = T;
+    in.gt_xyz = gt.data();
+    in.pred_xyz = pred.data();
+    in.gt_occluded = gt_occluded.data();
+    in.pred_occluded = pred_occluded.data();
+    in.valid = valid.data();
+    in.query_frame = query_frame.data();
+    in.fx = 300;
+    in.fy = 320;
+    return in;
+  }
+};
+
+// GT positions in front of a camera (z in [1, 5] m), predictions within a few centimetres to
+// tens of centimetres, random flags and queries.
+Video RandomVideo3d(std::mt19937& rng, int n, int T) {
+  Video v(n, T, 3);
+  std::uniform_real_distribution<double> xy(-1, 1), z(1, 5), unit(0, 1);
+  std::uniform_int_distribution<int> frame(0, T - 1);
+  for (int i = 0; i < n; ++i) {
+    const double spread = std::pow(10.0, -2.5 + 2.5 * unit(rng));  // 3 mm .. 1 m
+    const double pred_scale = 0.8 + 0.4 * unit(rng);
+    for (int t = 0; t < T; ++t) {
+      const size_t index = static_cast<size_t>(i) * T + t;
+      const double g[3] = {xy(rng), xy(rng), z(rng)};
+      for (int d = 0; d < 3; ++d) {
+        v.gt[3 * index + d] = g[d];
+        v.pred[3 * index + d] = g[d] * pred_scale + spread * (unit(rng) - 0.5);
+      }
+      v.gt_occluded[index] = unit(rng) < 0.3;
+      v.pred_occluded[index] = unit(rng) < 0.3;
+      v.valid[index] = unit(rng) < 0.9;
+    }
+    v.query_frame[i] = frame(rng);
+  }
+  return v;
+}
+
+void RequireSameValues(const MetricMap& a, const MetricMap& b, double tolerance) {
+  REQUIRE(a.size() == b.size());
+  for (const auto& [name, value] : a) {
+    INFO(name);
+    const double other = b.at(name);
+    if (std::isnan(value) || std::isnan(other)) {
+      CHECK((std::isnan(value) && std::isnan(other)));
+    } else {
+      CHECK_THAT(value, WithinAbs(other, tolerance));
+    }
+  }
+}
+
+bool AllNaN(const MetricMap& m) {
+  for (const auto& entry : m) {
+    if (!std::isnan(entry.second)) return false;
+  }
+  return true;
+}
+
+TEST_CASE("seed3d: fast kernel equals the reference loop on random videos", "[property]") {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Video v = RandomVideo3d(rng, 1 + trial * 7, 1 + (trial * 13) % 40);
+    Seed3dOptions options;
+    options.query_mode = trial % 2 ? QueryMode::kStrided : QueryMode::kFirst;
+    options.survival_threshold_m = trial % 3 == 0 ? 0.5 : 0.05;
+    RequireSameValues(ComputeSeed3d(v.Seed3d(), options).Values(),
+                      reference::Seed3d(v.Seed3d(), options).Values(),
+                      1e-12);
+  }
+}
+
+TEST_CASE("tapvid2d: fast kernel equals the reference loop on random videos", "[property]") {
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> pos(0, 256), noise(-12, 12), unit(0, 1);
+  for (int trial = 0; trial < 40; ++trial) {
+    Video v(1 + trial * 5, 2 + trial % 30, 2);
+    for (size_t k = 0; k < v.gt.size(); ++k) {
+      v.gt[k] = pos(rng);
+      v.pred[k] = v.gt[k] + noise(rng) * unit(rng);
+    }
+    for (size_t k = 0; k < v.gt_occluded.size(); ++k) {
+      v.gt_occluded[k] = unit(rng) < 0.3;
+      v.pred_occluded[k] = unit(rng) < 0.3;
+      v.valid[k] = unit(rng) < 0.9;
+    }
+    for (int i = 0; i < v.n; ++i) v.query_frame[i] = static_cast<int32_t>(unit(rng) * v.T);
+    Tapvid2dInput<double> in = v.Tapvid2d();
+    in.scale_x = 256.0 / 960;
+    in.scale_y = 256.0 / 540;
+    const QueryMode mode = trial % 2 ? QueryMode::kStrided : QueryMode::kFirst;
+    RequireSameValues(ComputeTapvid2d(in, mode).Values(), reference::Tapvid2d(in, mode).Values(), 1e-12);
+    // The video-level counts are the sums of the per-track counts.
+    TapvidCounts summed;
+    for (const TapvidResult& r : ComputeTapvid2dTrackwise(in, mode)) summed += r.counts;
+    RequireSameValues(TapvidResult::FromCounts(summed).Values(), ComputeTapvid2d(in, mode).Values(), 1e-12);
+  }
+}
+
+TEST_CASE("tapvid3d: fast kernel equals the reference loop for every video-level scaling", "[property]") {
+  std::mt19937 rng(3);
+  const Tapvid3dScaling scalings[] = {Tapvid3dScaling::kNone,
+                                      Tapvid3dScaling::kMedian,
+                                      Tapvid3dScaling::kMean,
+                                      Tapvid3dScaling::kPerTrajectory,
+                                      Tapvid3dScaling::kMedianOnQueries,
+                                      Tapvid3dScaling::kReproduce2d};
+  for (int trial = 0; trial < 24; ++trial) {
+    const Video v = RandomVideo3d(rng, 1 + trial * 9, 1 + (trial * 11) % 30);
+    for (Tapvid3dScaling scaling : scalings) {
+      for (bool fixed : {false, true}) {
+        INFO(Tapvid3dScalingName(scaling) << " fixed=" << fixed);
+        Tapvid3dOptions options;
+        options.scaling = scaling;
+        options.use_fixed_metric_threshold = fixed;
+        RequireSameValues(ComputeTapvid3d(v.Tapvid3d(), options).Values(),
+                          reference::Tapvid3d(v.Tapvid3d(), options).Values(),
+                          1e-12);
+      }
+    }
+  }
+}
+
+TEST_CASE("metrics: results do not depend on the thread count", "[property]") {
+  std::mt19937 rng(4);
+  const Video v = RandomVideo3d(rng, 700, 50);
+  Seed3dOptions seed_options;
+  seed_options.query_mode = QueryMode::kStrided;
+  Tapvid3dOptions tap_options;
+  SetNumThreads(1);
+  const Seed3dResult seed_one = ComputeSeed3d(v.Seed3d(), seed_options);
+  const TapvidResult tap_one = ComputeTapvid3d(v.Tapvid3d(), tap_options);
+  SetNumThreads(0);
+  const Seed3dResult seed_all = ComputeSeed3d(v.Seed3d(), seed_options);
+  const TapvidResult tap_all = ComputeTapvid3d(v.Tapvid3d(), tap_options);
+  CHECK(seed_one.survival_rate == seed_all.survival_rate);
+  CHECK(seed_one.delta_avg == seed_all.delta_avg);
+  CHECK(tap_one.average_jaccard == tap_all.average_jaccard);
+}
+
+TEST_CASE("metrics: float kernels agree with double kernels", "[property]") {
+  std::mt19937 rng(5);
+  const Video v = RandomVideo3d(rng, 300, 40);
+  const std::vector<float> gt(v.gt.begin(), v.gt.end()), pred(v.pred.begin(), v.pred.end());
+  Seed3dInput<float> in;
+  in.num_tracks = v.n;
+  in.num_frames = v.T;
+  in.gt_xyz = gt.data();
+  in.pred_xyz = pred.data();
+  in.gt_occluded = v.gt_occluded.data();
+  in.pred_occluded = v.pred_occluded.data();
+  in.valid = v.valid.data();
+  in.query_frame = v.query_frame.data();
+  RequireSameValues(ComputeSeed3d(in, {}).Values(), ComputeSeed3d(v.Seed3d(), {}).Values(), 2e-3);
+}
+
+TEST_CASE("seed3d: hand-made track with known survival and deltas", "[seed3d]") {
+  // One track queried at frame 2 of 6; errors by frame (cm): 0, 3, [query], 1.5, 60, 1.
+  Video v(1, 6, 3);
+  v.query_frame[0] = 2;
+  const double errors_m[6] = {0.0, 0.03, 0.0, 0.015, 0.6, 0.01};
+  for (int t = 0; t < 6; ++t) v.pred[3 * t] = errors_m[t];
+  v.gt_occluded[5] = 1;  // frame 5 is occluded in GT
+  Seed3dOptions options;
+  SECTION("first: frames 3, 4, 5; the walk dies at frame 4") {
+    const Seed3dResult r = ComputeSeed3d(v.Seed3d(), options);
+    CHECK(r.counts.mask == 3);
+    CHECK(r.occlusion_accuracy == Approx(2.0 / 3));
+    CHECK(r.delta[0] == 0.0);        // 1 cm: 1.5 and 60 cm are both out
+    CHECK(r.delta[1] == Approx(0.5));  // 2 cm: 1.5 cm in
+    CHECK(r.delta_occluded[0] == 0.0);   // 1 cm is not < 1 cm (strict)
+    CHECK(r.delta_occluded[1] == 1.0);
+    CHECK(r.survival_rate == Approx(1.0 / 3));
+  }
+  SECTION("strided: backward walk 1, 0 survives both frames") {
+    options.query_mode = QueryMode::kStrided;
+    const Seed3dResult r = ComputeSeed3d(v.Seed3d(), options);
+    CHECK(r.counts.mask == 5);
+    CHECK(r.survival_rate == Approx(3.0 / 5));
+  }
+  SECTION("a smaller survival threshold ends the backward walk at frame 1") {
+    options.query_mode = QueryMode::kStrided;
+    options.survival_threshold_m = 0.02;
+    CHECK(ComputeSeed3d(v.Seed3d(), options).survival_rate == Approx(1.0 / 5));
+  }
+  SECTION("invalid frames are skipped, not failures") {
+    v.valid[4] = 0;
+    CHECK(ComputeSeed3d(v.Seed3d(), options).survival_rate == 1.0);
+  }
+}
+
+TEST_CASE("metrics: an empty video gives NaN everywhere and no crash", "[edge]") {
+  const Video v(0, 10, 3);
+  CHECK(AllNaN(ComputeSeed3d(v.Seed3d(), {}).Values()));
+  CHECK(AllNaN(ComputeTapvid2d(v.Tapvid2d(), QueryMode::kStrided).Values()));
+  CHECK(ComputeTapvid2dTrackwise(v.Tapvid2d(), QueryMode::kFirst).empty());
+  for (const char* scaling : {"none", "median", "mean", "per_trajectory", "median_on_queries", "reproduce_2d"}) {
+    Tapvid3dOptions options;
+    options.scaling = ParseTapvid3dScaling(scaling);
+    CHECK(AllNaN(ComputeTapvid3d(v.Tapvid3d(), options).Values()));
+  }
+  Pips2Input<double> pips;
+  pips.num_frames = 10;
+  CHECK(AllNaN(ComputePips2(pips, {}).Values()));
+  CHECK(AllNaN(ComputeSceneFlow(SceneFlowInput<double>{}, {}).Values()));
+  const TrackSet empty(0, 10);
+  Camera camera;
+  camera.intrinsics = Intrinsics{500, 500, 320, 240, 640, 480};
+  camera.cam_from_world = LookAtCamFromWorld({3, 0, 1}, {0, 0, 0}, {0, 0, 1});
+  CHECK(AllNaN(ComputeNovelView(empty, empty, {camera}, {}).Values()));
+  CHECK(ComputeSeed3d(empty, empty, {}).ToJson()["delta_avg"].is_null());
+}
+
+TEST_CASE("metrics: all points occluded in GT", "[edge]") {
+  std::mt19937 rng(6);
+  Video v = RandomVideo3d(rng, 5, 8);
+  std::fill(v.gt_occluded.begin(), v.gt_occluded.end(), 1);
+  const Seed3dResult seed = ComputeSeed3d(v.Seed3d(), {});
+  CHECK(std::isnan(seed.delta_avg));
+  CHECK(!std::isnan(seed.delta_avg_occluded));
+  CHECK(!std::isnan(seed.occlusion_accuracy));
+  SECTION("predicted visible: jaccard is 0, pts_within undefined") {
+    std::fill(v.pred_occluded.begin(), v.pred_occluded.end(), 0);
+    const TapvidResult r = ComputeTapvid3d(v.Tapvid3d(), {});
+    CHECK(std::isnan(r.average_pts_within_thresh));
+    CHECK(r.average_jaccard == 0.0);
+    CHECK(r.occlusion_accuracy == 0.0);
+  }
+  SECTION("predicted occluded too: jaccard undefined, occlusion accuracy 1") {
+    std::fill(v.pred_occluded.begin(), v.pred_occluded.end(), 1);
+    const TapvidResult r = ComputeTapvid3d(v.Tapvid3d(), {});
+    CHECK(std::isnan(r.average_jaccard));
+    CHECK(r.occlusion_accuracy == 1.0);
+  }
+}
+
+TEST_CASE("metrics: one frame", "[edge]") {
+  Video v(3, 1, 3);
+  for (int i = 0; i < 3; ++i) v.gt[3 * i + 2] = v.pred[3 * i + 2] = 2.0;
+  SECTION("first mode scores nothing after the query") {
+    CHECK(AllNaN(ComputeSeed3d(v.Seed3d(), {}).Values()));
+    CHECK(AllNaN(ComputeTapvid2d(v.Tapvid2d(), QueryMode::kFirst).Values()));
+  }
+  SECTION("TAPVid-3D scores the query frame") {
+    const TapvidResult r = ComputeTapvid3d(v.Tapvid3d(), {});
+    CHECK(r.average_jaccard == 1.0);
+    CHECK(r.occlusion_accuracy == 1.0);
+  }
+}
+
+TEST_CASE("metrics: NaN predictions are misses", "[edge]") {
+  Video v(2, 6, 3);
+  for (size_t k = 0; k < v.gt.size(); k += 3) v.gt[k + 2] = 2.0;
+  std::fill(v.pred.begin(), v.pred.end(), std::nan(""));
+  const Seed3dResult seed = ComputeSeed3d(v.Seed3d(), {});
+  CHECK(seed.delta_avg == 0.0);
+  CHECK(seed.survival_rate == 0.0);
+  const TapvidResult tap2 = ComputeTapvid2d(v.Tapvid2d(), QueryMode::kFirst);
+  CHECK(tap2.average_pts_within_thresh == 0.0);
+  CHECK(tap2.average_jaccard == 0.0);
+  for (const char* scaling : {"none", "median", "per_trajectory", "reproduce_2d"}) {
+    Tapvid3dOptions options;
+    options.scaling = ParseTapvid3dScaling(scaling);
+    const TapvidResult r = ComputeTapvid3d(v.Tapvid3d(), options);
+    INFO(scaling);
+    CHECK(r.average_pts_within_thresh == 0.0);
+    CHECK(r.average_jaccard == 0.0);
+  }
+  // One NaN in an otherwise perfect video costs exactly that point.
+  Video w(1, 5, 3);
+  for (int t = 0; t < 5; ++t) w.gt[3 * t + 2] = w.pred[3 * t + 2] = 1.0;
+  w.pred[3 * 2] = std::nan("");
+  CHECK(ComputeSeed3d(w.Seed3d(), {}).delta_avg == Approx(0.75));
+}
+
+TEST_CASE("tapvid2d: pixel sizes rescale to 256x256 and queries are excluded", "[tapvid2d]") {
+  TrackSet gt(1, 3), pred(1, 3);
+  gt.query_frame[0] = 0;
+  // 10 px off in x on a 1024-wide frame is 2.5 px at 256: within 4, not within 2.
+  for (int t = 0; t < 3; ++t) pred.Uv(0, t) = gt.Uv(0, t) + Eigen::Vector2f(10, 0);
+  Tapvid2dOptions options;
+  options.image_width = 1024;
+  options.image_height = 512;
+  const TapvidResult r = ComputeTapvid2d(gt, pred, options);
+  CHECK(r.counts.evaluated == 2);
+  CHECK(r.pts_within[1] == 0.0);
+  CHECK(r.pts_within[2] == 1.0);
+  options.image_width = 0;
+  CHECK_THROWS_AS(ComputeTapvid2d(gt, pred, options), InvalidArgument);
+}
+
+TEST_CASE("tapvid3d: local neighbourhood of isolated tracks is per-trajectory scaling", "[tapvid3d]") {
+  std::mt19937 rng(7);
+  Video v = RandomVideo3d(rng, 12, 10);
+  // Tracks 1 m apart, far beyond the 5 cm neighbourhood.
+  for (int i = 0; i < v.n; ++i) {
+    for (int t = 0; t < v.T; ++t) v.gt[3 * (static_cast<size_t>(i) * v.T + t)] += i;
+  }
+  std::fill(v.valid.begin(), v.valid.end(), 1);
+  Tapvid3dOptions local, per_track;
+  local.scaling = Tapvid3dScaling::kLocalNeighborhood;
+  per_track.scaling = Tapvid3dScaling::kPerTrajectory;
+  const auto a = ComputeTapvid3dTrackwise(v.Tapvid3d(), local);
+  const auto b = ComputeTapvid3dTrackwise(v.Tapvid3d(), per_track);
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) RequireSameValues(a[i].Values(), b[i].Values(), 1e-12);
+  CHECK_THROWS_AS(ComputeTapvid3d(v.Tapvid3d(), local), InvalidArgument);
+}
+
+TEST_CASE("tapvid3d: neighbours share the centre track's scale and weight", "[tapvid3d]") {
+  // Two tracks 1 cm apart at 2 m depth; track 1's prediction is twice too far, track 0's is exact.
+  Video v(2, 1, 3);
+  v.gt = {0, 0, 2, 0.01, 0, 2};
+  v.pred = {0, 0, 2, 0.02, 0, 4};
+  Tapvid3dOptions options;
+  options.scaling = Tapvid3dScaling::kLocalNeighborhood;
+  const auto r = ComputeTapvid3dTrackwise(v.Tapvid3d(), options);
+  // Track 0 (scale 1) sees its own exact point and track 1's unscaled miss: half within.
+  CHECK(r[0].pts_within[4] == 0.5);
+  // Track 1 (scale 0.5) sees track 0 scaled to half its depth (a miss) and itself exact.
+  CHECK(r[1].pts_within[4] == 0.5);
+  CHECK(r[0].counts.visible == Approx(1.0));  // 2 neighbours weighted by 1 / 2
+}
+
+TEST_CASE("pips2: hand-made errors", "[pips2]") {
+  // 2 tracks x 3 frames on a 512x256 frame: x errors are halved, y errors unchanged.
+  const std::vector<double> gt(12, 100.0);
+  std::vector<double> pred = gt;
+  pred[2 * 1] += 3;   // track 0 frame 1: 1.5 px
+  pred[2 * 2] += 40;  // track 0 frame 2: 20 px, fails survival
+  pred[2 * 4 + 1] += 5;  // track 1 frame 1: 5 px
+  const std::vector<uint8_t> valid = {1, 1, 1, 1, 1, 0};
+  Pips2Input<double> in;
+  in.num_tracks = 2;
+  in.num_frames = 3;
+  in.gt_uv = gt.data();
+  in.pred_uv = pred.data();
+  in.valid = valid.data();
+  Pips2Options options;
+  options.width = 512;
+  options.height = 256;
+  const Pips2Result r = ComputePips2(in, options);
+  // Valid frames after 0: 1.5, 20, 5 px.
+  CHECK_THAT(r.d[0], WithinAbs(0.0, 1e-9));
+  CHECK_THAT(r.d[1], WithinAbs(100.0 / 3 * 3 / (3 + 1e-6), 1e-9));
+  CHECK_THAT(r.d[3], WithinAbs(200.0 / (3 + 1e-6), 1e-9));
+  CHECK_THAT(r.survival, WithinAbs(100.0 * 5 / 6, 1e-9));
+  CHECK_THAT(r.median_l2, WithinAbs((1.5 + 2.5) / 2, 1e-9));
+}
+
+TEST_CASE("pips2: point selection follows the fullseq loader", "[pips2]") {
+  const int N = 5, S = 10;
+  std::vector<float> uv(N * S * 2, 50.f);
+  std::vector<uint8_t> visible(N * S, 1), valid(N * S, 1);
+  visible[1 * S + 0] = 0;                   // track 1 not visible at frame 0
+  for (int t = 0; t < 3; ++t) visible[2 * S + t + 1] = 0;  // track 2 visible in 7 frames only
+  uv[2 * (3 * S + 4)] = std::nanf("");      // track 3 jumps to (0, 50) at frame 4: invalid, kept
+  uv[2 * (4 * S + 6)] = 700.f;              // track 4 moves 650 px: dropped
+  Pips2SelectionOptions options;
+  options.num_points = 2;
+  const Pips2Selection s = SelectPips2Points(N, S, uv.data(), visible.data(), valid.data(), options);
+  REQUIRE(s.track_ids == std::vector<int>{0, 3});
+  CHECK(s.valid[1 * S + 4] == 0);
+  CHECK(s.visible[1 * S + 4] == 0);
+  CHECK(s.uv[2 * (1 * S + 4)] == 0.f);
+}
+
+TEST_CASE("sceneflow: hand-made flows", "[sceneflow]") {
+  const std::vector<double> pc1 = {0, 0, 10, 1, 1, 20};
+  const std::vector<double> flow_gt = {1, 0, 0, 0, 0, 1};
+  const std::vector<double> flow_pred = {1.04, 0, 0, 0, 0, 1.5};
+  SceneFlowInput<double> in;
+  in.num_points = 2;
+  in.pc1 = pc1.data();
+  in.flow_gt = flow_gt.data();
+  in.flow_pred = flow_pred.data();
+  const SceneFlowResult r = ComputeSceneFlow(in, {});
+  CHECK_THAT(r.epe3d, WithinAbs((0.04 + 0.5) / 2, 1e-12));
+  CHECK(r.acc3d_strict == 0.5);
+  CHECK(r.acc3d_relax == 0.5);
+  CHECK(r.outliers3d == 0.5);
+  // Point 0: flow 105 px in u, error 4.2 px (relative 0.04 < 0.05: accurate).
+  CHECK(r.acc2d == 1.0);
+}
+
+TEST_CASE("novel view: exact predictions score 1 at every angle, points behind miss", "[novel_view]") {
+  TrackSet gt(4, 3);
+  for (int i = 0; i < 4; ++i) {
+    gt.query_frame[i] = 0;
+    for (int t = 0; t < 3; ++t) gt.Xyz(i, t) = Eigen::Vector3f(0.1f * i, 0.05f * t, 0.2f);
+  }
+  TrackSet pred = gt;
+  Camera camera;
+  camera.intrinsics = Intrinsics{500, 500, 320, 240, 640, 480};
+  camera.cam_from_world = LookAtCamFromWorld({4, 0, 1}, {0, 0, 0}, {0, 0, 1});
+  NovelViewResult r = ComputeNovelView(gt, pred, {camera}, {});
+  REQUIRE(r.angles.size() == 7);
+  for (const auto& a : r.angles) CHECK(a.delta_avg == 1.0);
+  // At 90 degrees the camera sits on +y; a prediction moved to y = 10 is behind it.
+  pred.Xyz(0, 1) = Eigen::Vector3f(0, 10, 0);
+  NovelViewOptions options;
+  options.angles_deg = {0, 90};
+  r = ComputeNovelView(gt, pred, {camera}, options);
+  CHECK(r.angles[1].visible == 8);
+  CHECK(r.angles[1].within[4] == 7);
+  CHECK(r.Values().count("delta_avg_90deg") == 1);
+  const Camera rotated = RotatedLookAtCamera(camera, 3.14159265358979 / 2, {0, 0, 0}, {0, 0, 1});
+  CHECK(rotated.CentreInWorld().isApprox(Eigen::Vector3d(0, 4, 1), 1e-9));
+  options.up_in_world = {1, 0, 0.25};
+  CHECK_THROWS_AS(ComputeNovelView(gt, pred, {camera}, options), InvalidArgument);
+}
+
+TEST_CASE("aggregate: means, pooled values, seeded bootstrap, source means", "[aggregate]") {
+  const std::vector<MetricMap> videos = {{{"a", 0.2}, {"b", 1.0}},
+                                         {{"a", 0.4}, {"b", NaN()}},
+                                         {{"a", 0.9}, {"b", 3.0}}};
+  AggregateOptions options;
+  options.seed = 3;
+  const AggregateResult r = AggregateVideos(videos, {{"a", 0.55}}, options);
+  CHECK(r.metrics.at("a").mean == Approx(0.5));
+  CHECK(r.metrics.at("a").pooled == 0.55);
+  CHECK(r.metrics.at("a").num_videos == 3);
+  CHECK(r.metrics.at("b").mean == Approx(2.0));
+  CHECK(r.metrics.at("b").num_videos == 2);
+  CHECK(std::isnan(r.metrics.at("b").pooled));
+  CHECK(r.metrics.at("a").ci_low <= r.metrics.at("a").mean);
+  CHECK(r.metrics.at("a").ci_high >= r.metrics.at("a").mean);
+  CHECK(r.metrics.at("a").ci_low >= 0.2);
+  CHECK(r.metrics.at("a").ci_high <= 0.9);
+  const AggregateResult again = AggregateVideos(videos, {}, options);
+  CHECK(again.metrics.at("a").ci_low == r.metrics.at("a").ci_low);
+  CHECK(again.metrics.at("a").ci_high == r.metrics.at("a").ci_high);
+  CHECK(r.ToJson()["b"]["pooled"].is_null());
+
+  const SourceMeans s = MeanOfSourceMeans(videos, {"adt", "adt", "pstudio"});
+  CHECK(s.per_source.at("adt").at("a") == Approx(0.3));
+  CHECK(s.overall.at("a") == Approx((0.3 + 0.9) / 2));
+  CHECK(s.overall.at("b") == Approx(2.0));
+  CHECK_THROWS_AS(MeanOfSourceMeans(videos, {"adt"}), InvalidArgument);
+}
+
+TEST_CASE("golden runner: reports a changed expected value and an unknown kind", "[golden]") {
+  std::ifstream in((test::SharedDir() / "data" / "golden" / "reference_formulas.json").string());
+  nlohmann::json root = nlohmann::json::parse(in);
+  root["cases"][0]["expected"]["delta_avg"] = root["cases"][0]["expected"]["delta_avg"].get<double>() + 1e-5;
+  root["cases"][1]["kind"] = "no_such_metric";
+  const auto path = test::ScratchDir("metrics_golden") / "changed.json";
+  std::ofstream(path.string()) << root.dump();
+  const GoldenReport report = RunGoldenFile(path.string());
+  CHECK(report.NumFailed() == 2);
+  CHECK(report.Summary() == fmt::format("{} passed, 2 failed", root["cases"].size() - 2));
+  REQUIRE(report.cases[0].mismatches.size() == 1);
+  CHECK(report.cases[0].mismatches[0].metric == "delta_avg");
+  CHECK_THROWS_AS(RunGoldenFile((path.parent_path() / "missing.json").string()), IoError);
+}
+
+}  // namespace
+}  // namespace lt3d::metrics
