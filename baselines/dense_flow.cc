@@ -1,0 +1,89 @@
+#include "baselines/dense_flow.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include <fmt/format.h>
+#include <opencv2/video/tracking.hpp>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace lt3d {
+
+DisPreset ParseDisPreset(const std::string& name) {
+  if (name == "ultrafast") return DisPreset::kUltrafast;
+  if (name == "fast") return DisPreset::kFast;
+  if (name == "medium") return DisPreset::kMedium;
+  throw InvalidArgument(
+      fmt::format("unknown DIS preset '{}' (expected ultrafast, fast or medium)", name));
+}
+
+std::string DisPresetName(DisPreset preset) {
+  switch (preset) {
+    case DisPreset::kUltrafast:
+      return "ultrafast";
+    case DisPreset::kFast:
+      return "fast";
+    case DisPreset::kMedium:
+      return "medium";
+  }
+  return "medium";
+}
+
+std::string DisOptions::Validate() const {
+  if (!(max_fb_error_px > 0))
+    return fmt::format("DIS max_fb_error_px must be > 0, got {}", max_fb_error_px);
+  return "";
+}
+
+cv::Point2f SampleFlowBilinear(const cv::Mat& flow, float u, float v) {
+  LT3D_ASSERT(flow.type() == CV_32FC2 && !flow.empty());
+  const float x = std::clamp(u, 0.f, static_cast<float>(flow.cols - 1));
+  const float y = std::clamp(v, 0.f, static_cast<float>(flow.rows - 1));
+  const int x0 = std::min(static_cast<int>(x), flow.cols - 1),
+            y0 = std::min(static_cast<int>(y), flow.rows - 1);
+  const int x1 = std::min(x0 + 1, flow.cols - 1), y1 = std::min(y0 + 1, flow.rows - 1);
+  const float ax = x - x0, ay = y - y0;
+  const auto& f00 = flow.at<cv::Point2f>(y0, x0);
+  const auto& f01 = flow.at<cv::Point2f>(y0, x1);
+  const auto& f10 = flow.at<cv::Point2f>(y1, x0);
+  const auto& f11 = flow.at<cv::Point2f>(y1, x1);
+  return (1 - ay) * ((1 - ax) * f00 + ax * f01) + ay * ((1 - ax) * f10 + ax * f11);
+}
+
+DisFlowTracker::DisFlowTracker(DisOptions options) : options_(std::move(options)) {
+  const std::string why = options_.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "{}", why);
+}
+
+TrackSet DisFlowTracker::Track(const Sequence& seq, const TrackSet& queries) const {
+  int preset = cv::DISOpticalFlow::PRESET_MEDIUM;
+  if (options_.preset == DisPreset::kUltrafast) preset = cv::DISOpticalFlow::PRESET_ULTRAFAST;
+  if (options_.preset == DisPreset::kFast) preset = cv::DISOpticalFlow::PRESET_FAST;
+  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(preset);
+  const float max_fb = options_.max_fb_error_px;
+  auto step = [&](const cv::Mat& grey_from,
+                  const cv::Mat& grey_to,
+                  std::vector<cv::Point2f>* points,
+                  std::vector<StepStatus>* status) {
+    cv::Mat flow_forward, flow_backward;
+    dis->calc(grey_from, grey_to, flow_forward);
+    dis->calc(grey_to, grey_from, flow_backward);
+    const float w = static_cast<float>(grey_to.cols), h = static_cast<float>(grey_to.rows);
+    ParallelFor(0, static_cast<std::ptrdiff_t>(points->size()), [&](std::ptrdiff_t k) {
+      const cv::Point2f p = (*points)[k];
+      const cv::Point2f f = SampleFlowBilinear(flow_forward, p.x, p.y);
+      const cv::Point2f q = p + f;
+      const cv::Point2f b = SampleFlowBilinear(flow_backward, q.x, q.y);
+      const bool inside = q.x >= -0.5f && q.y >= -0.5f && q.x < w - 0.5f && q.y < h - 0.5f;
+      const bool consistent = std::hypot(f.x + b.x, f.y + b.y) <= max_fb;
+      (*points)[k] = q;
+      (*status)[k] = inside && consistent ? StepStatus::kVisible : StepStatus::kOccluded;
+    });
+  };
+  return SweepPairwise(seq, queries, step, options_.progress_label);
+}
+
+}  // namespace lt3d

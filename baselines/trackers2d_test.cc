@@ -1,0 +1,387 @@
+#include <cmath>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "baselines/dense_flow.h"
+#include "baselines/external2d.h"
+#include "baselines/klt.h"
+#include "baselines/oracle2d.h"
+#include "core/error.h"
+#include "core/npz.h"
+#include "core/parallel.h"
+#include "tests/test_util.h"
+
+namespace lt3d {
+namespace {
+
+constexpr int kWidth = 192, kHeight = 160;
+
+// A smooth random texture (blurred uniform noise, contrast-stretched to 0..255), RGB.
+cv::Mat SmoothTexture(int width, int height, uint64_t seed) {
+  cv::Mat noise(height, width, CV_32FC1);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 1.0);
+  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 2.0);
+  cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
+  cv::Mat grey, rgb;
+  noise.convertTo(grey, CV_8UC1);
+  cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
+  return rgb;
+}
+
+// Frame t shows the texture moved by t * (dx, dy) pixels.
+std::vector<FrameData> TranslatingFrames(int num_frames, float dx, float dy) {
+  const int margin = 64;
+  const cv::Mat texture = SmoothTexture(kWidth + 2 * margin, kHeight + 2 * margin, 17);
+  std::vector<FrameData> frames(num_frames);
+  for (int t = 0; t < num_frames; ++t) {
+    // WARP_INVERSE_MAP: dst(x, y) = src(x + margin - t dx, y + margin - t dy).
+    const cv::Matx23f dst_to_src(1, 0, margin - t * dx, 0, 1, margin - t * dy);
+    cv::warpAffine(texture,
+                   frames[t].rgb,
+                   dst_to_src,
+                   cv::Size(kWidth, kHeight),
+                   cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                   cv::BORDER_REFLECT);
+  }
+  return frames;
+}
+
+Sequence MakeSequence(std::vector<FrameData> frames) {
+  Sequence seq;
+  seq.name = "translating";
+  seq.source_format = "test";
+  seq.width = kWidth;
+  seq.height = kHeight;
+  Camera camera;
+  camera.intrinsics =
+      Intrinsics{200, 200, (kWidth - 1) / 2.0, (kHeight - 1) / 2.0, kWidth, kHeight};
+  seq.cameras.assign(frames.size(), camera);
+  seq.frames = std::make_shared<InMemoryFrames>(std::move(frames));
+  return seq;
+}
+
+// n queries at random frames in the image's central box [lo, hi) x [lo_v, hi_v).
+TrackSet RandomQueries(int n, int num_frames, uint64_t seed) {
+  TrackSet queries(n, num_frames);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(50, kWidth - 50), v(45, kHeight - 45);
+  std::uniform_int_distribution<int> frame(0, num_frames - 1);
+  for (int i = 0; i < n; ++i) {
+    queries.query_frame[i] = frame(rng);
+    queries.query_uv[2 * i] = u(rng);
+    queries.query_uv[2 * i + 1] = v(rng);
+  }
+  return queries;
+}
+
+// Largest position error against the known translation, and how many points are occluded.
+std::pair<float, int> TranslationError(const TrackSet& tracks, float dx, float dy) {
+  float worst = 0;
+  int occluded = 0;
+  for (int i = 0; i < tracks.num_tracks; ++i) {
+    const int tq = tracks.query_frame[i];
+    for (int t = 0; t < tracks.num_frames; ++t) {
+      const float u = tracks.query_uv[2 * i] + (t - tq) * dx;
+      const float v = tracks.query_uv[2 * i + 1] + (t - tq) * dy;
+      worst = std::max(worst, std::hypot(tracks.Uv(i, t).x() - u, tracks.Uv(i, t).y() - v));
+      occluded += tracks.Occluded(i, t) ? 1 : 0;
+    }
+  }
+  return {worst, occluded};
+}
+
+TEST_CASE("KLT follows a translating texture within 0.5 px, forward and backward") {
+  const int num_frames = 8;
+  for (const auto& [dx, dy] : std::vector<std::pair<float, float>>{{1.3f, -0.7f}, {-2.0f, 3.0f}}) {
+    const Sequence seq = MakeSequence(TranslatingFrames(num_frames, dx, dy));
+    const TrackSet queries = RandomQueries(40, num_frames, 5);
+    const TrackSet tracks = KltTracker().Track(seq, queries);
+    REQUIRE(tracks.Validate().empty());
+    const auto [worst, occluded] = TranslationError(tracks, dx, dy);
+    CAPTURE(dx, dy);
+    CHECK(worst < 0.5f);
+    CHECK(occluded == 0);
+  }
+}
+
+TEST_CASE("DIS flow chaining follows a translating texture within 1 px (medium preset)") {
+  const int num_frames = 8;
+  const float dx = 1.3f, dy = -0.7f;
+  const Sequence seq = MakeSequence(TranslatingFrames(num_frames, dx, dy));
+  const TrackSet queries = RandomQueries(40, num_frames, 6);
+  for (const auto& [preset, bound] : std::vector<std::pair<DisPreset, float>>{
+           {DisPreset::kMedium, 1.0f}, {DisPreset::kFast, 1.5f}}) {
+    DisOptions options;
+    options.preset = preset;
+    const TrackSet tracks = DisFlowTracker(options).Track(seq, queries);
+    const auto [worst, occluded] = TranslationError(tracks, dx, dy);
+    CAPTURE(DisPresetName(preset));
+    CHECK(worst < bound);
+    CHECK(occluded == 0);
+  }
+}
+
+TEST_CASE("KLT loses a query whose patch gets covered and keeps its last position") {
+  const int num_frames = 8, covered_from = 4;
+  std::vector<FrameData> frames = TranslatingFrames(num_frames, 0.5f, 0.f);
+  TrackSet queries(2, num_frames);
+  queries.query_frame = {0, 0};
+  queries.query_uv = {60, 80, 140, 80};
+  for (int t = covered_from; t < num_frames; ++t) {
+    const cv::Point centre(static_cast<int>(60 + 0.5f * t), 80);
+    cv::rectangle(frames[t].rgb,
+                  centre - cv::Point(30, 30),
+                  centre + cv::Point(30, 30),
+                  cv::Scalar(128, 128, 128),
+                  cv::FILLED);
+  }
+  const TrackSet tracks = KltTracker().Track(MakeSequence(std::move(frames)), queries);
+  for (int t = 0; t < num_frames; ++t) {
+    CAPTURE(t);
+    CHECK(tracks.Occluded(0, t) == (t >= covered_from));
+    CHECK_FALSE(tracks.Occluded(1, t));
+    CHECK(std::abs(tracks.Uv(1, t).x() - (140 + 0.5f * t)) < 0.5f);
+  }
+  for (int t = covered_from; t < num_frames; ++t) {
+    CHECK(tracks.Uv(0, t) == tracks.Uv(0, covered_from - 1));
+  }
+}
+
+TEST_CASE("DIS flow chaining marks points covered by a moving occluder occluded") {
+  const int num_frames = 8;
+  std::vector<FrameData> frames = TranslatingFrames(num_frames, 0.f, 0.f);
+  // A second texture slides in from the left over a static background, 25 px per frame, and
+  // covers (60, 80) from frame 3 on: forward and backward flow disagree there.
+  const cv::Mat occluder = SmoothTexture(80, 80, 99);
+  for (int t = 0; t < num_frames; ++t) {
+    const int left = -80 + 25 * t;
+    const cv::Rect dst = cv::Rect(left, 40, 80, 80) & cv::Rect(0, 0, kWidth, kHeight);
+    if (dst.area() == 0) continue;
+    occluder(cv::Rect(dst.x - left, 0, dst.width, 80)).copyTo(frames[t].rgb(dst));
+  }
+  TrackSet queries(2, num_frames);
+  queries.query_frame = {0, 0};
+  queries.query_uv = {60, 80, 150, 80};
+  const TrackSet tracks = DisFlowTracker().Track(MakeSequence(std::move(frames)), queries);
+  // Visible until the occluder's edge passes over it (between frames 2 and 3), occluded then.
+  for (int t = 0; t < 3; ++t) CHECK_FALSE(tracks.Occluded(0, t));
+  CHECK(tracks.Occluded(0, 3));
+  for (int t = 0; t < num_frames; ++t) CHECK_FALSE(tracks.Occluded(1, t));
+}
+
+TrackSet RandomGt(int n, int num_frames, uint64_t seed) {
+  TrackSet gt(n, num_frames);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> pos(0, 150);
+  std::bernoulli_distribution occ(0.2);
+  for (size_t k = 0; k < gt.uv.size(); ++k) gt.uv[k] = pos(rng);
+  for (auto& o : gt.occluded) o = occ(rng) ? 1 : 0;
+  for (int i = 0; i < n; ++i) {
+    gt.query_frame[i] = i % num_frames;
+    gt.occluded[gt.Index(i, gt.query_frame[i])] = 0;
+    gt.query_uv[2 * i] = gt.Uv(i, gt.query_frame[i]).x();
+    gt.query_uv[2 * i + 1] = gt.Uv(i, gt.query_frame[i]).y();
+  }
+  return gt;
+}
+
+TEST_CASE("Oracle 2D noise has the requested sigma, GT occlusion and is deterministic per seed") {
+  const int n = 200, num_frames = 50;
+  const TrackSet gt = RandomGt(n, num_frames, 3);
+  const Sequence seq = MakeSequence(std::vector<FrameData>(num_frames));
+  for (const float sigma : {0.5f, 2.0f}) {
+    Oracle2DOptions options;
+    options.sigma_px = sigma;
+    options.slip_probability = 0;
+    options.seed = 11;
+    const TrackSet tracks = Oracle2DTracker(gt, options).Track(seq, gt);
+    double sum = 0, sum_sq = 0;
+    long count = 0;
+    for (int i = 0; i < n; ++i) {
+      for (int t = 0; t < num_frames; ++t) {
+        CHECK(tracks.Occluded(i, t) == gt.Occluded(i, t));
+        const Eigen::Vector2f d = tracks.Uv(i, t) - gt.Uv(i, t);
+        if (t == gt.query_frame[i]) {
+          CHECK(d.norm() == 0.f);
+          continue;
+        }
+        sum += d.x() + d.y();
+        sum_sq += d.squaredNorm();
+        count += 2;
+      }
+    }
+    const double mean = sum / count, sd = std::sqrt(sum_sq / count - mean * mean);
+    CAPTURE(sigma, mean, sd);
+    CHECK(std::abs(mean) < 0.02 * sigma);
+    CHECK(std::abs(sd - sigma) < 0.02 * sigma);
+  }
+
+  Oracle2DOptions options;
+  options.seed = 5;
+  options.slip_probability = 0.05f;
+  const TrackSet a = Oracle2DTracker(gt, options).Track(seq, gt);
+  SetNumThreads(1);
+  const TrackSet b = Oracle2DTracker(gt, options).Track(seq, gt);
+  SetNumThreads(0);
+  CHECK(a.uv == b.uv);
+  options.seed = 6;
+  const TrackSet c = Oracle2DTracker(gt, options).Track(seq, gt);
+  CHECK(a.uv != c.uv);
+}
+
+TEST_CASE("Oracle 2D slips shift a track by slip_px for slip_frames frames") {
+  const int n = 100, num_frames = 60;
+  TrackSet gt = RandomGt(n, num_frames, 4);
+  for (int i = 0; i < n; ++i) {
+    gt.query_frame[i] = 0;
+    gt.query_uv[2 * i] = gt.Uv(i, 0).x();
+    gt.query_uv[2 * i + 1] = gt.Uv(i, 0).y();
+  }
+  Oracle2DOptions options;
+  options.sigma_px = 0;
+  options.slip_probability = 0.02f;
+  options.slip_px = 3;
+  options.slip_frames = 5;
+  const Sequence seq = MakeSequence(std::vector<FrameData>(num_frames));
+  const TrackSet tracks = Oracle2DTracker(gt, options).Track(seq, gt);
+  int slipped = 0;
+  for (int i = 0; i < n; ++i) {
+    int run = 0;
+    for (int t = 0; t <= num_frames; ++t) {
+      const float d = t < num_frames ? (tracks.Uv(i, t) - gt.Uv(i, t)).norm() : 0.f;
+      if (d > 0) {
+        CHECK(std::abs(d - 3.f) < 1e-3f);
+        ++run;
+        ++slipped;
+      } else {
+        // A run is a whole number of slips (back-to-back slips merge), cut only by the end.
+        if (run > 0 && t < num_frames) CHECK(run % 5 == 0);
+        run = 0;
+      }
+    }
+  }
+  // About p * slip_frames / (1 + p * slip_frames) of the frames: 0.02 * 5 / 1.1 = 9%.
+  CHECK(slipped > 0.05 * n * num_frames);
+  CHECK(slipped < 0.14 * n * num_frames);
+}
+
+void WriteTracksNpz(const std::filesystem::path& path,
+                    const std::string& xy_key,
+                    std::vector<size_t> xy_shape,
+                    const std::vector<float>& xy,
+                    const std::string& flag_key,
+                    std::vector<size_t> flag_shape,
+                    const std::vector<uint8_t>& flags) {
+  WriteNpz(path,
+           {{xy_key, NpyArray::FromFloat(std::move(xy_shape), xy.data())},
+            {flag_key, NpyArray::FromBool(std::move(flag_shape), flags.data())}},
+           true);
+}
+
+TEST_CASE("External 2D readers convert each coordinate convention to OpenCV pixels") {
+  const auto dir = test::ScratchDir("baselines_external");
+  // Two tracks over three frames; track 0 is at pixel (10, 20) + t, track 1 at (100, 50).
+  const int n = 2, num_frames = 3;
+  std::vector<float> pixel_nt;  // (N, T, 2)
+  for (int i = 0; i < n; ++i) {
+    for (int t = 0; t < num_frames; ++t) {
+      pixel_nt.push_back(i == 0 ? 10.f + t : 100.f);
+      pixel_nt.push_back(i == 0 ? 20.f + t : 50.f);
+    }
+  }
+  const std::vector<uint8_t> occluded_nt = {0, 1, 0, 0, 0, 1};
+  auto converted = [&](float scale_u, float scale_v, float offset) {
+    std::vector<float> xy = pixel_nt;
+    for (size_t k = 0; k < xy.size(); k += 2) {
+      xy[k] = (xy[k] + offset) / scale_u;
+      xy[k + 1] = (xy[k + 1] + offset) / scale_v;
+    }
+    return xy;
+  };
+  struct Case {
+    CoordConvention coords;
+    std::vector<float> xy;
+  };
+  const std::vector<Case> cases = {
+      {CoordConvention::kPixel, pixel_nt},
+      {CoordConvention::kRaster, converted(1, 1, 0.5f)},
+      {CoordConvention::kNormalized, converted(kWidth, kHeight, 0.5f)},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(CoordConventionName(c.coords));
+    // TAPIR layout with 'occluded'.
+    const auto tapir = dir / "tapir.npz";
+    WriteTracksNpz(tapir, "tracks", {2, 3, 2}, c.xy, "occluded", {2, 3}, occluded_nt);
+    // TAPIR layout with 'visibles'.
+    std::vector<uint8_t> visible_nt;
+    for (const uint8_t o : occluded_nt) visible_nt.push_back(o ? 0 : 1);
+    const auto tapir_vis = dir / "tapir_vis.npz";
+    WriteTracksNpz(tapir_vis, "tracks", {2, 3, 2}, c.xy, "visibles", {2, 3}, visible_nt);
+    // CoTracker layout (1, T, N, 2) / (1, T, N).
+    std::vector<float> xy_tn(c.xy.size());
+    std::vector<uint8_t> visible_tn(visible_nt.size());
+    for (int i = 0; i < n; ++i) {
+      for (int t = 0; t < num_frames; ++t) {
+        xy_tn[2 * (t * n + i)] = c.xy[2 * (i * num_frames + t)];
+        xy_tn[2 * (t * n + i) + 1] = c.xy[2 * (i * num_frames + t) + 1];
+        visible_tn[t * n + i] = visible_nt[i * num_frames + t];
+      }
+    }
+    const auto cotracker = dir / "cotracker.npz";
+    WriteTracksNpz(
+        cotracker, "pred_tracks", {1, 3, 2, 2}, xy_tn, "pred_visibility", {1, 3, 2}, visible_tn);
+    for (const auto& path : {tapir, tapir_vis, cotracker}) {
+      CAPTURE(path.filename().string());
+      const TrackSet tracks = ReadExternalTracks2D(path, c.coords, kWidth, kHeight);
+      REQUIRE(tracks.num_tracks == n);
+      REQUIRE(tracks.num_frames == num_frames);
+      for (size_t k = 0; k < pixel_nt.size(); ++k)
+        CHECK(tracks.uv[k] == Approx(pixel_nt[k]).margin(1e-4));
+      CHECK(tracks.occluded == occluded_nt);
+    }
+  }
+}
+
+TEST_CASE("External 2D readers name the file, the key and the expected shape on bad input") {
+  const auto dir = test::ScratchDir("baselines_external_errors");
+  const auto bad_shape = dir / "x.npz";
+  const std::vector<float> xy(15, 1.f);
+  const std::vector<uint8_t> flags(5, 0);
+  WriteTracksNpz(bad_shape, "tracks", {5, 3}, xy, "occluded", {5}, flags);
+  CHECK_THROWS_WITH(ReadExternalTracks2D(bad_shape, CoordConvention::kPixel, kWidth, kHeight),
+                    Catch::Contains("x.npz: 'tracks' has shape (5, 3), expected (N, T, 2)"));
+
+  const auto bad_flags = dir / "flags.npz";
+  WriteTracksNpz(
+      bad_flags, "tracks", {5, 1, 2}, std::vector<float>(10, 1.f), "visibles", {1, 5}, flags);
+  CHECK_THROWS_WITH(ReadExternalTracks2D(bad_flags, CoordConvention::kPixel, kWidth, kHeight),
+                    Catch::Contains("'visibles' has shape (1, 5), expected (N, T) = (5, 1)"));
+
+  const auto no_keys = dir / "other.npz";
+  WriteTracksNpz(no_keys, "points", {5, 1, 2}, std::vector<float>(10, 1.f), "vis", {5, 1}, flags);
+  CHECK_THROWS_WITH(ReadExternalTracks2D(no_keys, CoordConvention::kPixel, kWidth, kHeight),
+                    Catch::Contains("other.npz: no 2D tracks") &&
+                        Catch::Contains("'pred_tracks'") &&
+                        Catch::Contains("keys present: 'points', 'vis'"));
+
+  // Five tracks of one frame against a sequence of two queries.
+  const auto good = dir / "good.npz";
+  WriteTracksNpz(good, "tracks", {5, 1, 2}, std::vector<float>(10, 1.f), "occluded", {5, 1}, flags);
+  const Sequence seq = MakeSequence(std::vector<FrameData>(1));
+  TrackSet queries(2, 1);
+  CHECK_THROWS_WITH(
+      External2DTracker(good, CoordConvention::kPixel).Track(seq, queries),
+      Catch::Contains("good.npz: 5 tracks, but sequence translating has 2 GT queries"));
+  CHECK_THROWS_AS(
+      ReadExternalTracks2D(dir / "missing.npz", CoordConvention::kPixel, kWidth, kHeight), IoError);
+  CHECK_THROWS_AS(ParseCoordConvention("ndc"), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace lt3d
