@@ -1,1 +1,17 @@
-# lt3d_synth: see README, Architecture. (Filled in as the module lands.)
+lt3d_add_library(NAME synth
+  SRCS
+    options.cc
+    scene.cc
+    synth.cc
+    texture.cc
+  DEPS
+    lt3d_core)
+
+lt3d_add_test(MODULE synth
+  SRCS
+    scene_test.cc
+    synth_test.cc
+  DEPS
+    lt3d_synth)
+target_sources(lt3d_synth PRIVATE write_flyingthings.cc)
+target_sources(lt3d_synth PRIVATE write_kubric.cc)
