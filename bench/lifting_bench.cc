@@ -3,10 +3,10 @@
 // way a direct port of the numpy gather reads (cv::Mat::at, std::floor, a corner list), which
 // also checks that both agree. Usage: lt3d_bench_lifting [num_points]
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <limits>
 #include <random>
 #include <vector>
@@ -22,7 +22,7 @@ using lt3d::DepthSampleOptions;
 using lt3d::Interp;
 
 constexpr int kWidth = 960, kHeight = 540;
-constexpr int kRepeats = 5;
+constexpr int kRepeats = 7;
 
 // A scene of slanted planes with depth steps and 2% invalid pixels (0, NaN, inf).
 cv::Mat MakeDepth(std::mt19937& rng) {
@@ -66,14 +66,21 @@ float NaiveBilinear(const cv::Mat& depth, float u, float v, float max_depth_m) {
   return den > 0 ? static_cast<float>(num / den) : std::numeric_limits<float>::quiet_NaN();
 }
 
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+// Per-core cost is this thread's CPU time, not wall time, so that time spent descheduled on a
+// busy machine does not count; the best of several runs drops cache and frequency noise.
 template <typename Fn>
-double BestSeconds(Fn&& fn) {
+double BestCpuSeconds(Fn&& fn) {
   double best = 1e30;
   for (int r = 0; r < kRepeats; ++r) {
-    const auto start = std::chrono::steady_clock::now();
+    const double start = ThreadCpuSeconds();
     fn();
-    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-    best = std::min(best, elapsed.count());
+    best = std::min(best, ThreadCpuSeconds() - start);
   }
   return best;
 }
@@ -102,14 +109,14 @@ int main(int argc, char** argv) {
               kHeight,
               n,
               kRepeats);
-  std::printf("%-28s %10s %12s\n", "kernel", "seconds", "M points/s");
+  std::printf("%-28s %10s %12s\n", "kernel", "cpu s", "M points/s");
   auto report = [&](const char* name, double seconds) {
     std::printf("%-28s %10.4f %12.1f\n", name, seconds, n / seconds / 1e6);
   };
   for (Interp interp : {Interp::kBilinear, Interp::kNearest, Interp::kEdgeAware}) {
     DepthSampleOptions options;
     options.interp = interp;
-    const double seconds = BestSeconds([&] {
+    const double seconds = BestCpuSeconds([&] {
       lt3d::SampleDepths(
           view, uv.data(), n, options, previous_z.data(), z.data(), has.data(), edge.data());
     });
@@ -117,7 +124,7 @@ int main(int argc, char** argv) {
   }
   DepthSampleOptions bilinear;
   lt3d::SampleDepths(view, uv.data(), n, bilinear, nullptr, z.data(), has.data(), nullptr);
-  const double naive_seconds = BestSeconds([&] {
+  const double naive_seconds = BestCpuSeconds([&] {
     for (size_t k = 0; k < n; ++k) {
       z_naive[k] = NaiveBilinear(depth, uv[2 * k], uv[2 * k + 1], bilinear.max_depth_m);
     }

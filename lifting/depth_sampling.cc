@@ -74,9 +74,30 @@ inline float BlendValid(const Corners& c, float max_depth_m) {
   return den > 0.0f ? num / den : kNaN;
 }
 
-inline float Bilinear(const DepthView& d, float u, float v, float max_depth_m) {
+// Positions near the border or with invalid pixels around them: the full rules.
+[[gnu::noinline]] float BilinearGeneral(const DepthView& d, float u, float v, float max_depth_m) {
   if (!InMap(d, u, v)) return kNaN;
   return BlendValid(GatherCorners(d, u, v), max_depth_m);
+}
+
+inline float Bilinear(const DepthView& d, float u, float v, float max_depth_m) {
+  // Fast path for the common case, a cell inside the map (u, v >= 0, so truncation is floor)
+  // with 4 valid pixels: the weights sum to 1, so there is nothing to renormalise. Written
+  // without branches on the pixel values so that a rare invalid pixel costs one taken branch.
+  if (u >= 0.0f && v >= 0.0f && u < d.width - 1.0f && v < d.height - 1.0f) {
+    const int x0 = static_cast<int>(u), y0 = static_cast<int>(v);
+    const float* row0 = d.data + static_cast<size_t>(y0) * d.stride + x0;
+    const float* row1 = row0 + d.stride;
+    const float z00 = row0[0], z10 = row0[1], z01 = row1[0], z11 = row1[1];
+    const bool all_valid = ValidDepth(z00, max_depth_m) & ValidDepth(z10, max_depth_m) &
+                           ValidDepth(z01, max_depth_m) & ValidDepth(z11, max_depth_m);
+    if (all_valid) {
+      const float ax = u - static_cast<float>(x0), ay = v - static_cast<float>(y0);
+      const float top = z00 + ax * (z10 - z00), bottom = z01 + ax * (z11 - z01);
+      return top + ay * (bottom - top);
+    }
+  }
+  return BilinearGeneral(d, u, v, max_depth_m);
 }
 
 inline float Nearest(const DepthView& d, float u, float v, float max_depth_m) {
