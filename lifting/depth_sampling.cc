@@ -147,7 +147,8 @@ inline float EdgeAware(const DepthView& d,
     ++num_valid;
   }
   if (num_valid < 2 || (hi <= lo * o.edge_ratio && hi - lo <= o.edge_range_m)) {
-    return BlendValid(c, o.max_depth_m);
+    // The same arithmetic as the bilinear mode, so both agree exactly away from edges.
+    return Bilinear(d, u, v, o.max_depth_m);
   }
   *at_discontinuity = true;
   if (std::isnan(previous_z)) return Nearest(d, u, v, o.max_depth_m);
