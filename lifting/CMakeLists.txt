@@ -11,6 +11,7 @@ lt3d_add_test(MODULE lifting
   SRCS
     depth_sampling_test.cc
     lift_test.cc
+    lsfodyssey_lift_test.cc
     novel_view_test.cc
     projection_test.cc
   DEPS
