@@ -55,7 +55,7 @@ Sequence SmallSequence() {
   return seq;
 }
 
-TEST_CASE("file info describes lt3d sequence files", "[file_info]") {
+TEST_CASE("file_info_describes_lt3d_sequence_files", "[file_info]") {
   const fs::path path = test::ScratchDir("info_sequence") / "seq.h5";
   WriteSequenceHdf5(path, SmallSequence());
   const FileInfo info = DescribeFile(path);
@@ -101,7 +101,7 @@ TEST_CASE("file info describes lt3d sequence files", "[file_info]") {
   CHECK(found);
 }
 
-TEST_CASE("file info describes predictions and reports damaged lt3d files", "[file_info]") {
+TEST_CASE("file_info_describes_predictions_and_reports_damaged_lt3d_files", "[file_info]") {
   const fs::path dir = test::ScratchDir("info_prediction");
   Prediction pred;
   pred.tracks = TrackSet(3, 2);
@@ -135,7 +135,7 @@ TEST_CASE("file info describes predictions and reports damaged lt3d files", "[fi
   CHECK_THROWS_AS(DescribeFile(dir / "cut.h5"), FormatError);
 }
 
-TEST_CASE("file info describes scene-flow files", "[file_info]") {
+TEST_CASE("file_info_describes_scene_flow_files", "[file_info]") {
   const fs::path path = test::ScratchDir("info_sceneflow") / "pairs.h5";
   std::vector<SceneFlowPair> pairs(2);
   for (int i = 0; i < 2; ++i) {
@@ -152,7 +152,7 @@ TEST_CASE("file info describes scene-flow files", "[file_info]") {
   CHECK(info.Field("flow magnitude (m)") == "[0.5, 0.5]");
 }
 
-TEST_CASE("file info lists the datasets of any HDF5 file", "[file_info]") {
+TEST_CASE("file_info_lists_the_datasets_of_any_hdf5_file", "[file_info]") {
   const fs::path path = test::ScratchDir("info_hdf5") / "other.hdf5";
   {
     std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
@@ -185,7 +185,7 @@ TEST_CASE("file info lists the datasets of any HDF5 file", "[file_info]") {
   CHECK(info.Entry("/a/b")->Field("chunks").empty());
 }
 
-TEST_CASE("file info describes npy and npz arrays", "[file_info]") {
+TEST_CASE("file_info_describes_npy_and_npz_arrays", "[file_info]") {
   const fs::path dir = test::ScratchDir("info_numpy");
   const float values[6] = {1.f, -1.f, 5.f, std::numeric_limits<float>::quiet_NaN(), 0.f, 2.f};
   WriteNpy(dir / "a.npy", NpyArray::FromFloat({2, 3}, values));
@@ -219,7 +219,7 @@ TEST_CASE("file info describes npy and npz arrays", "[file_info]") {
              Catch::Contains("    ids: dtype <i4, shape (3,), value range [7, 9]\n"));
 }
 
-TEST_CASE("file info describes pfm and flo files", "[file_info]") {
+TEST_CASE("file_info_describes_pfm_and_flo_files", "[file_info]") {
   const fs::path dir = test::ScratchDir("info_flow");
   cv::Mat disparity(3, 4, CV_32FC1, cv::Scalar(1.5f));
   disparity.at<float>(2, 3) = -0.5f;
@@ -242,7 +242,7 @@ TEST_CASE("file info describes pfm and flo files", "[file_info]") {
   CHECK(info.Field("unknown flow pixels") == "1");
 }
 
-TEST_CASE("file info describes images and EXR files", "[file_info]") {
+TEST_CASE("file_info_describes_images_and_exr_files", "[file_info]") {
   const fs::path dir = test::ScratchDir("info_images");
   // OpenCV writes BGR: blue 10, green 20, red 200 everywhere.
   REQUIRE(cv::imwrite((dir / "c.png").string(), cv::Mat(4, 6, CV_8UC3, cv::Scalar(10, 20, 200))));
@@ -288,7 +288,7 @@ TEST_CASE("file info describes images and EXR files", "[file_info]") {
   CHECK(info.Entry("Z")->Field("non-finite values") == "1");
 }
 
-TEST_CASE("file info rejects unknown formats and missing files", "[file_info]") {
+TEST_CASE("file_info_rejects_unknown_formats_and_missing_files", "[file_info]") {
   const fs::path dir = test::ScratchDir("info_unknown");
   WriteFileAtomic(dir / "notes.txt", "hello\n");
   try {

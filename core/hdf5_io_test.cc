@@ -121,7 +121,7 @@ void EditFile(const fs::path& path, F&& edit) {
   REQUIRE(H5Fclose(file) >= 0);
 }
 
-TEST_CASE("hdf5 sequence round trip is bit-exact", "[hdf5]") {
+TEST_CASE("hdf5_sequence_round_trip_is_bit_exact", "[hdf5]") {
   const fs::path dir = test::ScratchDir("hdf5_round_trip");
   const fs::path path = dir / "seq.h5";
   Sequence seq = RandomSequence(7, 5, 12, 17, true, 9);
@@ -163,7 +163,7 @@ TEST_CASE("hdf5 sequence round trip is bit-exact", "[hdf5]") {
   CHECK(IsLt3dHdf5(path));
 }
 
-TEST_CASE("hdf5 sequence without optional images or tracks", "[hdf5]") {
+TEST_CASE("hdf5_sequence_without_optional_images_or_tracks", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_minimal") / "seq.h5";
   const Sequence seq = RandomSequence(3, 2, 4, 6, false, 0);
   WriteSequenceHdf5(path, seq, {0, "", QueryMode::kFirst});
@@ -178,7 +178,7 @@ TEST_CASE("hdf5 sequence without optional images or tracks", "[hdf5]") {
   CHECK_THROWS_AS(ReadTrackSetHdf5(path), FormatError);
 }
 
-TEST_CASE("hdf5 prediction round trip is bit-exact", "[hdf5]") {
+TEST_CASE("hdf5_prediction_round_trip_is_bit_exact", "[hdf5]") {
   const fs::path dir = test::ScratchDir("hdf5_prediction");
   std::mt19937 rng(11);
   Prediction pred;
@@ -210,7 +210,7 @@ TEST_CASE("hdf5 prediction round trip is bit-exact", "[hdf5]") {
   CHECK_FALSE(fs::exists(dir / "bad.h5"));
 }
 
-TEST_CASE("hdf5 scene-flow pairs round trip", "[hdf5]") {
+TEST_CASE("hdf5_scene_flow_pairs_round_trip", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_sceneflow") / "pairs.h5";
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u(-3.f, 3.f);
@@ -253,7 +253,7 @@ TEST_CASE("hdf5 scene-flow pairs round trip", "[hdf5]") {
   CHECK(ReadSceneFlowPairsHdf5(path).empty());
 }
 
-TEST_CASE("hdf5 frames are read lazily, one hyperslab per frame", "[hdf5]") {
+TEST_CASE("hdf5_frames_are_read_lazily_one_hyperslab_per_frame", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_lazy") / "seq.h5";
   const Sequence seq = RandomSequence(21, 10, 8, 10, false, 4);
   // The writer pulls each frame exactly once.
@@ -293,7 +293,7 @@ TEST_CASE("hdf5 frames are read lazily, one hyperslab per frame", "[hdf5]") {
   CHECK_THAT(msg, Catch::Contains("frame 0") && Catch::Contains("/frames/rgb"));
 }
 
-TEST_CASE("hdf5 frames can be loaded from several threads", "[hdf5]") {
+TEST_CASE("hdf5_frames_can_be_loaded_from_several_threads", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_threads") / "seq.h5";
   const Sequence seq = RandomSequence(8, 12, 6, 9, true, 0);
   WriteSequenceHdf5(path, seq);
@@ -315,7 +315,7 @@ TEST_CASE("hdf5 frames can be loaded from several threads", "[hdf5]") {
 }
 
 // Checks the layout with the HDF5 C API alone, independent of ReadSequenceHdf5.
-TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
+TEST_CASE("hdf5_sequence_layout_matches_the_documented_schema", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_layout") / "seq.h5";
   const Sequence seq = RandomSequence(2, 4, 6, 8, true, 3);
   WriteSequenceHdf5(path, seq);
@@ -439,7 +439,7 @@ TEST_CASE("hdf5 sequence layout matches the documented schema", "[hdf5]") {
   CHECK(H5Fclose(file) >= 0);
 }
 
-TEST_CASE("hdf5 readers reject damaged and foreign files with a FormatError", "[hdf5]") {
+TEST_CASE("hdf5_readers_reject_damaged_and_foreign_files_with_a_format_error", "[hdf5]") {
   const fs::path dir = test::ScratchDir("hdf5_damaged");
   const Sequence seq = RandomSequence(4, 6, 8, 8, false, 5);
   WriteSequenceHdf5(dir / "seq.h5", seq);
@@ -464,7 +464,7 @@ TEST_CASE("hdf5 readers reject damaged and foreign files with a FormatError", "[
   CHECK_THROWS_AS(ReadSequenceHdf5(dir / "absent.h5"), IoError);
 }
 
-TEST_CASE("hdf5 readers name a missing or misshapen dataset", "[hdf5]") {
+TEST_CASE("hdf5_readers_name_a_missing_or_misshapen_dataset", "[hdf5]") {
   const fs::path dir = test::ScratchDir("hdf5_schema_errors");
   const Sequence seq = RandomSequence(9, 5, 4, 4, false, 3);
 
@@ -528,7 +528,7 @@ TEST_CASE("hdf5 readers name a missing or misshapen dataset", "[hdf5]") {
 }
 
 // What h5py writes for numpy defaults: float64 arrays and bools as an int8 enum FALSE/TRUE.
-TEST_CASE("hdf5 readers convert other numeric dtypes and numpy bools", "[hdf5]") {
+TEST_CASE("hdf5_readers_convert_other_numeric_dtypes_and_numpy_bools", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_numpy_dtypes") / "seq.h5";
   const Sequence seq = RandomSequence(17, 3, 4, 5, false, 4);
   WriteSequenceHdf5(path, seq);
@@ -582,7 +582,7 @@ TEST_CASE("hdf5 readers convert other numeric dtypes and numpy bools", "[hdf5]")
              Catch::Contains("/tracks/valid does not hold numbers"));
 }
 
-TEST_CASE("an interrupted hdf5 write leaves no output", "[hdf5]") {
+TEST_CASE("hdf5_interrupted_write_leaves_no_output", "[hdf5]") {
   const fs::path dir = test::ScratchDir("hdf5_interrupted");
   const Sequence seq = RandomSequence(12, 8, 5, 5, false, 2);
   Sequence failing = seq;
