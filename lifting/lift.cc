@@ -46,6 +46,13 @@ std::string LiftStats::Summary() const {
   return line;
 }
 
+Prediction LiftResult::AsPrediction(const std::string& method) const {
+  Prediction prediction;
+  prediction.tracks = tracks;
+  prediction.method = method;
+  return prediction;
+}
+
 void InterpolateDepthOverTime(int num_frames,
                               const uint8_t* sampled,
                               float* z,
@@ -89,6 +96,12 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
                    tracks_2d.num_frames,
                    seq.name,
                    seq.NumFrames());
+  LT3D_CHECK_INPUT(seq.frames->NumFrames() == seq.NumFrames(),
+                   InvalidArgument,
+                   "sequence '{}': {} frames but {} cameras",
+                   seq.name,
+                   seq.frames->NumFrames(),
+                   seq.NumFrames());
   const int num_tracks = tracks_2d.num_tracks, num_frames = tracks_2d.num_frames;
   const size_t num_points = static_cast<size_t>(num_tracks) * num_frames;
   const bool edge_aware = options.sampling.interp == Interp::kEdgeAware;
@@ -121,8 +134,18 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
                        "sequence '{}' frame {}: depth map missing or not CV_32FC1",
                        seq.name,
                        t);
-      const DepthView view = DepthView::FromMat(depth);
       const Camera& cam = seq.cameras[t];
+      // K must describe the depth map's pixels, or back-projection would silently be wrong.
+      LT3D_CHECK_INPUT(depth.cols == cam.intrinsics.width && depth.rows == cam.intrinsics.height,
+                       InvalidArgument,
+                       "sequence '{}' frame {}: depth map is {}x{} but the camera is {}x{}",
+                       seq.name,
+                       t,
+                       depth.cols,
+                       depth.rows,
+                       cam.intrinsics.width,
+                       cam.intrinsics.height);
+      const DepthView view = DepthView::FromMat(depth);
       const Rigid3 world_from_cam = cam.WorldFromCam();
       ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
         const int i0 = static_cast<int>(b) * kTracksPerBlock;

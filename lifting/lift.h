@@ -3,7 +3,9 @@
 //
 // For each track and frame:
 // 1. where the 2D source says the point is visible, sample the depth map at its pixel
-//    (lifting/depth_sampling.h: bilinear, nearest or edge-aware, invalid depth never used);
+//    (lifting/depth_sampling.h: bilinear, nearest or edge-aware, invalid depth never used); the
+//    edge-aware mode's previous depth is the track's last sampled point expressed in the current
+//    camera, so that camera motion does not read as a depth change;
 // 2. where it is occluded, or visible without a valid depth, interpolate the depth linearly in
 //    time between the nearest sampled frames before and after, holding it constant past the
 //    first and last sampled frame (the depth at an occluded pixel belongs to the occluder);
@@ -65,11 +67,14 @@ struct LiftResult {
   std::vector<float> z_in_cam;      // N*T planar depth used for each point (NaN: none)
   std::vector<DepthOrigin> origin;  // N*T
   LiftStats stats;
+
+  // The lifted tracks as a tracker output (no occlusion scores), e.g. method "cotracker+bilinear".
+  Prediction AsPrediction(const std::string& method) const;
 };
 
 // Lifts `tracks_2d` (uses uv, occluded, valid and queries) with seq's depth maps and cameras.
 // Throws InvalidArgument when the frame counts differ, an option is invalid, or a frame's depth
-// map is missing or not CV_32FC1.
+// map is missing, not CV_32FC1 or not the size of that frame's camera.
 LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const LiftOptions& options);
 
 // Step 2 for one track of T frames: fills z[t] wherever sampled[t] is 0 and sets origin[t].

@@ -165,6 +165,10 @@ TEST_CASE("LiftTracks recovers a static plane through occlusions, holes and miss
     CHECK(s.num_no_depth == num_frames + 1);
     CHECK(s.num_at_discontinuity == 0);
     CHECK_THAT(s.Summary(), Catch::Contains("interpolated 3"));
+    const Prediction prediction = result.AsPrediction("oracle+" + InterpName(interp));
+    CHECK(prediction.method == "oracle+" + InterpName(interp));
+    CHECK(prediction.occlusion_score.empty());
+    CHECK(prediction.tracks.Validate().empty());
   }
 }
 
@@ -277,6 +281,18 @@ TEST_CASE("LiftTracks rejects mismatched inputs") {
   no_depth.frames = std::make_shared<LambdaFrames>(3, [](int) { return FrameData(); });
   CHECK_THROWS_WITH(LiftTracks(no_depth, scene.tracks_2d, LiftOptions()),
                     Catch::Contains("frame 0: depth map missing"));
+  Sequence small_depth = scene.seq;
+  small_depth.frames = std::make_shared<LambdaFrames>(3, [](int) {
+    FrameData f;
+    f.depth = cv::Mat(kHeight / 2, kWidth / 2, CV_32FC1, cv::Scalar(1.0));
+    return f;
+  });
+  CHECK_THROWS_WITH(LiftTracks(small_depth, scene.tracks_2d, LiftOptions()),
+                    Catch::Contains("depth map is 32x24 but the camera is 64x48"));
+  Sequence extra_frame = scene.seq;
+  extra_frame.frames = std::make_shared<LambdaFrames>(4, [](int) { return FrameData(); });
+  CHECK_THROWS_WITH(LiftTracks(extra_frame, scene.tracks_2d, LiftOptions()),
+                    Catch::Contains("4 frames but 3 cameras"));
 }
 
 }  // namespace
