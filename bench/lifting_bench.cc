@@ -1,13 +1,16 @@
 // Depth-sampling throughput on 960x540 depth maps at random sub-pixel positions, single core:
 // the lifting kernels (lifting/depth_sampling.h) next to a naive per-point reference written the
 // way a direct port of the numpy gather reads (cv::Mat::at, std::floor, a corner list), which
-// also checks that both agree. Usage: lt3d_bench_lifting [num_points]
+// also checks that both agree, and LiftTracks end to end (sampling, temporal fill and
+// back-projection). Exits 1 if the fast and naive kernels disagree.
+// Usage: lt3d_bench_lifting [num_points]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <limits>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -15,6 +18,7 @@
 
 #include "core/parallel.h"
 #include "lifting/depth_sampling.h"
+#include "lifting/lift.h"
 
 namespace {
 
@@ -130,6 +134,31 @@ int main(int argc, char** argv) {
     }
   });
   report("naive bilinear (reference)", naive_seconds);
+
+  // End to end through LiftTracks: sampling, temporal fill and back-projection to the world
+  // frame, over an in-memory sequence of the same map (frame loading excluded).
+  const int num_frames = 8;
+  const int num_tracks = static_cast<int>(n / num_frames);
+  lt3d::Sequence seq;
+  seq.name = "bench";
+  seq.width = kWidth;
+  seq.height = kHeight;
+  lt3d::Camera cam;
+  cam.intrinsics.fx = cam.intrinsics.fy = 576;
+  cam.intrinsics.cx = 479.5;
+  cam.intrinsics.cy = 269.5;
+  cam.intrinsics.width = kWidth;
+  cam.intrinsics.height = kHeight;
+  seq.cameras.assign(num_frames, cam);
+  std::vector<lt3d::FrameData> frames(num_frames);
+  for (lt3d::FrameData& frame : frames) frame.depth = depth;
+  seq.frames = std::make_shared<lt3d::InMemoryFrames>(std::move(frames));
+  lt3d::TrackSet tracks_2d(num_tracks, num_frames);
+  std::copy(uv.begin(), uv.begin() + tracks_2d.uv.size(), tracks_2d.uv.begin());
+  lt3d::LiftOptions lift_options;
+  const double lift_seconds =
+      BestCpuSeconds([&] { lt3d::LiftTracks(seq, tracks_2d, lift_options); });
+  report("LiftTracks bilinear", lift_seconds);
 
   double max_abs_diff = 0;
   size_t disagreements = 0, no_depth = 0;
