@@ -17,3 +17,6 @@ lt3d_add_test(MODULE loaders
     data_spec_test.cc
   DEPS
     lt3d_loaders)
+target_sources(lt3d_loaders PRIVATE flyingthings.cc)
+target_sources(lt3d_loaders PRIVATE kubric.cc)
+target_sources(lt3d_loaders_test PRIVATE flyingthings_test.cc)
