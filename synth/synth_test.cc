@@ -8,8 +8,10 @@
 #include <catch2/catch.hpp>
 
 #include "core/error.h"
+#include "core/hdf5_io.h"
 #include "core/parallel.h"
 #include "synth/scene.h"
+#include "tests/test_util.h"
 
 namespace lt3d::synth {
 namespace {
@@ -303,6 +305,49 @@ TEST_CASE("synth: scene flow with all points keeps every pixel") {
   CHECK(invalid < 160 * 90 / 2);
   options.num_frames = 1;
   CHECK_THROWS_AS(GenerateSceneFlowPairs(options), InvalidArgument);
+}
+
+TEST_CASE("synth: a 4,000-frame sequence is cheap to create and renders any frame on demand") {
+  SynthOptions options = ParsePreset("odyssey");
+  options.num_frames = 4000;
+  options.width = 64;
+  options.height = 36;
+  options.num_tracks = 8;
+  const Sequence seq = GenerateSequence(options);
+  CHECK(seq.Validate().empty());
+  CHECK(seq.NumFrames() == 4000);
+  const FrameData last = seq.Frame(3999);
+  CHECK(last.rgb.cols == 64);
+  // Objects keep moving all video long (they hop, swing and spin).
+  const SynthScene scene(options);
+  for (int k = 0; k < scene.NumObjects(); ++k) {
+    const Eigen::Vector3d a = scene.State(k, 3990).world_from_object.translation;
+    const Eigen::Vector3d b = scene.State(k, 3999).world_from_object.translation;
+    CHECK((a - b).norm() > 1e-3);
+  }
+}
+
+TEST_CASE("synth: a sequence and its scene flow survive the HDF5 round trip") {
+  const auto dir = test::ScratchDir("synth_hdf5");
+  SynthOptions options = SmallFlyingThings(3);
+  const Sequence seq = GenerateSequence(options);
+  WriteSequenceHdf5(dir / "seq.h5", seq);
+  const Sequence back = ReadSequenceHdf5(dir / "seq.h5");
+  CHECK(back.name == seq.name);
+  REQUIRE(back.NumFrames() == seq.NumFrames());
+  CHECK(SameTracks(*back.gt, *seq.gt));
+  for (int t = 0; t < seq.NumFrames(); ++t) {
+    const FrameData a = seq.Frame(t), b = back.Frame(t);
+    CHECK(SameBits(a.rgb, b.rgb));
+    CHECK(SameBits(a.depth, b.depth));
+    CHECK(SameBits(a.mask, b.mask));
+  }
+  const auto pairs = GenerateSceneFlowPairs(options);
+  WriteSceneFlowPairsHdf5(dir / "flow.h5", pairs);
+  const auto pairs_back = ReadSceneFlowPairsHdf5(dir / "flow.h5");
+  REQUIRE(pairs_back.size() == pairs.size());
+  CHECK(pairs_back[0].pc1 == pairs[0].pc1);
+  CHECK(pairs_back[0].flow == pairs[0].flow);
 }
 
 }  // namespace
