@@ -20,7 +20,9 @@
 //   discontinuity (max / min > edge_ratio or max - min > edge_range_m); then the depth of the one
 //   closest to the depth the track had before (`previous_z`), or the nearest-mode depth when the
 //   track has no previous depth. Blending across a boundary yields a depth that belongs to neither
-//   surface (the seed paper's supplementary shows lifting errors concentrate there).
+//   surface (the seed paper's supplementary shows lifting errors concentrate there). On the real
+//   LSFOdyssey sample (lifting/lsfodyssey_lift_test.cc) the share of visible points lifted more
+//   than 50 cm off is 9.1% bilinear, 3.0% nearest, 0.3% edge-aware (any edge_ratio in 1.02-1.2).
 #pragma once
 
 #include <cstddef>
