@@ -81,9 +81,9 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
     const uint8_t* po = in.pred_occluded + row;
     const uint8_t* v = in.valid ? in.valid + row : nullptr;
 
-    // [0] = GT visible, [1] = GT occluded; kept per track in registers, added once.
-    int64_t num[2] = {0, 0};
-    int64_t within[2][kNumThresholds] = {};
+    // [GT occluded][thresholds passed]: the thresholds increase, so a point within one is within
+    // every larger one, and one increment per point records all five tests.
+    int64_t levels[2][kNumThresholds + 1] = {};
     int64_t correct = 0;
     // Backward walk (strided only): frames survived since the last failure before q.
     int64_t back_run = 0, back_total = 0;
@@ -95,10 +95,11 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
       const Real dy = p[3 * t + 1] - g[3 * t + 1];
       const Real dz = p[3 * t + 2] - g[3 * t + 2];
       const Real d2 = dx * dx + dy * dy + dz * dz;
-      const int o = go[t] != 0;
-      correct += (po[t] != 0) == (o != 0);
-      num[o] += 1;
-      for (int k = 0; k < kNumThresholds; ++k) within[o][k] += d2 < thr2[k];
+      const bool o = go[t] != 0;
+      correct += (po[t] != 0) == o;
+      int passed = 0;
+      for (int k = 0; k < kNumThresholds; ++k) passed += d2 < thr2[k];
+      ++levels[o][passed];
       // Written so that a NaN error fails the walk.
       return !(d2 <= survival2);
     };
@@ -119,15 +120,19 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
       ++fwd_total;
     }
 
-    const int64_t n = num[0] + num[1];
+    int64_t n = 0;
+    for (int passed = 0; passed <= kNumThresholds; ++passed) {
+      n += levels[0][passed] + levels[1][passed];
+      out.visible += levels[0][passed];
+      out.occluded += levels[1][passed];
+      // Within threshold k <=> passed >= kNumThresholds - k.
+      for (int k = kNumThresholds - passed; k < kNumThresholds; ++k) {
+        out.visible_within[k] += levels[0][passed];
+        out.occluded_within[k] += levels[1][passed];
+      }
+    }
     out.mask += n;
     out.occlusion_correct += correct;
-    out.visible += num[0];
-    out.occluded += num[1];
-    for (int k = 0; k < kNumThresholds; ++k) {
-      out.visible_within[k] += within[0][k];
-      out.occluded_within[k] += within[1][k];
-    }
     if (n > 0) {
       out.survival_sum +=
           static_cast<double>(back_run + fwd_survived) / static_cast<double>(back_total + fwd_total);

@@ -16,6 +16,28 @@ TapvidCounts& TapvidCounts::operator+=(const TapvidCounts& other) {
   return *this;
 }
 
+TapvidCounts TapvidLevels::Counts(double weight) const {
+  TapvidCounts c;
+  for (int gt_vis = 0; gt_vis < 2; ++gt_vis) {
+    for (int pred_vis = 0; pred_vis < 2; ++pred_vis) {
+      for (int passed = 0; passed <= kNumThresholds; ++passed) {
+        const double n = weight * static_cast<double>(bins[gt_vis][pred_vis][passed]);
+        c.evaluated += n;
+        c.occlusion_correct += gt_vis == pred_vis ? n : 0.0;
+        c.visible += gt_vis ? n : 0.0;
+        for (int k = 0; k < kNumThresholds; ++k) {
+          // Within threshold k <=> passed the k-th smallest <=> passed >= kNumThresholds - k.
+          const bool close = passed >= kNumThresholds - k;
+          c.within[k] += close && gt_vis ? n : 0.0;
+          c.true_positives[k] += close && gt_vis && pred_vis ? n : 0.0;
+          c.false_positives[k] += pred_vis && !(gt_vis && close) ? n : 0.0;
+        }
+      }
+    }
+  }
+  return c;
+}
+
 TapvidResult TapvidResult::FromCounts(const TapvidCounts& counts) {
   TapvidResult r;
   r.counts = counts;
@@ -71,34 +93,20 @@ TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<Real>& in, QueryMode mo
   const uint8_t* v = in.valid ? in.valid + row : nullptr;
   const Real sx = static_cast<Real>(in.scale_x), sy = static_cast<Real>(in.scale_y);
 
-  int64_t evaluated = 0, correct = 0, visible = 0;
-  int64_t within[kNumThresholds] = {}, tp[kNumThresholds] = {}, fp[kNumThresholds] = {};
-  for (int t = 0; t < T; ++t) {
-    if (!InEvalMask(mode, t, q) || (v && !v[t])) continue;
+  Real thr2[kNumThresholds];
+  for (int k = 0; k < kNumThresholds; ++k) thr2[k] = static_cast<Real>(kThresholds[k] * kThresholds[k]);
+  TapvidLevels levels;
+  if (q < 0) return levels.Counts(1.0);  // never queried: nothing is scored
+  for (int t = mode == QueryMode::kFirst ? q + 1 : 0; t < T; ++t) {
+    if (t == q || (v && !v[t])) continue;
     const Real dx = (p[2 * t] - g[2 * t]) * sx;
     const Real dy = (p[2 * t + 1] - g[2 * t + 1]) * sy;
     const Real d2 = dx * dx + dy * dy;
-    const bool gt_vis = go[t] == 0, pred_vis = po[t] == 0;
-    ++evaluated;
-    correct += gt_vis == pred_vis;
-    visible += gt_vis;
-    for (int k = 0; k < kNumThresholds; ++k) {
-      const bool close = d2 < static_cast<Real>(kThresholds[k] * kThresholds[k]);
-      within[k] += close && gt_vis;
-      tp[k] += close && gt_vis && pred_vis;
-      fp[k] += pred_vis && (!gt_vis || !close);
-    }
+    int passed = 0;
+    for (int k = 0; k < kNumThresholds; ++k) passed += d2 < thr2[k];
+    levels.Add(go[t] == 0, po[t] == 0, passed);
   }
-  TapvidCounts c;
-  c.evaluated = static_cast<double>(evaluated);
-  c.occlusion_correct = static_cast<double>(correct);
-  c.visible = static_cast<double>(visible);
-  for (int k = 0; k < kNumThresholds; ++k) {
-    c.within[k] = static_cast<double>(within[k]);
-    c.true_positives[k] = static_cast<double>(tp[k]);
-    c.false_positives[k] = static_cast<double>(fp[k]);
-  }
-  return c;
+  return levels.Counts(1.0);
 }
 
 template <typename Real>

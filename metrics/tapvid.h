@@ -31,6 +31,17 @@ struct TapvidCounts {
   TapvidCounts& operator+=(const TapvidCounts& other);
 };
 
+// Per-point histogram behind TapvidCounts. The thresholds increase, so a point within threshold k
+// is within every larger one: a point is described by (GT visible, predicted visible, number of
+// thresholds passed), one increment per point instead of three per threshold.
+struct TapvidLevels {
+  int64_t bins[2][2][kNumThresholds + 1] = {};  // [gt visible][pred visible][thresholds passed]
+
+  void Add(bool gt_visible, bool pred_visible, int passed) { ++bins[gt_visible][pred_visible][passed]; }
+  // The counts, every point weighted by `weight`.
+  TapvidCounts Counts(double weight) const;
+};
+
 struct TapvidResult {
   TapvidCounts counts;
   double occlusion_accuracy = NaN();

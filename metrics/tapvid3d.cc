@@ -1,6 +1,8 @@
 #include "metrics/tapvid3d.h"
 
 #include <cmath>
+#include <cstring>
+#include <utility>
 
 #include "core/error.h"
 
@@ -22,38 +24,81 @@ constexpr ScalingName kScalingNames[] = {
     {Tapvid3dScaling::kLocalNeighborhood, "local_neighborhood"},
 };
 
-// sqrt(max(1e-12, squared_norm)) with NaN kept NaN (np.maximum propagates NaN, std::max does not).
-double FlooredNorm(double squared_norm) {
-  return std::isnan(squared_norm) ? NaN() : std::sqrt(std::max(1e-12, squared_norm));
-}
-
 double FlooredDepth(double z) { return std::isnan(z) ? NaN() : std::max(z, 1e-12); }
 
+// max(1e-12, ||x||^2): the reference floors squared norms before the square root. NaN stays NaN.
 template <typename Real>
-double SquaredNorm(const Real* x) {
-  return static_cast<double>(x[0]) * x[0] + static_cast<double>(x[1]) * x[1] +
-         static_cast<double>(x[2]) * x[2];
+Real FlooredSquaredNorm(const Real* x) {
+  const Real s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+  return s < Real(1e-12) ? Real(1e-12) : s;
+}
+
+template <typename Real>
+struct UintOf;
+template <>
+struct UintOf<float> {
+  using Type = uint32_t;
+};
+template <>
+struct UintOf<double> {
+  using Type = uint64_t;
+};
+
+// Median selection by one radix pass: for positive IEEE numbers the bit pattern orders like the
+// value, so a histogram of 16 bits below the sign (exponent and leading mantissa) locates the bins
+// of the two middle ranks in one streaming pass, and only the few values in those bins are kept and
+// selected in a second pass. No per-point storage, so median scaling costs two cheap passes.
+template <typename Real>
+uint32_t RadixBin(Real x) {
+  using U = typename UintOf<Real>::Type;
+  U bits;
+  std::memcpy(&bits, &x, sizeof(U));
+  return static_cast<uint32_t>(bits >> (sizeof(U) * 8 - 17)) & 0xFFFFu;
+}
+
+struct MiddleBins {
+  size_t rank_lo = 0, rank_hi = 0;  // ranks n/2 - 1 and n/2 (both n/2 for odd n)
+  size_t before = 0;                // values in bins below bin_lo
+  uint32_t bin_lo = 0, bin_hi = 0;
+};
+
+MiddleBins FindMiddleBins(const std::vector<uint32_t>& histogram, size_t n) {
+  MiddleBins m;
+  m.rank_hi = n / 2;
+  m.rank_lo = n % 2 ? m.rank_hi : m.rank_hi - 1;
+  size_t before = 0;
+  bool found_lo = false;
+  for (uint32_t b = 0; b < histogram.size(); ++b) {
+    if (!found_lo && before + histogram[b] > m.rank_lo) {
+      m.bin_lo = b;
+      m.before = before;
+      found_lo = true;
+    }
+    if (before + histogram[b] > m.rank_hi) {
+      m.bin_hi = b;
+      break;
+    }
+    before += histogram[b];
+  }
+  return m;
+}
+
+// numpy's median of sqrt(values) given the values of the middle bins (reordered).
+template <typename Real>
+double MedianOfRoots(std::vector<Real>& middle, const MiddleBins& m) {
+  auto nth = [&](size_t rank) {
+    auto it = middle.begin() + static_cast<std::ptrdiff_t>(rank - m.before);
+    std::nth_element(middle.begin(), it, middle.end());
+    return std::sqrt(static_cast<double>(*it));
+  };
+  const double hi = nth(m.rank_hi);
+  const double lo = m.rank_lo == m.rank_hi ? hi : nth(m.rank_lo);
+  return (lo + hi) / 2;
 }
 
 template <typename Real>
 bool IsValid(const Tapvid3dInput<Real>& in, size_t index) {
   return !in.valid || in.valid[index];
-}
-
-template <typename Real>
-bool BothVisible(const Tapvid3dInput<Real>& in, size_t index) {
-  return IsValid(in, index) && !in.gt_occluded[index] && !in.pred_occluded[index];
-}
-
-double NanMean(const std::vector<double>& values) {
-  double sum = 0;
-  int64_t n = 0;
-  for (double v : values) {
-    if (std::isnan(v)) continue;
-    sum += v;
-    ++n;
-  }
-  return Ratio(sum, static_cast<double>(n));
 }
 
 // Per-trajectory scale: floored GT depth over floored predicted depth at the query frame.
@@ -63,6 +108,83 @@ double QueryDepthScale(const Tapvid3dInput<Real>& in, int i) {
   if (q < 0 || q >= in.num_frames) return NaN();
   const size_t index = static_cast<size_t>(i) * in.num_frames + q;
   return FlooredDepth(in.gt_xyz[3 * index + 2]) / FlooredDepth(in.pred_xyz[3 * index + 2]);
+}
+
+// Calls fn(keep_gt, gt_norm2, keep_pred, pred_norm2) for every point the video-wide scalings
+// look at (every point, or each track's query frame): keep_* is false where the point is not
+// visible in both or its floored squared norm is NaN (nanmedian and nanmean skip those). Written
+// without branches on the flags, which are random per point.
+template <typename Real, typename Fn>
+void ForEachScalingPoint(const Tapvid3dInput<Real>& in, bool queries_only, const Fn& fn) {
+  const int N = in.num_tracks, T = in.num_frames;
+  auto visit = [&](size_t index) {
+    const bool both = (!in.valid || in.valid[index]) & !in.gt_occluded[index] & !in.pred_occluded[index];
+    const Real g2 = FlooredSquaredNorm(in.gt_xyz + 3 * index);
+    const Real p2 = FlooredSquaredNorm(in.pred_xyz + 3 * index);
+    fn(both & (g2 == g2), g2, both & (p2 == p2), p2);
+  };
+  if (queries_only) {
+    for (int i = 0; i < N; ++i) {
+      const int q = in.query_frame[i];
+      if (q >= 0 && q < T) visit(static_cast<size_t>(i) * T + q);
+    }
+  } else {
+    const size_t NT = static_cast<size_t>(N) * T;
+    for (size_t index = 0; index < NT; ++index) visit(index);
+  }
+}
+
+// Per-thread buffers reused across calls, so that a video's median costs no fresh pages.
+template <typename Real>
+std::vector<Real>& ScratchBuffer(int which) {
+  thread_local std::vector<Real> buffers[2];
+  return buffers[which];
+}
+
+// Video-wide scale: nanmedian (or nanmean) of GT norms over that of predicted norms.
+template <typename Real>
+double NormRatio(const Tapvid3dInput<Real>& in, Tapvid3dScaling scaling) {
+  const bool queries_only = scaling == Tapvid3dScaling::kMedianOnQueries;
+  if (scaling == Tapvid3dScaling::kMean) {
+    double gt_sum = 0, pred_sum = 0;
+    size_t gt_n = 0, pred_n = 0;
+    ForEachScalingPoint(in, queries_only, [&](bool keep_gt, Real g2, bool keep_pred, Real p2) {
+      gt_sum += keep_gt ? std::sqrt(static_cast<double>(g2)) : 0.0;
+      pred_sum += keep_pred ? std::sqrt(static_cast<double>(p2)) : 0.0;
+      gt_n += keep_gt;
+      pred_n += keep_pred;
+    });
+    return Ratio(gt_sum, static_cast<double>(gt_n)) / Ratio(pred_sum, static_cast<double>(pred_n));
+  }
+  // Pass 1: compact the kept squared norms (branch-free) and histogram them.
+  const size_t capacity = queries_only ? static_cast<size_t>(in.num_tracks)
+                                       : static_cast<size_t>(in.num_tracks) * in.num_frames;
+  std::vector<Real>& gt_kept = ScratchBuffer<Real>(0);
+  std::vector<Real>& pred_kept = ScratchBuffer<Real>(1);
+  if (gt_kept.size() < capacity) gt_kept.resize(capacity);
+  if (pred_kept.size() < capacity) pred_kept.resize(capacity);
+  std::vector<uint32_t> gt_hist(size_t{1} << 16, 0), pred_hist(size_t{1} << 16, 0);
+  size_t gt_n = 0, pred_n = 0;
+  ForEachScalingPoint(in, queries_only, [&](bool keep_gt, Real g2, bool keep_pred, Real p2) {
+    gt_kept[gt_n] = g2;
+    pred_kept[pred_n] = p2;
+    gt_hist[RadixBin(g2)] += keep_gt;
+    pred_hist[RadixBin(p2)] += keep_pred;
+    gt_n += keep_gt;
+    pred_n += keep_pred;
+  });
+  if (gt_n == 0 || pred_n == 0) return NaN();
+  // Pass 2: select within the two middle bins.
+  auto median = [](const std::vector<Real>& kept, size_t n, const std::vector<uint32_t>& hist) {
+    const MiddleBins bins = FindMiddleBins(hist, n);
+    std::vector<Real> middle;
+    for (size_t k = 0; k < n; ++k) {
+      const uint32_t b = RadixBin(kept[k]);
+      if (b >= bins.bin_lo && b <= bins.bin_hi) middle.push_back(kept[k]);
+    }
+    return MedianOfRoots(middle, bins);
+  };
+  return median(gt_kept, gt_n, gt_hist) / median(pred_kept, pred_n, pred_hist);
 }
 
 }  // namespace
@@ -93,8 +215,7 @@ void Tapvid3dOptions::Validate() const {
 
 template <typename Real>
 std::vector<double> Tapvid3dTrackScales(const Tapvid3dInput<Real>& in, Tapvid3dScaling scaling) {
-  const int N = in.num_tracks, T = in.num_frames;
-  const size_t NT = static_cast<size_t>(N) * T;
+  const int N = in.num_tracks;
   switch (scaling) {
     case Tapvid3dScaling::kReproduce2d:
       return {};
@@ -108,35 +229,15 @@ std::vector<double> Tapvid3dTrackScales(const Tapvid3dInput<Real>& in, Tapvid3dS
     }
     case Tapvid3dScaling::kMedian:
     case Tapvid3dScaling::kMean:
-    case Tapvid3dScaling::kMedianOnQueries: {
-      std::vector<double> gt_norms, pred_norms;
-      auto add = [&](size_t index) {
-        if (!BothVisible(in, index)) return;
-        gt_norms.push_back(FlooredNorm(SquaredNorm(in.gt_xyz + 3 * index)));
-        pred_norms.push_back(FlooredNorm(SquaredNorm(in.pred_xyz + 3 * index)));
-      };
-      if (scaling == Tapvid3dScaling::kMedianOnQueries) {
-        for (int i = 0; i < N; ++i) {
-          const int q = in.query_frame[i];
-          if (q >= 0 && q < T) add(static_cast<size_t>(i) * T + q);
-        }
-      } else {
-        gt_norms.reserve(NT);
-        pred_norms.reserve(NT);
-        for (size_t index = 0; index < NT; ++index) add(index);
-      }
-      const double scale = scaling == Tapvid3dScaling::kMean
-                               ? NanMean(gt_norms) / NanMean(pred_norms)
-                               : NanMedian(gt_norms) / NanMedian(pred_norms);
-      return std::vector<double>(N, scale);
-    }
+    case Tapvid3dScaling::kMedianOnQueries:
+      return std::vector<double>(N, NormRatio(in, scaling));
   }
   return {};
 }
 
 namespace {
 
-// The squared threshold of each pixel threshold at a point of GT depth z.
+// The squared thresholds: fixed, or x^2 * (z_gt / sqrt(fx*fy))^2 per point.
 struct Thresholds {
   bool fixed = false;
   std::array<double, kNumThresholds> fixed2{};
@@ -150,46 +251,51 @@ struct Thresholds {
   }
 };
 
-// Adds one point's indicators, unweighted, into integer counters.
+// Histograms points by (GT visible, predicted visible, thresholds passed), unweighted.
+template <typename Real, bool kFixed>
 struct PointCounter {
-  int64_t evaluated = 0, correct = 0, visible = 0;
-  int64_t within[kNumThresholds] = {}, tp[kNumThresholds] = {}, fp[kNumThresholds] = {};
+  Real fixed2[kNumThresholds];
+  Real mean_focal;
+  TapvidLevels levels;
 
-  template <typename Real>
-  void Add(const Real* g, const Real* p, Real scale, bool gt_vis, bool pred_vis, const Thresholds& thr) {
+  explicit PointCounter(const Thresholds& thr) : mean_focal(static_cast<Real>(thr.mean_focal)) {
+    for (int k = 0; k < kNumThresholds; ++k) fixed2[k] = static_cast<Real>(thr.fixed2[k]);
+  }
+
+  void Add(const Real* g, const Real* p, Real scale, bool gt_vis, bool pred_vis) {
     const Real dx = p[0] * scale - g[0];
     const Real dy = p[1] * scale - g[1];
     const Real dz = p[2] * scale - g[2];
     const Real d2 = dx * dx + dy * dy + dz * dz;
-    ++evaluated;
-    correct += gt_vis == pred_vis;
-    visible += gt_vis;
     // (x * m)^2 == x^2 * m^2 exactly for the power-of-two x, so one product per point suffices.
-    const Real m = static_cast<Real>(g[2] / thr.mean_focal);
+    const Real m = g[2] / mean_focal;
     const Real m2 = m * m;
+    int passed = 0;
     for (int k = 0; k < kNumThresholds; ++k) {
-      const Real t2 = thr.fixed ? static_cast<Real>(thr.fixed2[k])
-                                : static_cast<Real>(kThresholds[k] * kThresholds[k]) * m2;
-      const bool close = d2 < t2;
-      within[k] += close && gt_vis;
-      tp[k] += close && gt_vis && pred_vis;
-      fp[k] += pred_vis && (!gt_vis || !close);
+      passed += d2 < (kFixed ? fixed2[k] : static_cast<Real>(kThresholds[k] * kThresholds[k]) * m2);
     }
-  }
-
-  TapvidCounts Weighted(double weight) const {
-    TapvidCounts c;
-    c.evaluated = weight * evaluated;
-    c.occlusion_correct = weight * correct;
-    c.visible = weight * visible;
-    for (int k = 0; k < kNumThresholds; ++k) {
-      c.within[k] = weight * within[k];
-      c.true_positives[k] = weight * tp[k];
-      c.false_positives[k] = weight * fp[k];
-    }
-    return c;
+    levels.Add(gt_vis, pred_vis, passed);
   }
 };
+
+template <bool kFixed, bool kPerPointScale, typename Real>
+TapvidCounts AccumulateTrackImpl(const Tapvid3dInput<Real>& in, const Thresholds& thr, double scale, int i) {
+  const int T = in.num_frames;
+  const size_t row = static_cast<size_t>(i) * T;
+  const Real* g = in.gt_xyz + 3 * row;
+  const Real* p = in.pred_xyz + 3 * row;
+  const uint8_t* go = in.gt_occluded + row;
+  const uint8_t* po = in.pred_occluded + row;
+  const uint8_t* v = in.valid ? in.valid + row : nullptr;
+  PointCounter<Real, kFixed> counter(thr);
+  const Real s = static_cast<Real>(scale);
+  for (int t = 0; t < T; ++t) {
+    if (v && !v[t]) continue;
+    const Real point_scale = kPerPointScale ? g[3 * t + 2] / p[3 * t + 2] : s;
+    counter.Add(g + 3 * t, p + 3 * t, point_scale, go[t] == 0, po[t] == 0);
+  }
+  return counter.levels.Counts(1.0);
+}
 
 template <typename Real>
 TapvidCounts AccumulateTrack(const Tapvid3dInput<Real>& in,
@@ -197,25 +303,18 @@ TapvidCounts AccumulateTrack(const Tapvid3dInput<Real>& in,
                              bool per_point_scale,
                              double scale,
                              int i) {
-  const int T = in.num_frames;
-  const size_t row = static_cast<size_t>(i) * T;
-  PointCounter counter;
-  const Real s = static_cast<Real>(scale);
-  for (int t = 0; t < T; ++t) {
-    const size_t index = row + t;
-    if (!IsValid(in, index)) continue;
-    const Real* g = in.gt_xyz + 3 * index;
-    const Real* p = in.pred_xyz + 3 * index;
-    const Real point_scale = per_point_scale ? g[2] / p[2] : s;
-    counter.Add(g, p, point_scale, !in.gt_occluded[index], !in.pred_occluded[index], thr);
+  if (thr.fixed) {
+    return per_point_scale ? AccumulateTrackImpl<true, true>(in, thr, scale, i)
+                           : AccumulateTrackImpl<true, false>(in, thr, scale, i);
   }
-  return counter.Weighted(1.0);
+  return per_point_scale ? AccumulateTrackImpl<false, true>(in, thr, scale, i)
+                         : AccumulateTrackImpl<false, false>(in, thr, scale, i);
 }
 
 // The reference's local neighbourhood: track i is scored on every (j, t) whose GT lies within the
 // radius of its own GT at t, predictions scaled by track i's scale, weighted by
 // #visible(i) / max(1, #visible neighbours).
-template <typename Real>
+template <bool kFixed, typename Real>
 TapvidCounts AccumulateNeighborhood(const Tapvid3dInput<Real>& in,
                                     const Thresholds& thr,
                                     double radius,
@@ -224,7 +323,7 @@ TapvidCounts AccumulateNeighborhood(const Tapvid3dInput<Real>& in,
   const int N = in.num_tracks, T = in.num_frames;
   const double radius2 = radius * radius;
   const Real s = static_cast<Real>(scale);
-  PointCounter counter;
+  PointCounter<Real, kFixed> counter(thr);
   int64_t own_visible = 0, neighbours_visible = 0;
   for (int t = 0; t < T; ++t) {
     const size_t centre = static_cast<size_t>(i) * T + t;
@@ -239,12 +338,12 @@ TapvidCounts AccumulateNeighborhood(const Tapvid3dInput<Real>& in,
       if (!(dx * dx + dy * dy + dz * dz < radius2)) continue;
       const bool gt_vis = !in.gt_occluded[index];
       neighbours_visible += gt_vis;
-      counter.Add(g, in.pred_xyz + 3 * index, s, gt_vis, !in.pred_occluded[index], thr);
+      counter.Add(g, in.pred_xyz + 3 * index, s, gt_vis, !in.pred_occluded[index]);
     }
   }
   const double weight =
       static_cast<double>(own_visible) / std::max<double>(1.0, static_cast<double>(neighbours_visible));
-  return counter.Weighted(weight);
+  return counter.levels.Counts(weight);
 }
 
 }  // namespace
@@ -256,7 +355,9 @@ TapvidCounts AccumulateTapvid3dTrack(const Tapvid3dInput<Real>& in,
                                      int track) {
   const Thresholds thr(options, in.fx, in.fy);
   if (options.scaling == Tapvid3dScaling::kLocalNeighborhood) {
-    return AccumulateNeighborhood(in, thr, options.local_neighborhood_thresh_m, scale, track);
+    const double radius = options.local_neighborhood_thresh_m;
+    return thr.fixed ? AccumulateNeighborhood<true>(in, thr, radius, scale, track)
+                     : AccumulateNeighborhood<false>(in, thr, radius, scale, track);
   }
   return AccumulateTrack(in, thr, options.scaling == Tapvid3dScaling::kReproduce2d, scale, track);
 }
