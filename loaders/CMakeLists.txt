@@ -20,3 +20,4 @@ lt3d_add_test(MODULE loaders
 target_sources(lt3d_loaders PRIVATE flyingthings.cc)
 target_sources(lt3d_loaders PRIVATE kubric.cc)
 target_sources(lt3d_loaders_test PRIVATE flyingthings_test.cc)
+target_sources(lt3d_loaders_test PRIVATE kubric_test.cc)
