@@ -144,16 +144,26 @@ fs::path SceneDir(const fs::path& dir, const std::string& folder, const std::str
 }
 
 void RequireFile(const fs::path& path, const std::string& what) {
-  LT3D_CHECK_INPUT(fs::is_regular_file(path), IoError, "FlyingThings3D {}: missing {}", what, path.string());
+  LT3D_CHECK_INPUT(
+      fs::is_regular_file(path), IoError, "FlyingThings3D {}: missing {}", what, path.string());
 }
 
-void ExpectMap(const cv::Mat& m, int type, const cv::Size& size, const fs::path& path, const char* expected) {
+void ExpectMap(
+    const cv::Mat& m, int type, const cv::Size& size, const fs::path& path, const char* expected) {
   LT3D_CHECK_INPUT(m.type() == type, FormatError, "{}: expected {} PFM", path.string(), expected);
-  LT3D_CHECK_INPUT(m.size() == size, FormatError, "{}: size {}x{} (expected {}x{} like the disparity)",
-                   path.string(), m.cols, m.rows, size.width, size.height);
+  LT3D_CHECK_INPUT(m.size() == size,
+                   FormatError,
+                   "{}: size {}x{} (expected {}x{} like the disparity)",
+                   path.string(),
+                   m.cols,
+                   m.rows,
+                   size.width,
+                   size.height);
 }
 
-SceneFlowPair LoadReleasePair(const fs::path& dir, const ReleaseFrame& f, const FlyingThingsOptions& options) {
+SceneFlowPair LoadReleasePair(const fs::path& dir,
+                              const ReleaseFrame& f,
+                              const FlyingThingsOptions& options) {
   const std::string name = f.scene.empty() ? f.stem : f.scene + "/" + f.stem;
   const std::string what = "pair " + name;
 
@@ -165,11 +175,16 @@ SceneFlowPair LoadReleasePair(const fs::path& dir, const ReleaseFrame& f, const 
   const fs::path flow_flo = flow_dir / ("OpticalFlowIntoFuture_" + f.stem + "_L.flo");
   RequireFile(disp_path, what);
   RequireFile(change_path, what);
-  LT3D_CHECK_INPUT(fs::is_regular_file(flow_pfm) || fs::is_regular_file(flow_flo), IoError,
-                   "FlyingThings3D {}: missing {} (or .flo)", what, flow_pfm.string());
+  LT3D_CHECK_INPUT(fs::is_regular_file(flow_pfm) || fs::is_regular_file(flow_flo),
+                   IoError,
+                   "FlyingThings3D {}: missing {} (or .flo)",
+                   what,
+                   flow_pfm.string());
 
   const cv::Mat disparity = ReadPfm(disp_path);
-  LT3D_CHECK_INPUT(disparity.type() == CV_32FC1, FormatError, "{}: expected a 1-channel (Pf) PFM",
+  LT3D_CHECK_INPUT(disparity.type() == CV_32FC1,
+                   FormatError,
+                   "{}: expected a 1-channel (Pf) PFM",
                    disp_path.string());
   const cv::Size size = disparity.size();
   const cv::Mat change = ReadPfm(change_path);
@@ -180,8 +195,14 @@ SceneFlowPair LoadReleasePair(const fs::path& dir, const ReleaseFrame& f, const 
     ExpectMap(flow, CV_32FC3, size, flow_pfm, "a 3-channel (PF)");
   } else {
     flow = ReadFlo(flow_flo);
-    LT3D_CHECK_INPUT(flow.size() == size, FormatError, "{}: size {}x{} (expected {}x{} like the disparity)",
-                     flow_flo.string(), flow.cols, flow.rows, size.width, size.height);
+    LT3D_CHECK_INPUT(flow.size() == size,
+                     FormatError,
+                     "{}: size {}x{} (expected {}x{} like the disparity)",
+                     flow_flo.string(),
+                     flow.cols,
+                     flow.rows,
+                     size.width,
+                     size.height);
   }
 
   cv::Mat occluded(size, CV_8UC1, cv::Scalar(0));
@@ -191,8 +212,14 @@ SceneFlowPair LoadReleasePair(const fs::path& dir, const ReleaseFrame& f, const 
   for (const fs::path& p : occ_paths) {
     if (!fs::is_regular_file(p)) continue;
     const cv::Mat occ = ReadImage8(p, ColorMode::kGray);
-    LT3D_CHECK_INPUT(occ.size() == size, FormatError, "{}: size {}x{} (expected {}x{} like the disparity)",
-                     p.string(), occ.cols, occ.rows, size.width, size.height);
+    LT3D_CHECK_INPUT(occ.size() == size,
+                     FormatError,
+                     "{}: size {}x{} (expected {}x{} like the disparity)",
+                     p.string(),
+                     occ.cols,
+                     occ.rows,
+                     size.width,
+                     size.height);
     occluded.setTo(1, occ != 0);
   }
 
@@ -200,8 +227,11 @@ SceneFlowPair LoadReleasePair(const fs::path& dir, const ReleaseFrame& f, const 
   if (fs::is_regular_file(camera_path)) {
     const auto cameras = ReadFlyingThingsCameraData(camera_path);
     for (const std::string& stem : {f.stem, f.next_stem}) {
-      LT3D_CHECK_INPUT(cameras.count(std::stoi(stem)) == 1, FormatError, "{}: no 'Frame {}' entry",
-                       camera_path.string(), std::stoi(stem));
+      LT3D_CHECK_INPUT(cameras.count(std::stoi(stem)) == 1,
+                       FormatError,
+                       "{}: no 'Frame {}' entry",
+                       camera_path.string(),
+                       std::stoi(stem));
     }
   }
 
@@ -211,22 +241,32 @@ SceneFlowPair LoadReleasePair(const fs::path& dir, const ReleaseFrame& f, const 
     rgb1 = ReadImage8(rgb_dir / (f.stem + ".png"));
     rgb2 = ReadImage8(rgb_dir / (f.next_stem + ".png"));
     for (const auto& [img, stem] : {std::pair{&rgb1, f.stem}, std::pair{&rgb2, f.next_stem}}) {
-      LT3D_CHECK_INPUT(img->size() == size, FormatError, "{}: size {}x{} (expected {}x{} like the disparity)",
-                       (rgb_dir / (stem + ".png")).string(), img->cols, img->rows, size.width, size.height);
+      LT3D_CHECK_INPUT(img->size() == size,
+                       FormatError,
+                       "{}: size {}x{} (expected {}x{} like the disparity)",
+                       (rgb_dir / (stem + ".png")).string(),
+                       img->cols,
+                       img->rows,
+                       size.width,
+                       size.height);
     }
   }
-  return FlyingThingsFrameToPair(name, disparity, change, flow, occluded, rgb1, rgb2, options.max_depth_m);
+  return FlyingThingsFrameToPair(
+      name, disparity, change, flow, occluded, rgb1, rgb2, options.max_depth_m);
 }
 
 // Every release scene under dir/disparity, in sorted order, with its frame pairs.
-std::vector<ReleaseFrame> FindReleaseFrames(const fs::path& dir, const FlyingThingsOptions& options) {
+std::vector<ReleaseFrame> FindReleaseFrames(const fs::path& dir,
+                                            const FlyingThingsOptions& options) {
   const fs::path disparity_root = dir / "disparity";
-  LT3D_CHECK_INPUT(fs::is_directory(disparity_root), IoError,
+  LT3D_CHECK_INPUT(fs::is_directory(disparity_root),
+                   IoError,
                    "FlyingThings3D {}: no disparity/ folder (expected the release layout "
                    "disparity/<scene>/left/<frame>.pfm)",
                    dir.string());
   std::vector<fs::path> left_dirs;
-  for (auto it = fs::recursive_directory_iterator(disparity_root); it != fs::recursive_directory_iterator();
+  for (auto it = fs::recursive_directory_iterator(disparity_root);
+       it != fs::recursive_directory_iterator();
        ++it) {
     if (it->is_directory() && it->path().filename() == "left") left_dirs.push_back(it->path());
   }
@@ -263,8 +303,12 @@ Cloud ReadHplCloud(const fs::path& path) {
   const NpyArray a = ReadNpy(path);
   ExpectNumeric(a, path.string());
   ExpectShape(a, {-1, 3}, path.string());
-  LT3D_CHECK_INPUT(a.dtype == DType::kFloat16 || a.dtype == DType::kFloat32 || a.dtype == DType::kFloat64,
-                   FormatError, "{}: dtype {} (expected float32 (N,3))", path.string(), a.DTypeName());
+  LT3D_CHECK_INPUT(
+      a.dtype == DType::kFloat16 || a.dtype == DType::kFloat32 || a.dtype == DType::kFloat64,
+      FormatError,
+      "{}: dtype {} (expected float32 (N,3))",
+      path.string(),
+      a.DTypeName());
   const std::vector<float> v = a.ToFloat();
   Cloud c(static_cast<Eigen::Index>(a.shape[0]), 3);
   for (Eigen::Index i = 0; i < c.rows(); ++i) {
@@ -286,7 +330,8 @@ std::string FolderName(const fs::path& dir) {
 std::vector<fs::path> SampleDirsIn(const fs::path& split_dir) {
   std::vector<fs::path> dirs;
   for (const auto& entry : fs::directory_iterator(split_dir)) {
-    if (entry.is_directory() && fs::is_regular_file(entry.path() / "pc1.npy")) dirs.push_back(entry.path());
+    if (entry.is_directory() && fs::is_regular_file(entry.path() / "pc1.npy"))
+      dirs.push_back(entry.path());
   }
   std::sort(dirs.begin(), dirs.end());
   return dirs;
@@ -304,8 +349,8 @@ std::string FlyingThingsOptions::Validate() const {
   return "";
 }
 
-std::map<int, FlyingThingsCameraFrame> ParseFlyingThingsCameraData(const std::string& text,
-                                                                  const std::string& name_for_errors) {
+std::map<int, FlyingThingsCameraFrame> ParseFlyingThingsCameraData(
+    const std::string& text, const std::string& name_for_errors) {
   std::map<int, FlyingThingsCameraFrame> frames;
   std::istringstream in(text);
   std::string line;
@@ -316,19 +361,31 @@ std::map<int, FlyingThingsCameraFrame> ParseFlyingThingsCameraData(const std::st
   auto parse_matrix = [&](std::istringstream& tokens, const char* which) {
     Eigen::Matrix4d m;
     for (int i = 0; i < 16; ++i) {
-      LT3D_CHECK_INPUT(static_cast<bool>(tokens >> m(i / 4, i % 4)), FormatError,
-                       "{}: line {}: '{}' needs 16 numbers (row-major 4x4 world_from_cam)", name_for_errors,
-                       line_no, which);
+      LT3D_CHECK_INPUT(static_cast<bool>(tokens >> m(i / 4, i % 4)),
+                       FormatError,
+                       "{}: line {}: '{}' needs 16 numbers (row-major 4x4 world_from_cam)",
+                       name_for_errors,
+                       line_no,
+                       which);
     }
     std::string extra;
-    LT3D_CHECK_INPUT(!(tokens >> extra), FormatError, "{}: line {}: more than 16 numbers after '{}'",
-                     name_for_errors, line_no, which);
+    LT3D_CHECK_INPUT(!(tokens >> extra),
+                     FormatError,
+                     "{}: line {}: more than 16 numbers after '{}'",
+                     name_for_errors,
+                     line_no,
+                     which);
     const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
-    const bool rigid = m.allFinite() && m.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-6) &&
-                       (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
-                       r.determinant() > 0;
-    LT3D_CHECK_INPUT(rigid, FormatError, "{}: line {}: '{}' matrix is not a rigid transform",
-                     name_for_errors, line_no, which);
+    const bool rigid =
+        m.allFinite() && m.row(3).isApprox(Eigen::RowVector4d(0, 0, 0, 1), 1e-6) &&
+        (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-3 &&
+        r.determinant() > 0;
+    LT3D_CHECK_INPUT(rigid,
+                     FormatError,
+                     "{}: line {}: '{}' matrix is not a rigid transform",
+                     name_for_errors,
+                     line_no,
+                     which);
     // Blender cameras look along -z with y up; OpenCV's along +z with y down.
     const Eigen::Matrix4d blender_to_cv = Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
     return Rigid3::FromMatrix(m * blender_to_cv);
@@ -339,28 +396,50 @@ std::map<int, FlyingThingsCameraFrame> ParseFlyingThingsCameraData(const std::st
     std::string key;
     if (!(tokens >> key)) continue;
     if (state == 0) {
-      LT3D_CHECK_INPUT(key == "Frame", FormatError, "{}: line {}: expected 'Frame <id>', got '{}'",
-                       name_for_errors, line_no, key);
-      LT3D_CHECK_INPUT(static_cast<bool>(tokens >> current.frame), FormatError,
-                       "{}: line {}: 'Frame' needs an integer id", name_for_errors, line_no);
-      LT3D_CHECK_INPUT(frames.count(current.frame) == 0, FormatError, "{}: line {}: Frame {} repeated",
-                       name_for_errors, line_no, current.frame);
+      LT3D_CHECK_INPUT(key == "Frame",
+                       FormatError,
+                       "{}: line {}: expected 'Frame <id>', got '{}'",
+                       name_for_errors,
+                       line_no,
+                       key);
+      LT3D_CHECK_INPUT(static_cast<bool>(tokens >> current.frame),
+                       FormatError,
+                       "{}: line {}: 'Frame' needs an integer id",
+                       name_for_errors,
+                       line_no);
+      LT3D_CHECK_INPUT(frames.count(current.frame) == 0,
+                       FormatError,
+                       "{}: line {}: Frame {} repeated",
+                       name_for_errors,
+                       line_no,
+                       current.frame);
       state = 1;
     } else if (state == 1) {
-      LT3D_CHECK_INPUT(key == "L", FormatError, "{}: line {}: expected 'L' + 16 numbers, got '{}'",
-                       name_for_errors, line_no, key);
+      LT3D_CHECK_INPUT(key == "L",
+                       FormatError,
+                       "{}: line {}: expected 'L' + 16 numbers, got '{}'",
+                       name_for_errors,
+                       line_no,
+                       key);
       current.world_from_left = parse_matrix(tokens, "L");
       state = 2;
     } else {
-      LT3D_CHECK_INPUT(key == "R", FormatError, "{}: line {}: expected 'R' + 16 numbers, got '{}'",
-                       name_for_errors, line_no, key);
+      LT3D_CHECK_INPUT(key == "R",
+                       FormatError,
+                       "{}: line {}: expected 'R' + 16 numbers, got '{}'",
+                       name_for_errors,
+                       line_no,
+                       key);
       current.world_from_right = parse_matrix(tokens, "R");
       frames[current.frame] = current;
       state = 0;
     }
   }
-  LT3D_CHECK_INPUT(state == 0, FormatError, "{}: ends inside Frame {} (expected its 'L' and 'R' lines)",
-                   name_for_errors, current.frame);
+  LT3D_CHECK_INPUT(state == 0,
+                   FormatError,
+                   "{}: ends inside Frame {} (expected its 'L' and 'R' lines)",
+                   name_for_errors,
+                   current.frame);
   LT3D_CHECK_INPUT(!frames.empty(), FormatError, "{}: no 'Frame' entry", name_for_errors);
   return frames;
 }
@@ -370,7 +449,8 @@ std::map<int, FlyingThingsCameraFrame> ReadFlyingThingsCameraData(const fs::path
 }
 
 cv::Mat FlyingThingsBackProject(const cv::Mat& disparity) {
-  LT3D_CHECK_INPUT(disparity.type() == CV_32FC1 && !disparity.empty(), InvalidArgument,
+  LT3D_CHECK_INPUT(disparity.type() == CV_32FC1 && !disparity.empty(),
+                   InvalidArgument,
                    "FlyingThingsBackProject: expected a non-empty CV_32FC1 disparity");
   const float nan = std::numeric_limits<float>::quiet_NaN();
   cv::Mat xyz(disparity.size(), CV_32FC3);
@@ -400,18 +480,28 @@ SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
                                       const cv::Mat& rgb2,
                                       double max_depth_m) {
   const cv::Size size = disparity.size();
-  LT3D_CHECK_INPUT(disparity.type() == CV_32FC1 && !disparity.empty(), InvalidArgument,
-                   "{}: disparity must be a non-empty CV_32FC1 map", name);
-  LT3D_CHECK_INPUT(disparity_change.type() == CV_32FC1 && disparity_change.size() == size, InvalidArgument,
-                   "{}: disparity_change must be CV_32FC1 of the disparity's size", name);
+  LT3D_CHECK_INPUT(disparity.type() == CV_32FC1 && !disparity.empty(),
+                   InvalidArgument,
+                   "{}: disparity must be a non-empty CV_32FC1 map",
+                   name);
+  LT3D_CHECK_INPUT(disparity_change.type() == CV_32FC1 && disparity_change.size() == size,
+                   InvalidArgument,
+                   "{}: disparity_change must be CV_32FC1 of the disparity's size",
+                   name);
   LT3D_CHECK_INPUT((optical_flow.type() == CV_32FC2 || optical_flow.type() == CV_32FC3) &&
                        optical_flow.size() == size,
-                   InvalidArgument, "{}: optical flow must be CV_32FC2 or CV_32FC3 of the disparity's size", name);
-  LT3D_CHECK_INPUT(occluded.empty() || (occluded.type() == CV_8UC1 && occluded.size() == size), InvalidArgument,
-                   "{}: occlusion mask must be empty or CV_8UC1 of the disparity's size", name);
+                   InvalidArgument,
+                   "{}: optical flow must be CV_32FC2 or CV_32FC3 of the disparity's size",
+                   name);
+  LT3D_CHECK_INPUT(occluded.empty() || (occluded.type() == CV_8UC1 && occluded.size() == size),
+                   InvalidArgument,
+                   "{}: occlusion mask must be empty or CV_8UC1 of the disparity's size",
+                   name);
   for (const cv::Mat* rgb : {&rgb1, &rgb2}) {
-    LT3D_CHECK_INPUT(rgb->empty() || (rgb->type() == CV_8UC3 && rgb->size() == size), InvalidArgument,
-                     "{}: colours must be empty or CV_8UC3 of the disparity's size", name);
+    LT3D_CHECK_INPUT(rgb->empty() || (rgb->type() == CV_8UC3 && rgb->size() == size),
+                     InvalidArgument,
+                     "{}: colours must be empty or CV_8UC3 of the disparity's size",
+                     name);
   }
   const bool with_rgb = !rgb1.empty() && !rgb2.empty();
   const int flow_channels = optical_flow.channels();
@@ -435,9 +525,11 @@ SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
       if (!(z1 < max_depth_m && z2 < max_depth_m)) continue;
       const double u2 = u + fu, v2 = v + fv;
       p1.emplace_back(static_cast<float>((u - kFlyingThingsCx) * b / d1),
-                      static_cast<float>((v - kFlyingThingsCy) * b / d1), static_cast<float>(z1));
+                      static_cast<float>((v - kFlyingThingsCy) * b / d1),
+                      static_cast<float>(z1));
       p2.emplace_back(static_cast<float>((u2 - kFlyingThingsCx) * b / d2),
-                      static_cast<float>((v2 - kFlyingThingsCy) * b / d2), static_cast<float>(z2));
+                      static_cast<float>((v2 - kFlyingThingsCy) * b / d2),
+                      static_cast<float>(z2));
       if (with_rgb) {
         const cv::Vec3b a = rgb1.at<cv::Vec3b>(v, u);
         const int u2i = std::clamp(static_cast<int>(std::lround(u2)), 0, size.width - 1);
@@ -477,7 +569,8 @@ SceneFlowPair SampleSceneFlowPair(const SceneFlowPair& pair, const FlyingThingsO
   SplitMix64 rng(options.seed ^ Fnv1a(pair.name));
   const std::vector<int> idx1 = SampleIndices(size, options.n_points, rng);
   const std::vector<int> idx2 =
-      options.resample_pc2 ? SampleIndices(static_cast<int>(pair.pc2.rows()), options.n_points, rng) : idx1;
+      options.resample_pc2 ? SampleIndices(static_cast<int>(pair.pc2.rows()), options.n_points, rng)
+                           : idx1;
   SceneFlowPair out;
   out.name = pair.name;
   out.intrinsics = pair.intrinsics;
@@ -490,14 +583,18 @@ SceneFlowPair SampleSceneFlowPair(const SceneFlowPair& pair, const FlyingThingsO
   return out;
 }
 
-std::vector<SceneFlowPair> LoadFlyingThingsPairs(const fs::path& dir, const FlyingThingsOptions& options) {
+std::vector<SceneFlowPair> LoadFlyingThingsPairs(const fs::path& dir,
+                                                 const FlyingThingsOptions& options) {
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "FlyingThings3D options: {}", why);
   std::vector<ReleaseFrame> frames = FindReleaseFrames(dir, options);
-  LT3D_CHECK_INPUT(!frames.empty(), IoError,
-                   "FlyingThings3D {}: no frame pair found{} (expected disparity/<scene>/left/<frame>.pfm "
-                   "for two consecutive frames)",
-                   dir.string(), options.split.empty() ? "" : " in split " + options.split);
+  LT3D_CHECK_INPUT(
+      !frames.empty(),
+      IoError,
+      "FlyingThings3D {}: no frame pair found{} (expected disparity/<scene>/left/<frame>.pfm "
+      "for two consecutive frames)",
+      dir.string(),
+      options.split.empty() ? "" : " in split " + options.split);
   if (options.max_pairs > 0 && frames.size() > options.max_pairs) frames.resize(options.max_pairs);
   std::vector<SceneFlowPair> pairs(frames.size());
   ParallelForRethrow(frames.size(), [&](size_t i) {
@@ -506,10 +603,12 @@ std::vector<SceneFlowPair> LoadFlyingThingsPairs(const fs::path& dir, const Flyi
   return pairs;
 }
 
-std::vector<SceneFlowPair> LoadFlyingThingsHplPairs(const fs::path& dir, const FlyingThingsOptions& options) {
+std::vector<SceneFlowPair> LoadFlyingThingsHplPairs(const fs::path& dir,
+                                                    const FlyingThingsOptions& options) {
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "FlyingThings3D HPL options: {}", why);
-  LT3D_CHECK_INPUT(fs::is_directory(dir), IoError, "FlyingThings3D HPL {}: not a folder", dir.string());
+  LT3D_CHECK_INPUT(
+      fs::is_directory(dir), IoError, "FlyingThings3D HPL {}: not a folder", dir.string());
 
   std::vector<std::pair<std::string, fs::path>> samples;  // (name, folder)
   if (fs::is_regular_file(dir / "pc1.npy")) {
@@ -518,15 +617,20 @@ std::vector<SceneFlowPair> LoadFlyingThingsHplPairs(const fs::path& dir, const F
     const std::string split = HplSplitName(options.split);
     for (const char* s : {"train", "val"}) {
       if ((!split.empty() && split != s) || !fs::is_directory(dir / s)) continue;
-      for (const fs::path& p : SampleDirsIn(dir / s)) samples.emplace_back(std::string(s) + "/" + p.filename().string(), p);
+      for (const fs::path& p : SampleDirsIn(dir / s))
+        samples.emplace_back(std::string(s) + "/" + p.filename().string(), p);
     }
   } else {
     for (const fs::path& p : SampleDirsIn(dir)) samples.emplace_back(p.filename().string(), p);
   }
-  LT3D_CHECK_INPUT(!samples.empty(), IoError,
-                   "FlyingThings3D HPL {}: no sample found{} (expected {{train,val}}/<id>/pc1.npy, pc2.npy)",
-                   dir.string(), options.split.empty() ? "" : " in split " + options.split);
-  if (options.max_pairs > 0 && samples.size() > options.max_pairs) samples.resize(options.max_pairs);
+  LT3D_CHECK_INPUT(
+      !samples.empty(),
+      IoError,
+      "FlyingThings3D HPL {}: no sample found{} (expected {{train,val}}/<id>/pc1.npy, pc2.npy)",
+      dir.string(),
+      options.split.empty() ? "" : " in split " + options.split);
+  if (options.max_pairs > 0 && samples.size() > options.max_pairs)
+    samples.resize(options.max_pairs);
 
   std::vector<SceneFlowPair> pairs(samples.size());
   ParallelForRethrow(samples.size(), [&](size_t i) {
@@ -535,12 +639,18 @@ std::vector<SceneFlowPair> LoadFlyingThingsHplPairs(const fs::path& dir, const F
     pair.name = name;
     pair.pc1 = ReadHplCloud(folder / "pc1.npy");
     const fs::path pc2_path = folder / "pc2.npy";
-    LT3D_CHECK_INPUT(fs::is_regular_file(pc2_path), IoError, "FlyingThings3D HPL sample {}: missing {}", name,
+    LT3D_CHECK_INPUT(fs::is_regular_file(pc2_path),
+                     IoError,
+                     "FlyingThings3D HPL sample {}: missing {}",
+                     name,
                      pc2_path.string());
     pair.pc2 = ReadHplCloud(pc2_path);
-    LT3D_CHECK_INPUT(pair.pc2.rows() == pair.pc1.rows(), FormatError,
-                     "{}: {} points (expected {} like pc1.npy: the clouds are index-aligned)", pc2_path.string(),
-                     pair.pc2.rows(), pair.pc1.rows());
+    LT3D_CHECK_INPUT(pair.pc2.rows() == pair.pc1.rows(),
+                     FormatError,
+                     "{}: {} points (expected {} like pc1.npy: the clouds are index-aligned)",
+                     pc2_path.string(),
+                     pair.pc2.rows(),
+                     pair.pc1.rows());
     pair.flow = pair.pc2 - pair.pc1;
     pair.intrinsics = FlyingThingsIntrinsics(kFlyingThingsWidth, kFlyingThingsHeight);
     pairs[i] = SampleSceneFlowPair(pair, options);

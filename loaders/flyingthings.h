@@ -19,11 +19,12 @@
 //   disparity/S/left/%04d.pfm                                         required, 1 channel
 //   disparity_change/S/into_future/left/%04d.pfm                      required, 1 channel
 //   optical_flow/S/into_future/left/OpticalFlowIntoFuture_%04d_L.pfm  3 channels (u, v, 0), or
-//   optical_flow/S/into_future/left/OpticalFlowIntoFuture_%04d_L.flo  (the .pfm wins when both exist)
-//   camera_data/S/camera_data.txt                                     optional (parsed and checked)
-//   frames_cleanpass/S/left/%04d.png                                  optional, colours (load_rgb)
-//   disparity_occlusions/S/left/%04d.png                              optional, non-zero = occluded
-//   flow_occlusions/S/into_future/left/%04d.png                       optional, non-zero = occluded
+//   optical_flow/S/into_future/left/OpticalFlowIntoFuture_%04d_L.flo  (the .pfm wins when both
+//   exist) camera_data/S/camera_data.txt                                     optional (parsed and
+//   checked) frames_cleanpass/S/left/%04d.png                                  optional, colours
+//   (load_rgb) disparity_occlusions/S/left/%04d.png                              optional, non-zero
+//   = occluded flow_occlusions/S/into_future/left/%04d.png                       optional, non-zero
+//   = occluded
 // The occlusion folder names are those of the FlyingThings3D *subset* release that HPLFlowNet
 // reads (the full release has no occlusion maps); when a map is absent every pixel counts as
 // visible for it. Scenes are every folder `disparity/S/left` holding .pfm files; frame t of a
@@ -67,12 +68,13 @@ inline constexpr int kFlyingThingsHeight = 540;
 
 struct FlyingThingsOptions {
   // Which part of the data: for the release "TRAIN" or "TEST" (the first component of the scene
-  // path; "train", "val" and "test" are accepted, val = TEST), for HPL "train" or "val". Empty: all.
+  // path; "train", "val" and "test" are accepted, val = TEST), for HPL "train" or "val". Empty:
+  // all.
   std::string split;
-  size_t max_pairs = 0;  // at most this many pairs, in sorted order (0 = all)
-  int n_points = 0;      // sample each cloud to this many points (0 = keep every point)
-  bool resample_pc2 = true;  // pc2 sampled with its own indices (PointPWC) when n_points > 0
-  uint64_t seed = 0;         // seed of the sampling
+  size_t max_pairs = 0;       // at most this many pairs, in sorted order (0 = all)
+  int n_points = 0;           // sample each cloud to this many points (0 = keep every point)
+  bool resample_pc2 = true;   // pc2 sampled with its own indices (PointPWC) when n_points > 0
+  uint64_t seed = 0;          // seed of the sampling
   double max_depth_m = 35.0;  // release conversion: keep z < this in both clouds
   bool load_rgb = false;      // release conversion: colours of pc1/pc2 from frames_cleanpass
 
@@ -91,12 +93,14 @@ struct FlyingThingsCameraFrame {
 // Parses camera_data.txt: per frame a line "Frame <id>", a line "L" + 16 numbers and a line
 // "R" + 16 numbers (row-major 4x4 world_from_cam, Blender axes). FormatError naming the file and
 // line on anything else (missing numbers, a non-rigid matrix, a repeated frame).
-std::map<int, FlyingThingsCameraFrame> ParseFlyingThingsCameraData(const std::string& text,
-                                                                  const std::string& name_for_errors);
-std::map<int, FlyingThingsCameraFrame> ReadFlyingThingsCameraData(const std::filesystem::path& path);
+std::map<int, FlyingThingsCameraFrame> ParseFlyingThingsCameraData(
+    const std::string& text, const std::string& name_for_errors);
+std::map<int, FlyingThingsCameraFrame> ReadFlyingThingsCameraData(
+    const std::filesystem::path& path);
 
 // Back-projects every pixel of a disparity map (CV_32FC1, top row first) with the FlyingThings3D
-// camera: a CV_32FC3 map of (x, y, z) in OpenCV axes, NaN where the disparity is not > 0 and finite.
+// camera: a CV_32FC3 map of (x, y, z) in OpenCV axes, NaN where the disparity is not > 0 and
+// finite.
 cv::Mat FlyingThingsBackProject(const cv::Mat& disparity);
 
 // The scene-flow pair of one frame: disparity (CV_32FC1), disparity_change (CV_32FC1) and optical

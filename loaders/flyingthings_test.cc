@@ -38,7 +38,8 @@ std::string ErrorOf(Fn&& fn) {
 
 void Truncate(const fs::path& path, size_t keep) {
   const std::string bytes = ReadFileBytes(path);
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(keep));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), static_cast<std::streamsize>(keep));
 }
 
 // A hand-made release scene (S = "TRAIN/A/0000", frames 0006 and 0007) of size w x h with
@@ -54,13 +55,16 @@ void WriteTinyRelease(const fs::path& root, int w, int h, bool flo) {
     WritePfm(root / "disparity" / S / "left" / (std::string(stem) + ".pfm"), d);
   }
   fs::create_directories(root / "disparity_change" / S / "into_future" / "left");
-  WritePfm(root / "disparity_change" / S / "into_future" / "left" / "0006.pfm", cv::Mat(h, w, CV_32FC1, cv::Scalar(0.5)));
+  WritePfm(root / "disparity_change" / S / "into_future" / "left" / "0006.pfm",
+           cv::Mat(h, w, CV_32FC1, cv::Scalar(0.5)));
   const fs::path flow_dir = root / "optical_flow" / S / "into_future" / "left";
   fs::create_directories(flow_dir);
   if (flo) {
-    WriteFlo(flow_dir / "OpticalFlowIntoFuture_0006_L.flo", cv::Mat(h, w, CV_32FC2, cv::Scalar(1, -2)));
+    WriteFlo(flow_dir / "OpticalFlowIntoFuture_0006_L.flo",
+             cv::Mat(h, w, CV_32FC2, cv::Scalar(1, -2)));
   } else {
-    WritePfm(flow_dir / "OpticalFlowIntoFuture_0006_L.pfm", cv::Mat(h, w, CV_32FC3, cv::Scalar(1, -2, 0)));
+    WritePfm(flow_dir / "OpticalFlowIntoFuture_0006_L.pfm",
+             cv::Mat(h, w, CV_32FC3, cv::Scalar(1, -2, 0)));
   }
 }
 
@@ -121,7 +125,8 @@ TEST_CASE("flyingthings_real_disparity_to_pair_keeps_35m") {
   const cv::Mat rgb = ReadImage8(RealDir() / "image1.png");
   const cv::Mat zero1(disp.size(), CV_32FC1, cv::Scalar(0));
   const cv::Mat zero2(disp.size(), CV_32FC2, cv::Scalar(0, 0));
-  const SceneFlowPair pair = FlyingThingsFrameToPair("real", disp, zero1, zero2, cv::Mat(), rgb, rgb, 35.0);
+  const SceneFlowPair pair =
+      FlyingThingsFrameToPair("real", disp, zero1, zero2, cv::Mat(), rgb, rgb, 35.0);
   // With no motion pc2 = pc1 and every kept point is nearer than 35 m.
   int expected = 0;
   for (int v = 0; v < disp.rows; ++v) {
@@ -155,16 +160,20 @@ TEST_CASE("flyingthings_camera_data_parse") {
   // at world z = -3 (Blender cameras look along -z).
   const Eigen::Vector3d x_in_world = f.world_from_left * Eigen::Vector3d(0, 1, 3);
   CHECK(x_in_world.isApprox(Eigen::Vector3d(0.5, -1, -3)));
-  CHECK((f.world_from_right.translation - f.world_from_left.translation).isApprox(Eigen::Vector3d(1, 0, 0)));
+  CHECK((f.world_from_right.translation - f.world_from_left.translation)
+            .isApprox(Eigen::Vector3d(1, 0, 0)));
   CHECK(frames.at(7).world_from_left.translation.z() == 2.0);
 
-  CHECK_THAT(ErrorOf<FormatError>([] { ParseFlyingThingsCameraData("Frame 6\nL 1 0 0\n", "cam.txt"); }),
-             Contains("cam.txt: line 2") && Contains("16 numbers"));
-  CHECK_THAT(ErrorOf<FormatError>([] {
-               ParseFlyingThingsCameraData("Frame 6\nL 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\nR 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n",
-                                           "cam.txt");
-             }),
-             Contains("not a rigid transform"));
+  CHECK_THAT(
+      ErrorOf<FormatError>([] { ParseFlyingThingsCameraData("Frame 6\nL 1 0 0\n", "cam.txt"); }),
+      Contains("cam.txt: line 2") && Contains("16 numbers"));
+  CHECK_THAT(
+      ErrorOf<FormatError>([] {
+        ParseFlyingThingsCameraData(
+            "Frame 6\nL 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\nR 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n",
+            "cam.txt");
+      }),
+      Contains("not a rigid transform"));
   CHECK_THAT(ErrorOf<FormatError>([] { ParseFlyingThingsCameraData("Frame 6\nX 1\n", "cam.txt"); }),
              Contains("expected 'L'"));
   CHECK_THAT(ErrorOf<FormatError>([] { ParseFlyingThingsCameraData("Frame 6\n", "cam.txt"); }),
@@ -221,7 +230,8 @@ TEST_CASE("flyingthings_release_hand_made_pair") {
   // Split filter and sampling.
   FlyingThingsOptions test_split;
   test_split.split = "val";  // = TEST: no such scene here
-  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsPairs(root, test_split); }), Contains("no frame pair found"));
+  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsPairs(root, test_split); }),
+             Contains("no frame pair found"));
   FlyingThingsOptions sampled;
   sampled.split = "train";
   sampled.n_points = 5;
@@ -249,9 +259,12 @@ TEST_CASE("flyingthings_release_corrupt_files") {
   fs::create_directories(camera.parent_path());
   WriteFileAtomic(camera, "Frame 6\nL 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\nR 1 0 0");
   CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsPairs(root); }), Contains(camera.string()));
-  WriteFileAtomic(camera, "Frame 6\nL 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\nR 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
-  CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsPairs(root); }), Contains("no 'Frame 7' entry"));
-  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsPairs(root / "nothing_here"); }), Contains("no disparity/ folder"));
+  WriteFileAtomic(
+      camera, "Frame 6\nL 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\nR 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n");
+  CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsPairs(root); }),
+             Contains("no 'Frame 7' entry"));
+  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsPairs(root / "nothing_here"); }),
+             Contains("no disparity/ folder"));
 }
 
 TEST_CASE("flyingthings_hpl_hand_made") {
@@ -296,7 +309,8 @@ TEST_CASE("flyingthings_hpl_hand_made") {
   sampled.split = "val";
   sampled.n_points = 8;
   sampled.seed = 3;
-  const auto a = LoadFlyingThingsHplPairs(root, sampled), b = LoadFlyingThingsHplPairs(root, sampled);
+  const auto a = LoadFlyingThingsHplPairs(root, sampled),
+             b = LoadFlyingThingsHplPairs(root, sampled);
   REQUIRE(a[0].pc1.rows() == 8);
   REQUIRE(a[0].pc2.rows() == 8);
   CHECK(a[0].pc1 == b[0].pc1);
@@ -314,7 +328,8 @@ TEST_CASE("flyingthings_hpl_hand_made") {
 
   FlyingThingsOptions bad;
   bad.split = "validation";
-  CHECK_THAT(ErrorOf<InvalidArgument>([&] { LoadFlyingThingsHplPairs(root, bad); }), Contains("split"));
+  CHECK_THAT(ErrorOf<InvalidArgument>([&] { LoadFlyingThingsHplPairs(root, bad); }),
+             Contains("split"));
 }
 
 TEST_CASE("flyingthings_hpl_corrupt_files") {
@@ -330,10 +345,12 @@ TEST_CASE("flyingthings_hpl_corrupt_files") {
   CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsHplPairs(root); }), Contains("pc2.npy"));
   WriteNpy(dir / "pc2.npy", NpyArray::FromFloat({10, 3}, pts.data()));
   Truncate(dir / "pc2.npy", 100);
-  CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsHplPairs(root); }), Contains((dir / "pc2.npy").string()));
+  CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsHplPairs(root); }),
+             Contains((dir / "pc2.npy").string()));
   fs::remove(dir / "pc2.npy");
   CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsHplPairs(root); }), Contains("missing"));
-  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsHplPairs(root / "nope"); }), Contains("not a folder"));
+  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsHplPairs(root / "nope"); }),
+             Contains("not a folder"));
 }
 
 // The synthetic flyingthings preset, shortened to 3 frames (2 pairs) to keep the test quick.
@@ -364,7 +381,8 @@ TEST_CASE("flyingthings_release_writer_round_trip") {
     scene.Render(t, &surface);
     // Expected: every pixel with a surface whose point is visible at t + 1 (flow_occlusions).
     int expected = 0;
-    for (const auto& p : surface) expected += (p.instance >= 0 && !scene.Observe(p, t + 1).occluded) ? 1 : 0;
+    for (const auto& p : surface)
+      expected += (p.instance >= 0 && !scene.Observe(p, t + 1).occluded) ? 1 : 0;
     REQUIRE(pair.pc1.rows() == expected);
     double max_err1 = 0, max_err2 = 0;
     for (Eigen::Index i = 0; i < pair.pc1.rows(); ++i) {
@@ -376,7 +394,8 @@ TEST_CASE("flyingthings_release_writer_round_trip") {
       const Eigen::Vector3d gt1 = scene.Cameras()[t].cam_from_world * hit.x_in_world;
       const Eigen::Vector3d gt2 = scene.Observe(hit.point, t + 1).x_in_cam;
       max_err1 = std::max(max_err1, (x1 - gt1).norm() / gt1.z());
-      max_err2 = std::max(max_err2, (pair.pc2.row(i).transpose().cast<double>() - gt2).norm() / gt2.z());
+      max_err2 =
+          std::max(max_err2, (pair.pc2.row(i).transpose().cast<double>() - gt2).norm() / gt2.z());
     }
     // float32 PFM precision: relative errors of a few 1e-7.
     CHECK(max_err1 < 2e-6);
@@ -395,8 +414,9 @@ TEST_CASE("flyingthings_release_writer_round_trip") {
   // A scene with another focal length cannot be written in this format.
   synth::SynthOptions other = ShortFlyingThings();
   other.focal_per_width = 1.0;
-  CHECK_THAT(ErrorOf<InvalidArgument>([&] { synth::WriteFlyingThings(synth::SynthScene(other), root); }),
-             Contains("fx = fy = 1050"));
+  CHECK_THAT(
+      ErrorOf<InvalidArgument>([&] { synth::WriteFlyingThings(synth::SynthScene(other), root); }),
+      Contains("fx = fy = 1050"));
   CHECK(LoadFlyingThingsPairs(root, options).size() == 2);  // the earlier output is intact
 }
 
@@ -417,7 +437,8 @@ TEST_CASE("flyingthings_hpl_writer_round_trip") {
       if (!(gt[k].valid.empty() || gt[k].valid[i]) || !(a.z() < 35 && b.z() < 35)) continue;
       REQUIRE(j < loaded[k].pc1.rows());
       CHECK(Eigen::Vector3f(loaded[k].pc1.row(j).transpose()) == a);  // the flip is exact
-      CHECK((Eigen::Vector3f(loaded[k].flow.row(j).transpose()) - Eigen::Vector3f(gt[k].flow.row(i).transpose()))
+      CHECK((Eigen::Vector3f(loaded[k].flow.row(j).transpose()) -
+             Eigen::Vector3f(gt[k].flow.row(i).transpose()))
                 .cwiseAbs()
                 .maxCoeff() < 1e-5f);
       ++j;

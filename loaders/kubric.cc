@@ -10,8 +10,8 @@
 #include <numeric>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <zlib.h>
+#include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -65,9 +65,16 @@ std::string FramePath(const char* prefix, int t, const char* ext) {
 
 // --- metadata.json ---------------------------------------------------------------------------
 
-const Json& Field(const Json& parent, const char* key, const std::string& where, const std::string& file) {
-  LT3D_CHECK_INPUT(parent.is_object() && parent.contains(key), FormatError, "{}: lacks '{}{}'", file,
-                   where.empty() ? "" : where + ".", key);
+const Json& Field(const Json& parent,
+                  const char* key,
+                  const std::string& where,
+                  const std::string& file) {
+  LT3D_CHECK_INPUT(parent.is_object() && parent.contains(key),
+                   FormatError,
+                   "{}: lacks '{}{}'",
+                   file,
+                   where.empty() ? "" : where + ".",
+                   key);
   return parent.at(key);
 }
 
@@ -79,22 +86,31 @@ double Number(const Json& j, const std::string& what, const std::string& file) {
 }
 
 // A (rows, cols) array of numbers.
-std::vector<std::vector<double>> Table(const Json& j, size_t rows, size_t cols, const std::string& what,
-                                       const std::string& file) {
-  const bool ok = j.is_array() && j.size() == rows &&
-                  std::all_of(j.begin(), j.end(), [&](const Json& r) { return r.is_array() && r.size() == cols; });
+std::vector<std::vector<double>> Table(
+    const Json& j, size_t rows, size_t cols, const std::string& what, const std::string& file) {
+  const bool ok =
+      j.is_array() && j.size() == rows && std::all_of(j.begin(), j.end(), [&](const Json& r) {
+        return r.is_array() && r.size() == cols;
+      });
   LT3D_CHECK_INPUT(ok, FormatError, "{}: '{}' expected shape ({}, {})", file, what, rows, cols);
   std::vector<std::vector<double>> out(rows, std::vector<double>(cols));
   for (size_t r = 0; r < rows; ++r) {
-    for (size_t c = 0; c < cols; ++c) out[r][c] = Number(j[r][c], fmt::format("{}[{}][{}]", what, r, c), file);
+    for (size_t c = 0; c < cols; ++c)
+      out[r][c] = Number(j[r][c], fmt::format("{}[{}][{}]", what, r, c), file);
   }
   return out;
 }
 
-Eigen::Quaterniond UnitQuaternion(const std::vector<double>& wxyz, const std::string& what, const std::string& file) {
+Eigen::Quaterniond UnitQuaternion(const std::vector<double>& wxyz,
+                                  const std::string& what,
+                                  const std::string& file) {
   Eigen::Quaterniond q(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
-  LT3D_CHECK_INPUT(std::abs(q.norm() - 1) < 1e-3, FormatError,
-                   "{}: '{}' has norm {:.6f} (expected a unit (w, x, y, z) quaternion)", file, what, q.norm());
+  LT3D_CHECK_INPUT(std::abs(q.norm() - 1) < 1e-3,
+                   FormatError,
+                   "{}: '{}' has norm {:.6f} (expected a unit (w, x, y, z) quaternion)",
+                   file,
+                   what,
+                   q.norm());
   return q.normalized();
 }
 
@@ -116,19 +132,29 @@ cv::Mat ReadIndexPng(const fs::path& path) {
   const std::string bytes = ReadFileBytes(path);
   const std::string name = path.string();
   static const unsigned char kSignature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
-  LT3D_CHECK_INPUT(bytes.size() >= 8 && std::memcmp(bytes.data(), kSignature, 8) == 0, FormatError,
-                   "{}: not a PNG file", name);
+  LT3D_CHECK_INPUT(bytes.size() >= 8 && std::memcmp(bytes.data(), kSignature, 8) == 0,
+                   FormatError,
+                   "{}: not a PNG file",
+                   name);
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
   size_t pos = 8;
   int width = 0, height = 0, bit_depth = 0, color_type = -1;
   std::string idat;
   bool ended = false;
   while (!ended) {
-    LT3D_CHECK_INPUT(pos + 12 <= bytes.size(), FormatError, "{}: truncated PNG (chunk header at byte {})", name, pos);
+    LT3D_CHECK_INPUT(pos + 12 <= bytes.size(),
+                     FormatError,
+                     "{}: truncated PNG (chunk header at byte {})",
+                     name,
+                     pos);
     const uint32_t length = BigEndian32(data + pos);
     const std::string type(bytes.data() + pos + 4, 4);
-    LT3D_CHECK_INPUT(length <= bytes.size() - pos - 12, FormatError, "{}: truncated PNG (chunk '{}' at byte {})", name,
-                     type, pos);
+    LT3D_CHECK_INPUT(length <= bytes.size() - pos - 12,
+                     FormatError,
+                     "{}: truncated PNG (chunk '{}' at byte {})",
+                     name,
+                     type,
+                     pos);
     const unsigned char* chunk = data + pos + 8;
     if (type == "IHDR") {
       LT3D_CHECK_INPUT(length == 13, FormatError, "{}: bad PNG IHDR chunk", name);
@@ -136,7 +162,10 @@ cv::Mat ReadIndexPng(const fs::path& path) {
       height = static_cast<int>(BigEndian32(chunk + 4));
       bit_depth = chunk[8];
       color_type = chunk[9];
-      LT3D_CHECK_INPUT(chunk[12] == 0, FormatError, "{}: interlaced PNG (expected a non-interlaced segmentation)", name);
+      LT3D_CHECK_INPUT(chunk[12] == 0,
+                       FormatError,
+                       "{}: interlaced PNG (expected a non-interlaced segmentation)",
+                       name);
     } else if (type == "IDAT") {
       idat.append(reinterpret_cast<const char*>(chunk), length);
     } else if (type == "IEND") {
@@ -144,33 +173,52 @@ cv::Mat ReadIndexPng(const fs::path& path) {
     }
     pos += 12 + length;
   }
-  const bool supported = (color_type == 3 && bit_depth == 8) || (color_type == 0 && (bit_depth == 8 || bit_depth == 16));
-  LT3D_CHECK_INPUT(supported, FormatError,
-                   "{}: PNG colour type {} with {} bits (expected an 8-bit palette or 8/16-bit greyscale "
-                   "segmentation)",
-                   name, color_type, bit_depth);
-  LT3D_CHECK_INPUT(width > 0 && height > 0 && width <= 1 << 15 && height <= 1 << 15, FormatError,
-                   "{}: implausible PNG size {}x{}", name, width, height);
+  const bool supported = (color_type == 3 && bit_depth == 8) ||
+                         (color_type == 0 && (bit_depth == 8 || bit_depth == 16));
+  LT3D_CHECK_INPUT(
+      supported,
+      FormatError,
+      "{}: PNG colour type {} with {} bits (expected an 8-bit palette or 8/16-bit greyscale "
+      "segmentation)",
+      name,
+      color_type,
+      bit_depth);
+  LT3D_CHECK_INPUT(width > 0 && height > 0 && width <= 1 << 15 && height <= 1 << 15,
+                   FormatError,
+                   "{}: implausible PNG size {}x{}",
+                   name,
+                   width,
+                   height);
   const int bpp = bit_depth / 8;
   const size_t stride = static_cast<size_t>(width) * bpp;
   std::vector<unsigned char> raw((stride + 1) * height);
   uLongf raw_size = static_cast<uLongf>(raw.size());
-  const int rc = uncompress(raw.data(), &raw_size, reinterpret_cast<const Bytef*>(idat.data()),
+  const int rc = uncompress(raw.data(),
+                            &raw_size,
+                            reinterpret_cast<const Bytef*>(idat.data()),
                             static_cast<uLong>(idat.size()));
-  LT3D_CHECK_INPUT(rc == Z_OK && raw_size == raw.size(), FormatError, "{}: corrupt or truncated PNG image data", name);
+  LT3D_CHECK_INPUT(rc == Z_OK && raw_size == raw.size(),
+                   FormatError,
+                   "{}: corrupt or truncated PNG image data",
+                   name);
 
   cv::Mat ids(height, width, CV_32SC1);
   std::vector<unsigned char> prev(stride, 0), cur(stride);
   for (int y = 0; y < height; ++y) {
     const unsigned char* line = raw.data() + y * (stride + 1);
     const int filter = line[0];
-    LT3D_CHECK_INPUT(filter <= 4, FormatError, "{}: bad PNG filter type {} in row {}", name, filter, y);
+    LT3D_CHECK_INPUT(
+        filter <= 4, FormatError, "{}: bad PNG filter type {} in row {}", name, filter, y);
     for (size_t i = 0; i < stride; ++i) {
       const int a = i >= static_cast<size_t>(bpp) ? cur[i - bpp] : 0;
       const int b = prev[i];
       const int c = i >= static_cast<size_t>(bpp) ? prev[i - bpp] : 0;
       const int x = line[1 + i];
-      const int predictor = filter == 0 ? 0 : filter == 1 ? a : filter == 2 ? b : filter == 3 ? (a + b) / 2 : Paeth(a, b, c);
+      const int predictor = filter == 0   ? 0
+                            : filter == 1 ? a
+                            : filter == 2 ? b
+                            : filter == 3 ? (a + b) / 2
+                                          : Paeth(a, b, c);
       cur[i] = static_cast<unsigned char>(x + predictor);
     }
     int32_t* out = ids.ptr<int32_t>(y);
@@ -181,8 +229,14 @@ cv::Mat ReadIndexPng(const fs::path& path) {
 }
 
 void ExpectSize(const cv::Mat& m, int width, int height, const fs::path& path) {
-  LT3D_CHECK_INPUT(m.cols == width && m.rows == height, FormatError, "{}: size {}x{} (expected {}x{} from metadata.json)",
-                   path.string(), m.cols, m.rows, width, height);
+  LT3D_CHECK_INPUT(m.cols == width && m.rows == height,
+                   FormatError,
+                   "{}: size {}x{} (expected {}x{} from metadata.json)",
+                   path.string(),
+                   m.cols,
+                   m.rows,
+                   width,
+                   height);
 }
 
 Json ReadJson(const fs::path& path) {
@@ -198,7 +252,8 @@ Json ReadJson(const fs::path& path) {
 
 std::string KubricOptions::Validate() const {
   if (num_tracks < 0) return fmt::format("num_tracks {} (expected >= 0)", num_tracks);
-  if (sampling_stride < 1) return fmt::format("sampling_stride {} (expected >= 1)", sampling_stride);
+  if (sampling_stride < 1)
+    return fmt::format("sampling_stride {} (expected >= 1)", sampling_stride);
   if (!(max_object_fraction > 0 && max_object_fraction <= 1)) {
     return fmt::format("max_object_fraction {} (expected in (0, 1])", max_object_fraction);
   }
@@ -215,32 +270,53 @@ KubricMetadata ParseKubricMetadata(const std::string& json_text, const std::stri
   KubricMetadata meta;
   const Json& m = Field(root, "metadata", "", file);
   const Json& resolution = Field(m, "resolution", "metadata", file);
-  LT3D_CHECK_INPUT(resolution.is_array() && resolution.size() == 2 && resolution[0].is_number_integer() &&
-                       resolution[1].is_number_integer(),
-                   FormatError, "{}: 'metadata.resolution' expected [width, height]", file);
+  LT3D_CHECK_INPUT(resolution.is_array() && resolution.size() == 2 &&
+                       resolution[0].is_number_integer() && resolution[1].is_number_integer(),
+                   FormatError,
+                   "{}: 'metadata.resolution' expected [width, height]",
+                   file);
   meta.width = resolution[0].get<int>();
   meta.height = resolution[1].get<int>();
   const Json& num_frames = Field(m, "num_frames", "metadata", file);
-  LT3D_CHECK_INPUT(num_frames.is_number_integer(), FormatError, "{}: 'metadata.num_frames' is not an integer", file);
+  LT3D_CHECK_INPUT(num_frames.is_number_integer(),
+                   FormatError,
+                   "{}: 'metadata.num_frames' is not an integer",
+                   file);
   meta.num_frames = num_frames.get<int>();
-  LT3D_CHECK_INPUT(meta.width > 0 && meta.height > 0 && meta.width <= 1 << 15 && meta.height <= 1 << 15, FormatError,
-                   "{}: 'metadata.resolution' {}x{} (expected positive sizes)", file, meta.width, meta.height);
-  LT3D_CHECK_INPUT(meta.num_frames > 0 && meta.num_frames <= 1 << 20, FormatError,
-                   "{}: 'metadata.num_frames' {} (expected > 0)", file, meta.num_frames);
+  LT3D_CHECK_INPUT(
+      meta.width > 0 && meta.height > 0 && meta.width <= 1 << 15 && meta.height <= 1 << 15,
+      FormatError,
+      "{}: 'metadata.resolution' {}x{} (expected positive sizes)",
+      file,
+      meta.width,
+      meta.height);
+  LT3D_CHECK_INPUT(meta.num_frames > 0 && meta.num_frames <= 1 << 20,
+                   FormatError,
+                   "{}: 'metadata.num_frames' {} (expected > 0)",
+                   file,
+                   meta.num_frames);
   const size_t T = static_cast<size_t>(meta.num_frames);
 
   const Json& camera = Field(root, "camera", "", file);
-  meta.focal_length_mm = Number(Field(camera, "focal_length", "camera", file), "camera.focal_length", file);
-  meta.sensor_width_mm = Number(Field(camera, "sensor_width", "camera", file), "camera.sensor_width", file);
-  LT3D_CHECK_INPUT(meta.focal_length_mm > 0 && meta.sensor_width_mm > 0, FormatError,
-                   "{}: 'camera.focal_length' and 'camera.sensor_width' must be positive", file);
-  const Intrinsics intrinsics = KubricIntrinsics(meta.focal_length_mm, meta.sensor_width_mm, meta.width, meta.height);
-  const auto positions = Table(Field(camera, "positions", "camera", file), T, 3, "camera.positions", file);
-  const auto quaternions = Table(Field(camera, "quaternions", "camera", file), T, 4, "camera.quaternions", file);
+  meta.focal_length_mm =
+      Number(Field(camera, "focal_length", "camera", file), "camera.focal_length", file);
+  meta.sensor_width_mm =
+      Number(Field(camera, "sensor_width", "camera", file), "camera.sensor_width", file);
+  LT3D_CHECK_INPUT(meta.focal_length_mm > 0 && meta.sensor_width_mm > 0,
+                   FormatError,
+                   "{}: 'camera.focal_length' and 'camera.sensor_width' must be positive",
+                   file);
+  const Intrinsics intrinsics =
+      KubricIntrinsics(meta.focal_length_mm, meta.sensor_width_mm, meta.width, meta.height);
+  const auto positions =
+      Table(Field(camera, "positions", "camera", file), T, 3, "camera.positions", file);
+  const auto quaternions =
+      Table(Field(camera, "quaternions", "camera", file), T, 4, "camera.quaternions", file);
   for (size_t t = 0; t < T; ++t) {
-    const Eigen::Quaterniond q = UnitQuaternion(quaternions[t], fmt::format("camera.quaternions[{}]", t), file);
-    meta.cameras.push_back(
-        KubricCamera(Eigen::Vector3d(positions[t][0], positions[t][1], positions[t][2]), q, intrinsics));
+    const Eigen::Quaterniond q =
+        UnitQuaternion(quaternions[t], fmt::format("camera.quaternions[{}]", t), file);
+    meta.cameras.push_back(KubricCamera(
+        Eigen::Vector3d(positions[t][0], positions[t][1], positions[t][2]), q, intrinsics));
   }
 
   if (root.contains("instances")) {
@@ -253,10 +329,13 @@ KubricMetadata ParseKubricMetadata(const std::string& json_text, const std::stri
       if (inst.is_object() && inst.contains("asset_id") && inst["asset_id"].is_string()) {
         out.asset_id = inst["asset_id"].get<std::string>();
       }
-      const auto pos = Table(Field(inst, "positions", where, file), T, 3, where + ".positions", file);
-      const auto quat = Table(Field(inst, "quaternions", where, file), T, 4, where + ".quaternions", file);
+      const auto pos =
+          Table(Field(inst, "positions", where, file), T, 3, where + ".positions", file);
+      const auto quat =
+          Table(Field(inst, "quaternions", where, file), T, 4, where + ".quaternions", file);
       for (size_t t = 0; t < T; ++t) {
-        const Eigen::Quaterniond q = UnitQuaternion(quat[t], fmt::format("{}.quaternions[{}]", where, t), file);
+        const Eigen::Quaterniond q =
+            UnitQuaternion(quat[t], fmt::format("{}.quaternions[{}]", where, t), file);
         out.world_from_object.emplace_back(q, Eigen::Vector3d(pos[t][0], pos[t][1], pos[t][2]));
       }
       meta.instances.push_back(std::move(out));
@@ -291,13 +370,15 @@ Camera KubricCamera(const Eigen::Vector3d& position,
 }
 
 cv::Mat DistanceToPlanarDepth(const cv::Mat& distance, const Intrinsics& in) {
-  LT3D_CHECK_INPUT(distance.type() == CV_32FC1, InvalidArgument, "DistanceToPlanarDepth: expected CV_32FC1");
+  LT3D_CHECK_INPUT(
+      distance.type() == CV_32FC1, InvalidArgument, "DistanceToPlanarDepth: expected CV_32FC1");
   cv::Mat z(distance.size(), CV_32FC1);
   for (int v = 0; v < distance.rows; ++v) {
     const double ry = (v - in.cy) / in.fy;
     for (int u = 0; u < distance.cols; ++u) {
       const double rx = (u - in.cx) / in.fx;
-      z.at<float>(v, u) = static_cast<float>(distance.at<float>(v, u) / std::sqrt(rx * rx + ry * ry + 1));
+      z.at<float>(v, u) =
+          static_cast<float>(distance.at<float>(v, u) / std::sqrt(rx * rx + ry * ry + 1));
     }
   }
   return z;
@@ -307,8 +388,11 @@ KubricFrameMaps ReadKubricFrameMaps(const fs::path& dir, int t, int width, int h
   KubricFrameMaps maps;
   const fs::path depth_path = dir / FramePath("depth", t, "tiff");
   maps.distance = ReadTiffFloat(depth_path);
-  LT3D_CHECK_INPUT(maps.distance.type() == CV_32FC1, FormatError, "{}: {} channels (expected 1: distance in metres)",
-                   depth_path.string(), maps.distance.channels());
+  LT3D_CHECK_INPUT(maps.distance.type() == CV_32FC1,
+                   FormatError,
+                   "{}: {} channels (expected 1: distance in metres)",
+                   depth_path.string(),
+                   maps.distance.channels());
   ExpectSize(maps.distance, width, height, depth_path);
   const fs::path seg_path = dir / FramePath("segmentation", t, "png");
   maps.segmentation = ReadIndexPng(seg_path);
@@ -316,13 +400,15 @@ KubricFrameMaps ReadKubricFrameMaps(const fs::path& dir, int t, int width, int h
   const fs::path normal_path = dir / FramePath("normal", t, "png");
   if (fs::exists(normal_path)) {
     const cv::Mat png = ReadPng16(normal_path);
-    LT3D_CHECK_INPUT(png.type() == CV_16UC3, FormatError, "{}: expected a 16-bit RGB PNG", normal_path.string());
+    LT3D_CHECK_INPUT(
+        png.type() == CV_16UC3, FormatError, "{}: expected a 16-bit RGB PNG", normal_path.string());
     ExpectSize(png, width, height, normal_path);
     maps.normals.create(height, width, CV_32FC3);
     for (int v = 0; v < height; ++v) {
       for (int u = 0; u < width; ++u) {
         const cv::Vec3w p = png.at<cv::Vec3w>(v, u);
-        Eigen::Vector3f n(p[0] * 2.f / 65535.f - 1.f, p[1] * 2.f / 65535.f - 1.f, p[2] * 2.f / 65535.f - 1.f);
+        Eigen::Vector3f n(
+            p[0] * 2.f / 65535.f - 1.f, p[1] * 2.f / 65535.f - 1.f, p[2] * 2.f / 65535.f - 1.f);
         if (n.norm() > 0) n.normalize();
         maps.normals.at<cv::Vec3f>(v, u) = cv::Vec3f(n.x(), n.y(), n.z());
       }
@@ -336,39 +422,56 @@ cv::Mat ReadKubricFlow(const fs::path& dir, int t, bool forward) {
   const fs::path ranges_path = dir / "data_ranges.json";
   const Json ranges = ReadJson(ranges_path);
   const Json& range = Field(ranges, key, "", ranges_path.string());
-  const double lo = Number(Field(range, "min", key, ranges_path.string()), std::string(key) + ".min", ranges_path.string());
-  const double hi = Number(Field(range, "max", key, ranges_path.string()), std::string(key) + ".max", ranges_path.string());
-  LT3D_CHECK_INPUT(hi >= lo, FormatError, "{}: '{}' max {} < min {}", ranges_path.string(), key, hi, lo);
+  const double lo = Number(Field(range, "min", key, ranges_path.string()),
+                           std::string(key) + ".min",
+                           ranges_path.string());
+  const double hi = Number(Field(range, "max", key, ranges_path.string()),
+                           std::string(key) + ".max",
+                           ranges_path.string());
+  LT3D_CHECK_INPUT(
+      hi >= lo, FormatError, "{}: '{}' max {} < min {}", ranges_path.string(), key, hi, lo);
   const fs::path path = dir / FramePath(key, t, "png");
   const cv::Mat png = ReadPng16(path);
-  LT3D_CHECK_INPUT(png.type() == CV_16UC3, FormatError, "{}: expected a 16-bit RGB PNG (d_row, d_col, 0)",
+  LT3D_CHECK_INPUT(png.type() == CV_16UC3,
+                   FormatError,
+                   "{}: expected a 16-bit RGB PNG (d_row, d_col, 0)",
                    path.string());
   cv::Mat flow(png.size(), CV_32FC2);
   const double scale = (hi - lo) / 65535.0;
   for (int v = 0; v < png.rows; ++v) {
     for (int u = 0; u < png.cols; ++u) {
       const cv::Vec3w p = png.at<cv::Vec3w>(v, u);
-      flow.at<cv::Vec2f>(v, u) = cv::Vec2f(static_cast<float>(lo + p[1] * scale), static_cast<float>(lo + p[0] * scale));
+      flow.at<cv::Vec2f>(v, u) =
+          cv::Vec2f(static_cast<float>(lo + p[1] * scale), static_cast<float>(lo + p[0] * scale));
     }
   }
   return flow;
 }
 
-TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<KubricFrameMaps>& maps,
+TrackSet SampleKubricTracks(const KubricMetadata& meta,
+                            const std::vector<KubricFrameMaps>& maps,
                             const KubricOptions& options) {
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "Kubric options: {}", why);
   const int T = meta.num_frames, W = meta.width, H = meta.height;
-  LT3D_CHECK_INPUT(static_cast<int>(maps.size()) == T && static_cast<int>(meta.cameras.size()) == T, InvalidArgument,
-                   "SampleKubricTracks: {} frame maps and {} cameras for {} frames", maps.size(), meta.cameras.size(), T);
+  LT3D_CHECK_INPUT(static_cast<int>(maps.size()) == T && static_cast<int>(meta.cameras.size()) == T,
+                   InvalidArgument,
+                   "SampleKubricTracks: {} frame maps and {} cameras for {} frames",
+                   maps.size(),
+                   meta.cameras.size(),
+                   T);
   for (int t = 0; t < T; ++t) {
     const KubricFrameMaps& m = maps[t];
     const bool ok = m.distance.type() == CV_32FC1 && m.distance.cols == W && m.distance.rows == H &&
-                    m.segmentation.type() == CV_32SC1 && m.segmentation.size() == m.distance.size() &&
-                    (m.normals.empty() || (m.normals.type() == CV_32FC3 && m.normals.size() == m.distance.size()));
-    LT3D_CHECK_INPUT(ok, InvalidArgument, "SampleKubricTracks: frame {} maps do not match {}x{}", t, W, H);
+                    m.segmentation.type() == CV_32SC1 &&
+                    m.segmentation.size() == m.distance.size() &&
+                    (m.normals.empty() ||
+                     (m.normals.type() == CV_32FC3 && m.normals.size() == m.distance.size()));
+    LT3D_CHECK_INPUT(
+        ok, InvalidArgument, "SampleKubricTracks: frame {} maps do not match {}x{}", t, W, H);
   }
-  const bool use_normals = std::all_of(maps.begin(), maps.end(), [](const KubricFrameMaps& m) { return !m.normals.empty(); });
+  const bool use_normals = std::all_of(
+      maps.begin(), maps.end(), [](const KubricFrameMaps& m) { return !m.normals.empty(); });
   const int num_instances = static_cast<int>(meta.instances.size());
 
   // A surface point: its segment id and coordinates in its instance's frame (world for id 0).
@@ -376,16 +479,17 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<Kubric
     int t = 0, x = 0, y = 0, segment = 0;
     Eigen::Vector3d x_in_object, normal_in_object;
   };
-  auto to_world = [&](const Point& p, int s, Eigen::Vector3d* x_in_world, Eigen::Vector3d* n_in_world) {
-    if (p.segment == 0) {
-      *x_in_world = p.x_in_object;
-      *n_in_world = p.normal_in_object;
-    } else {
-      const Rigid3& world_from_object = meta.instances[p.segment - 1].world_from_object[s];
-      *x_in_world = world_from_object * p.x_in_object;
-      *n_in_world = world_from_object.rotation * p.normal_in_object;
-    }
-  };
+  auto to_world =
+      [&](const Point& p, int s, Eigen::Vector3d* x_in_world, Eigen::Vector3d* n_in_world) {
+        if (p.segment == 0) {
+          *x_in_world = p.x_in_object;
+          *n_in_world = p.normal_in_object;
+        } else {
+          const Rigid3& world_from_object = meta.instances[p.segment - 1].world_from_object[s];
+          *x_in_world = world_from_object * p.x_in_object;
+          *n_in_world = world_from_object.rotation * p.normal_in_object;
+        }
+      };
   // Position, validity and occlusion of p at frame s (rules in the header).
   struct Obs {
     Eigen::Vector3d x_in_world;
@@ -411,10 +515,12 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<Kubric
     const int x1 = std::min(x0 + 1, W - 1), y1 = std::min(y0 + 1, H - 1);
     double max_depth = -kInf;
     bool segment_seen = false;
-    for (const auto& [xx, yy] : {std::pair{x0, y0}, std::pair{x1, y0}, std::pair{x0, y1}, std::pair{x1, y1}}) {
+    for (const auto& [xx, yy] :
+         {std::pair{x0, y0}, std::pair{x1, y0}, std::pair{x0, y1}, std::pair{x1, y1}}) {
       const float d = maps[s].distance.at<float>(yy, xx);
       // A pixel with no depth (sky) occludes nothing.
-      max_depth = std::max(max_depth, (d > 0 && std::isfinite(d)) ? static_cast<double>(d) : double{kInf});
+      max_depth =
+          std::max(max_depth, (d > 0 && std::isfinite(d)) ? static_cast<double>(d) : double{kInf});
       segment_seen = segment_seen || maps[s].segmentation.at<int32_t>(yy, xx) == p.segment;
     }
     const bool behind_surface = max_depth < kOcclusionDepthRatio * distance;
@@ -444,13 +550,20 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<Kubric
     const int segment = maps[t].segmentation.at<int32_t>(y, x);
     if (!(d > 0 && std::isfinite(d))) return;
     if (segment < 0 || segment > num_instances) {
-      errors[g] = std::make_exception_ptr(InvalidArgument(fmt::format(
-          "Kubric frame {}: segmentation id {} at pixel ({}, {}) but metadata.json has {} instances", t, segment, x, y,
-          num_instances)));
+      errors[g] = std::make_exception_ptr(
+          InvalidArgument(fmt::format("Kubric frame {}: segmentation id {} at pixel ({}, {}) but "
+                                      "metadata.json has {} instances",
+                                      t,
+                                      segment,
+                                      x,
+                                      y,
+                                      num_instances)));
       return;
     }
     const Camera& cam = meta.cameras[t];
-    const Eigen::Vector3d ray((x - cam.intrinsics.cx) / cam.intrinsics.fx, (y - cam.intrinsics.cy) / cam.intrinsics.fy, 1);
+    const Eigen::Vector3d ray((x - cam.intrinsics.cx) / cam.intrinsics.fx,
+                              (y - cam.intrinsics.cy) / cam.intrinsics.fy,
+                              1);
     const Eigen::Vector3d x_in_world = cam.WorldFromCam() * (ray.normalized() * d);
     Eigen::Vector3d n_in_world = Eigen::Vector3d::Zero();
     if (use_normals) {
@@ -481,7 +594,8 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<Kubric
   for (size_t g = 0; g < grid.size(); ++g) {
     if (candidate[g]) by_segment[points[g].segment].push_back(static_cast<int>(g));
   }
-  const size_t quota = static_cast<size_t>(std::floor(options.max_object_fraction * static_cast<double>(grid.size())));
+  const size_t quota = static_cast<size_t>(
+      std::floor(options.max_object_fraction * static_cast<double>(grid.size())));
   std::vector<int> pool;
   for (auto& ids : by_segment) {
     ChooseRandom(ids, quota, rng);
@@ -499,7 +613,8 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<Kubric
       tracks.occluded[tracks.Index(static_cast<int>(i), s)] = o.occluded ? 1 : 0;
       tracks.valid[tracks.Index(static_cast<int>(i), s)] = o.valid ? 1 : 0;
       if (s == p.t) {
-        for (int k = 0; k < 3; ++k) tracks.query_xyz[3 * i + k] = static_cast<float>(o.x_in_world[k]);
+        for (int k = 0; k < 3; ++k)
+          tracks.query_xyz[3 * i + k] = static_cast<float>(o.x_in_world[k]);
       }
     }
     tracks.query_frame[i] = p.t;
@@ -510,10 +625,13 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta, const std::vector<Kubric
 }
 
 std::vector<std::string> ListKubricSequences(const fs::path& root_or_dir) {
-  LT3D_CHECK_INPUT(fs::is_directory(root_or_dir), IoError, "Kubric {}: not a folder", root_or_dir.string());
+  LT3D_CHECK_INPUT(
+      fs::is_directory(root_or_dir), IoError, "Kubric {}: not a folder", root_or_dir.string());
   if (fs::is_regular_file(root_or_dir / "metadata.json")) return {root_or_dir.string()};
   std::vector<std::string> dirs;
-  for (auto it = fs::recursive_directory_iterator(root_or_dir); it != fs::recursive_directory_iterator(); ++it) {
+  for (auto it = fs::recursive_directory_iterator(root_or_dir);
+       it != fs::recursive_directory_iterator();
+       ++it) {
     if (!it->is_directory()) continue;
     if (fs::is_regular_file(it->path() / "metadata.json")) {
       dirs.push_back(it->path().string());
@@ -530,11 +648,17 @@ Sequence LoadKubricSequence(const fs::path& dir, const KubricOptions& options) {
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "Kubric options: {}", why);
   const fs::path metadata_path = dir / "metadata.json";
-  LT3D_CHECK_INPUT(fs::is_regular_file(metadata_path), IoError, "Kubric sequence {}: missing {}", dir.string(),
+  LT3D_CHECK_INPUT(fs::is_regular_file(metadata_path),
+                   IoError,
+                   "Kubric sequence {}: missing {}",
+                   dir.string(),
                    metadata_path.string());
   const KubricMetadata meta = ReadKubricMetadata(metadata_path);
   const fs::path first_rgba = dir / FramePath("rgba", 0, "png");
-  LT3D_CHECK_INPUT(fs::is_regular_file(first_rgba), IoError, "Kubric sequence {}: missing {}", dir.string(),
+  LT3D_CHECK_INPUT(fs::is_regular_file(first_rgba),
+                   IoError,
+                   "Kubric sequence {}: missing {}",
+                   dir.string(),
                    first_rgba.string());
 
   Sequence seq;
@@ -548,17 +672,18 @@ Sequence LoadKubricSequence(const fs::path& dir, const KubricOptions& options) {
   seq.query_mode = QueryMode::kStrided;
   const Intrinsics intrinsics = meta.cameras.front().intrinsics;
   const int width = meta.width, height = meta.height;
-  seq.frames = std::make_shared<LambdaFrames>(meta.num_frames, [dir, intrinsics, width, height](int t) {
-    FrameData frame;
-    const fs::path rgba_path = dir / FramePath("rgba", t, "png");
-    frame.rgb = ReadImage8(rgba_path, ColorMode::kRgb);
-    ExpectSize(frame.rgb, width, height, rgba_path);
-    KubricFrameMaps maps = ReadKubricFrameMaps(dir, t, width, height);
-    frame.depth = DistanceToPlanarDepth(maps.distance, intrinsics);
-    frame.mask = maps.segmentation;
-    frame.normals = maps.normals;
-    return frame;
-  });
+  seq.frames =
+      std::make_shared<LambdaFrames>(meta.num_frames, [dir, intrinsics, width, height](int t) {
+        FrameData frame;
+        const fs::path rgba_path = dir / FramePath("rgba", t, "png");
+        frame.rgb = ReadImage8(rgba_path, ColorMode::kRgb);
+        ExpectSize(frame.rgb, width, height, rgba_path);
+        KubricFrameMaps maps = ReadKubricFrameMaps(dir, t, width, height);
+        frame.depth = DistanceToPlanarDepth(maps.distance, intrinsics);
+        frame.mask = maps.segmentation;
+        frame.normals = maps.normals;
+        return frame;
+      });
 
   if (options.compute_tracks) {
     std::vector<KubricFrameMaps> maps(meta.num_frames);

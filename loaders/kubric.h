@@ -86,7 +86,8 @@ struct KubricMetadata {
 
 // Parses metadata.json text. FormatError naming `name_for_errors` and the field on a missing key,
 // a wrong shape (e.g. "camera.positions: expected (24, 3)") or a non-unit quaternion.
-KubricMetadata ParseKubricMetadata(const std::string& json_text, const std::string& name_for_errors);
+KubricMetadata ParseKubricMetadata(const std::string& json_text,
+                                   const std::string& name_for_errors);
 KubricMetadata ReadKubricMetadata(const std::filesystem::path& path);
 
 // The intrinsics described above.

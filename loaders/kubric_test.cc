@@ -35,15 +35,17 @@ std::string ErrorOf(Fn&& fn) {
 
 void Truncate(const fs::path& path, size_t keep) {
   const std::string bytes = ReadFileBytes(path);
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(keep));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), static_cast<std::streamsize>(keep));
 }
 
 bool SameTracks(const TrackSet& a, const TrackSet& b) {
   auto same = [](const auto& x, const auto& y) {
     return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
   };
-  return a.num_tracks == b.num_tracks && same(a.xyz, b.xyz) && same(a.uv, b.uv) && same(a.occluded, b.occluded) &&
-         same(a.valid, b.valid) && same(a.query_frame, b.query_frame) && same(a.query_xyz, b.query_xyz) &&
+  return a.num_tracks == b.num_tracks && same(a.xyz, b.xyz) && same(a.uv, b.uv) &&
+         same(a.occluded, b.occluded) && same(a.valid, b.valid) &&
+         same(a.query_frame, b.query_frame) && same(a.query_xyz, b.query_xyz) &&
          same(a.query_uv, b.query_uv);
 }
 
@@ -83,17 +85,20 @@ std::string MinimalMetadata(const std::string& camera_positions) {
 }
 
 TEST_CASE("kubric_metadata_parse_and_errors") {
-  const KubricMetadata meta = ParseKubricMetadata(MinimalMetadata("[[0, 0, 5], [0, 0, 6]]"), "metadata.json");
+  const KubricMetadata meta =
+      ParseKubricMetadata(MinimalMetadata("[[0, 0, 5], [0, 0, 6]]"), "metadata.json");
   CHECK(meta.width == 4);
   CHECK(meta.num_frames == 2);
   REQUIRE(meta.cameras.size() == 2);
   CHECK(meta.cameras[1].CentreInWorld().isApprox(Eigen::Vector3d(0, 0, 6)));
   REQUIRE(meta.instances.size() == 1);
   CHECK(meta.instances[0].world_from_object[1].translation.z() == 1.0);
-  CHECK((meta.instances[0].world_from_object[1] * Eigen::Vector3d(0, 1, 0)).isApprox(Eigen::Vector3d(0, -1, 1)));
+  CHECK((meta.instances[0].world_from_object[1] * Eigen::Vector3d(0, 1, 0))
+            .isApprox(Eigen::Vector3d(0, -1, 1)));
 
-  CHECK_THAT(ErrorOf<FormatError>([] { ParseKubricMetadata(MinimalMetadata("[[0, 0, 5]]"), "m.json"); }),
-             Contains("m.json") && Contains("camera.positions") && Contains("(2, 3)"));
+  CHECK_THAT(
+      ErrorOf<FormatError>([] { ParseKubricMetadata(MinimalMetadata("[[0, 0, 5]]"), "m.json"); }),
+      Contains("m.json") && Contains("camera.positions") && Contains("(2, 3)"));
   CHECK_THAT(ErrorOf<FormatError>([] { ParseKubricMetadata("{\"metadata\": {", "m.json"); }),
              Contains("m.json: not valid JSON"));
   CHECK_THAT(ErrorOf<FormatError>([] { ParseKubricMetadata("{\"metadata\": {}}", "m.json"); }),
@@ -118,9 +123,11 @@ HandMade MakeHandMade() {
   h.meta.num_frames = 4;
   const Intrinsics k = KubricIntrinsics(35, 32, 8, 8);
   KubricInstance inst;
-  inst.world_from_object = {Rigid3(), Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), {0, 0, 0}),
-                            Rigid3(Eigen::Quaterniond::Identity(), {100, 0, 0}),
-                            Rigid3(Eigen::Quaterniond::Identity(), {0, 0, 20})};
+  inst.world_from_object = {
+      Rigid3(),
+      Rigid3(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())), {0, 0, 0}),
+      Rigid3(Eigen::Quaterniond::Identity(), {100, 0, 0}),
+      Rigid3(Eigen::Quaterniond::Identity(), {0, 0, 20})};
   h.meta.instances = {inst};
   for (int t = 0; t < 4; ++t) {
     h.meta.cameras.push_back(KubricCamera({0, 0, 10}, Eigen::Quaterniond::Identity(), k));
@@ -160,7 +167,7 @@ TEST_CASE("kubric_track_sampling_quota_and_occlusion_rules") {
       }
     } else if (tracks.query_frame[i] == 0) {
       CHECK(tracks.Valid(i, 1));
-      CHECK(tracks.Occluded(i, 1));  // the surface faces away from the camera
+      CHECK(tracks.Occluded(i, 1));     // the surface faces away from the camera
       CHECK_FALSE(tracks.Valid(i, 2));  // out of the frame
       CHECK(tracks.Occluded(i, 2));
       CHECK_FALSE(tracks.Valid(i, 3));  // behind the camera
@@ -239,7 +246,9 @@ TEST_CASE("kubric_writer_round_trip") {
     // Forward flow to the format's precision: one 16-bit step of the clip's range.
     if (t == 23) continue;
     const cv::Mat flow = ReadKubricFlow(dir, t, true);
-    const double step = (ranges["forward_flow"]["max"].get<double>() - ranges["forward_flow"]["min"].get<double>()) / 65535;
+    const double step = (ranges["forward_flow"]["max"].get<double>() -
+                         ranges["forward_flow"]["min"].get<double>()) /
+                        65535;
     double max_err = 0;
     const Camera& next = scene.Cameras()[t + 1];
     for (int v = 0; v < 256; ++v) {
@@ -249,7 +258,8 @@ TEST_CASE("kubric_writer_round_trip") {
         if (p.instance < 0 || x_in_cam.z() <= 0) continue;
         const Eigen::Vector2d uv = next.intrinsics.Project(x_in_cam);
         const cv::Vec2f fl = flow.at<cv::Vec2f>(v, u);
-        max_err = std::max({max_err, std::abs(fl[0] - (uv.x() - u)), std::abs(fl[1] - (uv.y() - v))});
+        max_err =
+            std::max({max_err, std::abs(fl[0] - (uv.x() - u)), std::abs(fl[1] - (uv.y() - v))});
       }
     }
     CHECK(max_err <= 0.5 * step + 1e-4);
@@ -266,13 +276,14 @@ TEST_CASE("kubric_writer_round_trip") {
   for (int i = 0; i < tracks.num_tracks; ++i) {
     const int qt = tracks.query_frame[i];
     CHECK_FALSE(tracks.Occluded(i, qt));
-    const synth::SurfaceHit hit = scene.CastPixel(qt, static_cast<int>(tracks.query_uv[2 * i]),
-                                                  static_cast<int>(tracks.query_uv[2 * i + 1]));
+    const synth::SurfaceHit hit = scene.CastPixel(
+        qt, static_cast<int>(tracks.query_uv[2 * i]), static_cast<int>(tracks.query_uv[2 * i + 1]));
     REQUIRE(hit.hit);
     if (hit.point.instance > 0 && !scene.Object(hit.point.instance - 1).IsRigid()) continue;
     ++compared;
     for (int t = 0; t < 24; ++t) {
-      max_err = std::max(max_err, (tracks.Xyz(i, t).cast<double>() - scene.PointInWorld(hit.point, t)).norm());
+      max_err = std::max(
+          max_err, (tracks.Xyz(i, t).cast<double>() - scene.PointInWorld(hit.point, t)).norm());
       const synth::PointObservation obs = scene.Observe(hit.point, t);
       ++valid_total;
       valid_agree += obs.valid == tracks.Valid(i, t) ? 1 : 0;
@@ -282,8 +293,9 @@ TEST_CASE("kubric_writer_round_trip") {
       }
     }
   }
-  INFO("tracks compared " << compared << ", max xyz error " << max_err << " m, valid agreement " << valid_agree
-                           << " / " << valid_total << ", occlusion agreement " << occ_agree << " / " << occ_total);
+  INFO("tracks compared " << compared << ", max xyz error " << max_err << " m, valid agreement "
+                          << valid_agree << " / " << valid_total << ", occlusion agreement "
+                          << occ_agree << " / " << occ_total);
   CHECK(compared > 200);
   CHECK(max_err < 1e-4);
   CHECK(valid_agree >= 0.999 * valid_total);  // both: in front and inside the image
@@ -326,9 +338,11 @@ TEST_CASE("kubric_writer_from_sequence_without_flow") {
   Sequence off_centre = gt;
   for (Camera& c : off_centre.cameras) c.intrinsics.cx += 3;
   const fs::path bad = dir.parent_path() / "bad";
-  CHECK_THAT(ErrorOf<InvalidArgument>([&] { synth::WriteKubric(off_centre, {}, bad); }), Contains("principal point"));
+  CHECK_THAT(ErrorOf<InvalidArgument>([&] { synth::WriteKubric(off_centre, {}, bad); }),
+             Contains("principal point"));
   CHECK_FALSE(fs::exists(bad));
-  for (const auto& entry : fs::directory_iterator(dir.parent_path())) CHECK(entry.path().filename() == "clip");
+  for (const auto& entry : fs::directory_iterator(dir.parent_path()))
+    CHECK(entry.path().filename() == "clip");
 }
 
 TEST_CASE("kubric_corrupt_files") {
@@ -359,11 +373,14 @@ TEST_CASE("kubric_corrupt_files") {
 
   const fs::path meta = dir / "metadata.json";
   Truncate(meta, ReadFileBytes(meta).size() / 2);
-  CHECK_THAT(ErrorOf<FormatError>([&] { LoadKubricSequence(dir); }), Contains(meta.string()) && Contains("JSON"));
+  CHECK_THAT(ErrorOf<FormatError>([&] { LoadKubricSequence(dir); }),
+             Contains(meta.string()) && Contains("JSON"));
   fs::remove(meta);
-  CHECK_THAT(ErrorOf<IoError>([&] { LoadKubricSequence(dir); }), Contains("missing") && Contains("metadata.json"));
+  CHECK_THAT(ErrorOf<IoError>([&] { LoadKubricSequence(dir); }),
+             Contains("missing") && Contains("metadata.json"));
   CHECK(ListKubricSequences(root).empty());
-  CHECK_THAT(ErrorOf<IoError>([&] { ListKubricSequences(root / "nope"); }), Contains("not a folder"));
+  CHECK_THAT(ErrorOf<IoError>([&] { ListKubricSequences(root / "nope"); }),
+             Contains("not a folder"));
 }
 
 }  // namespace
