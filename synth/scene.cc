@@ -26,20 +26,41 @@ Eigen::Vector3d RandomUnitVector(Rng& rng) {
   return v.normalized();
 }
 
-// Height of a falling object's centre at object time `tau`: ballistic flight from (z0, vz0),
-// bouncing when the centre reaches bound_radius (so no part goes below the ground).
-double FallingHeight(const SceneObject& object, double tau) {
-  const double floor_z = object.bound_radius;
+// Height above the ground of a falling object's lowest point at object time `tau`: ballistic
+// flight from (z0, vz0), bouncing on the ground.
+double FallingClearance(const SceneObject& object, double tau) {
   double z = object.z0, v = object.vz0, remaining = tau;
   while (true) {
-    const double until_floor = (v + std::sqrt(v * v + 2 * kGravity * (z - floor_z))) / kGravity;
-    if (until_floor >= remaining) return z + v * remaining - 0.5 * kGravity * remaining * remaining;
-    remaining -= until_floor;
-    const double impact_speed = kGravity * until_floor - v;
+    const double until_ground = (v + std::sqrt(v * v + 2 * kGravity * z)) / kGravity;
+    if (until_ground >= remaining)
+      return z + v * remaining - 0.5 * kGravity * remaining * remaining;
+    remaining -= until_ground;
+    const double impact_speed = kGravity * until_ground - v;
     v = std::max(object.restitution * impact_speed, object.hop_speed);
-    z = floor_z;
-    if (v < 1e-3) return floor_z;  // at rest
+    z = 0;
+    if (v < 1e-3) return 0;  // at rest
   }
+}
+
+// How far the posed, deformed shape reaches below its centre (its support along -z).
+double ReachBelowCentre(const SceneObject& object,
+                        const Eigen::Matrix3d& world_from_object_rotation,
+                        const Eigen::Vector3d& deform) {
+  // Row z of the rotation: the world z axis in object coordinates.
+  const Eigen::Vector3d up_in_object = world_from_object_rotation.row(2).transpose();
+  switch (object.shape) {
+    case ShapeKind::kBox:
+      return object.size.dot(up_in_object.cwiseAbs());
+    case ShapeKind::kSphere:
+    case ShapeKind::kBlob:
+      return object.size.cwiseProduct(deform).cwiseProduct(up_in_object).norm();
+    case ShapeKind::kCylinder: {
+      const double axial = std::abs(up_in_object.z());
+      return object.size.x() * std::sqrt(std::max(0.0, 1 - axial * axial)) +
+             object.size.z() * axial;
+    }
+  }
+  return object.bound_radius;
 }
 
 // Ray (o + lambda d) against a canonical shape in its object frame, stretched by `deform`.
@@ -204,7 +225,7 @@ SynthScene::SynthScene(const SynthOptions& options) : options_(options) {
       object.omega_z = rng.Sign() * rng.Uniform(0.4, 1.2);
       object.phase_z = rng.Uniform(0, 2 * kPi);
     } else {
-      object.z0 = object.bound_radius + rng.Uniform(0.3, 2.5);
+      object.z0 = rng.Uniform(0.3, 2.5);
       object.vz0 = rng.Uniform(-1.0, 2.0);
       object.restitution = rng.Uniform(0.5, 0.75);
       object.hop_speed = rng.Uniform(1.0, 2.5);
@@ -260,15 +281,9 @@ ObjectState SynthScene::StateAt(const SceneObject& object, double tau) const {
                object.amplitude_xy.x() * std::sin(object.omega_xy.x() * s + object.phase_xy.x());
   centre.y() = object.centre_xy.y() +
                object.amplitude_xy.y() * std::sin(object.omega_xy.y() * s + object.phase_xy.y());
-  centre.z() = object.floating
-                   ? object.z0 + object.amplitude_z * std::sin(object.omega_z * s + object.phase_z)
-                   : FallingHeight(object, s);
   const Eigen::Quaterniond rotation =
       object.rotation0 *
       Eigen::Quaterniond(Eigen::AngleAxisd(object.spin_rate * s, object.spin_axis));
-  state.world_from_object = Rigid3(rotation, centre);
-  state.object_from_world_rotation =
-      state.world_from_object.rotation.conjugate().toRotationMatrix();
   if (!object.IsRigid()) {
     const double sx =
         1 + object.deform_amplitude * std::sin(object.deform_omega * s + object.deform_phase.x());
@@ -276,6 +291,17 @@ ObjectState SynthScene::StateAt(const SceneObject& object, double tau) const {
         1 + object.deform_amplitude * std::sin(object.deform_omega * s + object.deform_phase.y());
     state.deform = Eigen::Vector3d(sx, sy, 1.0 / (sx * sy));
   }
+  if (object.floating) {
+    centre.z() = object.z0 + object.amplitude_z * std::sin(object.omega_z * s + object.phase_z);
+  } else {
+    // The lowest point follows the ballistic path, so the shape touches the ground at each
+    // bounce whatever its pose.
+    centre.z() = FallingClearance(object, s) +
+                 ReachBelowCentre(object, rotation.toRotationMatrix(), state.deform);
+  }
+  state.world_from_object = Rigid3(rotation, centre);
+  state.object_from_world_rotation =
+      state.world_from_object.rotation.conjugate().toRotationMatrix();
   return state;
 }
 

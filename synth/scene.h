@@ -57,9 +57,10 @@ struct SceneObject {
   Eigen::Vector2d amplitude_xy = Eigen::Vector2d::Zero();
   Eigen::Vector2d omega_xy = Eigen::Vector2d::Zero();
   Eigen::Vector2d phase_xy = Eigen::Vector2d::Zero();
-  // Vertical motion. Falling objects: start height and upward speed, bouncing with `restitution`
-  // and kicked back to at least `hop_speed` at each bounce (so long videos keep moving).
-  // Floating objects: z0 + amplitude_z * sin(omega_z * tau + phase_z).
+  // Vertical motion. Falling objects: the start height of the lowest point above the ground and
+  // the upward speed, bouncing with `restitution` and kicked back to at least `hop_speed` at each
+  // bounce (so long videos keep moving). Floating objects: the centre's height is
+  // z0 + amplitude_z * sin(omega_z * tau + phase_z).
   bool floating = false;
   double z0 = 1.0;
   double vz0 = 0.0;

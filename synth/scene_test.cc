@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -95,19 +96,60 @@ TEST_CASE("scene: rigid objects keep their point distances, blobs change them") 
   CHECK(blobs_checked >= 1);
 }
 
-TEST_CASE("scene: objects move, and never go below the ground") {
-  const SynthScene scene(SmallKubric(6));
-  const auto points = SeenObjectPoints(scene, 20);
+// Points on the surface of an object's rest shape: box corners, cylinder rims, and a spiral of
+// points over spheres and blobs.
+std::vector<Eigen::Vector3d> RestSurfacePoints(const SceneObject& object) {
+  std::vector<Eigen::Vector3d> points;
+  const Eigen::Vector3d& h = object.size;
+  switch (object.shape) {
+    case ShapeKind::kBox:
+      for (int i = 0; i < 8; ++i) {
+        points.emplace_back(
+            (i & 1 ? 1 : -1) * h.x(), (i & 2 ? 1 : -1) * h.y(), (i & 4 ? 1 : -1) * h.z());
+      }
+      break;
+    case ShapeKind::kCylinder:
+      for (int a = 0; a < 180; ++a) {
+        const double angle = 2 * M_PI * a / 180;
+        for (double z : {-h.z(), h.z()})
+          points.emplace_back(h.x() * std::cos(angle), h.x() * std::sin(angle), z);
+      }
+      break;
+    case ShapeKind::kSphere:
+    case ShapeKind::kBlob:
+      for (int i = 0; i < 2000; ++i) {
+        const double z = 1 - 2 * (i + 0.5) / 2000, r = std::sqrt(1 - z * z), angle = 2.39996323 * i;
+        points.push_back(
+            Eigen::Vector3d(r * std::cos(angle), r * std::sin(angle), z).cwiseProduct(h));
+      }
+      break;
+  }
+  return points;
+}
+
+TEST_CASE("scene: falling objects move, touch the ground at bounces and never go below it") {
+  // 4 s at 250 fps, so each bounce is sampled within a few millimetres of the contact.
+  SynthOptions options = SmallKubric(6);
+  options.num_frames = 1000;
+  options.fps = 250;
+  const SynthScene scene(options);
   for (int k = 0; k < scene.NumObjects(); ++k) {
     const Eigen::Vector3d first = scene.State(k, 0).world_from_object.translation;
     const Eigen::Vector3d last =
         scene.State(k, scene.NumFrames() - 1).world_from_object.translation;
     CHECK((last - first).norm() > 0.01);
+    std::vector<SurfacePoint> points;
+    for (const Eigen::Vector3d& x : RestSurfacePoints(scene.Object(k)))
+      points.push_back({k + 1, x});
+    double lowest = std::numeric_limits<double>::infinity();
     for (int t = 0; t < scene.NumFrames(); ++t) {
-      CHECK(scene.State(k, t).world_from_object.translation.z() >=
-            scene.Object(k).bound_radius - 1e-9);
-      for (const SurfacePoint& p : points[k]) CHECK(scene.PointInWorld(p, t).z() >= -1e-9);
+      double lowest_now = std::numeric_limits<double>::infinity();
+      for (const SurfacePoint& p : points)
+        lowest_now = std::min(lowest_now, scene.PointInWorld(p, t).z());
+      CHECK(lowest_now >= -1e-9);
+      lowest = std::min(lowest, lowest_now);
     }
+    CHECK(lowest < 0.05);
   }
 }
 
