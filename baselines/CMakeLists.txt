@@ -10,12 +10,16 @@ lt3d_add_library(NAME baselines
     external2d.cc
     klt.cc
     oracle2d.cc
+    point_grid.cc
+    registry.cc
+    scene_flow.cc
     tracker2d.cc
   DEPS
     ${LT3D_BASELINES_DEPS})
 
 lt3d_add_test(MODULE baselines
   SRCS
+    baselines_test.cc
     trackers2d_test.cc
   DEPS
     lt3d_baselines)

@@ -11,6 +11,7 @@
 #include "baselines/external2d.h"
 #include "baselines/klt.h"
 #include "baselines/oracle2d.h"
+#include "baselines/test_scene.h"
 #include "core/error.h"
 #include "core/npz.h"
 #include "core/parallel.h"
@@ -19,66 +20,12 @@
 namespace lt3d {
 namespace {
 
-constexpr int kWidth = 192, kHeight = 160;
-
-// A smooth random texture (blurred uniform noise, contrast-stretched to 0..255), RGB.
-cv::Mat SmoothTexture(int width, int height, uint64_t seed) {
-  cv::Mat noise(height, width, CV_32FC1);
-  cv::RNG rng(seed);
-  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 1.0);
-  cv::GaussianBlur(noise, noise, cv::Size(0, 0), 2.0);
-  cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
-  cv::Mat grey, rgb;
-  noise.convertTo(grey, CV_8UC1);
-  cv::cvtColor(grey, rgb, cv::COLOR_GRAY2RGB);
-  return rgb;
-}
-
-// Frame t shows the texture moved by t * (dx, dy) pixels.
-std::vector<FrameData> TranslatingFrames(int num_frames, float dx, float dy) {
-  const int margin = 64;
-  const cv::Mat texture = SmoothTexture(kWidth + 2 * margin, kHeight + 2 * margin, 17);
-  std::vector<FrameData> frames(num_frames);
-  for (int t = 0; t < num_frames; ++t) {
-    // WARP_INVERSE_MAP: dst(x, y) = src(x + margin - t dx, y + margin - t dy).
-    const cv::Matx23f dst_to_src(1, 0, margin - t * dx, 0, 1, margin - t * dy);
-    cv::warpAffine(texture,
-                   frames[t].rgb,
-                   dst_to_src,
-                   cv::Size(kWidth, kHeight),
-                   cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                   cv::BORDER_REFLECT);
-  }
-  return frames;
-}
-
-Sequence MakeSequence(std::vector<FrameData> frames) {
-  Sequence seq;
-  seq.name = "translating";
-  seq.source_format = "test";
-  seq.width = kWidth;
-  seq.height = kHeight;
-  Camera camera;
-  camera.intrinsics =
-      Intrinsics{200, 200, (kWidth - 1) / 2.0, (kHeight - 1) / 2.0, kWidth, kHeight};
-  seq.cameras.assign(frames.size(), camera);
-  seq.frames = std::make_shared<InMemoryFrames>(std::move(frames));
-  return seq;
-}
-
-// n queries at random frames in the image's central box [lo, hi) x [lo_v, hi_v).
-TrackSet RandomQueries(int n, int num_frames, uint64_t seed) {
-  TrackSet queries(n, num_frames);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(50, kWidth - 50), v(45, kHeight - 45);
-  std::uniform_int_distribution<int> frame(0, num_frames - 1);
-  for (int i = 0; i < n; ++i) {
-    queries.query_frame[i] = frame(rng);
-    queries.query_uv[2 * i] = u(rng);
-    queries.query_uv[2 * i + 1] = v(rng);
-  }
-  return queries;
-}
+using test::kHeight;
+using test::kWidth;
+using test::MakeSequence;
+using test::RandomQueries;
+using test::SmoothTexture;
+using test::TranslatingFrames;
 
 // Largest position error against the known translation, and how many points are occluded.
 std::pair<float, int> TranslationError(const TrackSet& tracks, float dx, float dy) {

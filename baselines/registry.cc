@@ -1,0 +1,124 @@
+#include "baselines/registry.h"
+
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+
+namespace lt3d {
+
+const std::vector<BaselineInfo>& Baselines() {
+  static const std::vector<BaselineInfo> kBaselines = {
+      {"klt",
+       "pyramidal Lucas-Kanade tracks (OpenCV, 21x21, 3 levels) lifted with depth",
+       true,
+       false},
+      {"dis", "DIS optical flow chained frame to frame, lifted with depth", true, false},
+      {"oracle2d",
+       "GT 2D tracks with Gaussian jitter and slips (a very good 2D tracker), lifted",
+       true,
+       false},
+      {"external",
+       "another tracker's 2D output (--pred2d: TAPIR/CoTracker .npz or lt3d .h5), lifted",
+       true,
+       true},
+      {"chain-gt",
+       "scene-flow chaining of GT-derived flow (+ noise), kNN-interpolated",
+       false,
+       false},
+  };
+  return kBaselines;
+}
+
+const BaselineInfo& FindBaseline(const std::string& name) {
+  std::string known;
+  for (const BaselineInfo& info : Baselines()) {
+    if (info.name == name) return info;
+    known += (known.empty() ? "" : ", ") + info.name;
+  }
+  throw InvalidArgument(fmt::format("unknown baseline '{}' (known: {})", name, known));
+}
+
+std::string BaselineOptions::Validate() const {
+  for (const std::string& why : {lift.Validate(),
+                                 klt.Validate(),
+                                 dis.Validate(),
+                                 oracle2d.Validate(),
+                                 oracle_flow.Validate(),
+                                 chain.Validate()}) {
+    if (!why.empty()) return why;
+  }
+  return "";
+}
+
+std::string BaselineResult::Summary() const {
+  const TrackSet& tracks = prediction.tracks;
+  long occluded = 0;
+  for (const uint8_t o : tracks.occluded) occluded += o;
+  const double share = tracks.occluded.empty() ? 0.0 : 100.0 * occluded / tracks.occluded.size();
+  std::string text = fmt::format("{}: {} tracks x {} frames, {:.1f}% predicted occluded",
+                                 prediction.method,
+                                 tracks.num_tracks,
+                                 tracks.num_frames,
+                                 share);
+  if (lifted) text += "\n" + lift_stats.Summary();
+  return text;
+}
+
+BaselineResult RunBaseline(const std::string& name,
+                           const Sequence& seq,
+                           const BaselineOptions& options) {
+  const BaselineInfo& info = FindBaseline(name);
+  const std::string why = options.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "baseline {}: {}", name, why);
+  LT3D_CHECK_INPUT(seq.gt.has_value(),
+                   InvalidArgument,
+                   "baseline {}: sequence {} has no GT tracks, whose queries the baselines track",
+                   name,
+                   seq.name);
+  const std::string seq_why = seq.Validate();
+  LT3D_CHECK_INPUT(
+      seq_why.empty(), InvalidArgument, "baseline {}: sequence {}: {}", name, seq.name, seq_why);
+  const TrackSet& queries = *seq.gt;
+  const std::string label = options.show_progress ? fmt::format("{} {}", name, seq.name) : "";
+
+  BaselineResult result;
+  if (!info.lifts_2d) {
+    ChainOptions chain = options.chain;
+    chain.progress_label = label;
+    const OracleSceneFlow estimator(queries, options.oracle_flow);
+    result.prediction.tracks = ChainSceneFlow(seq, queries, estimator, chain);
+    result.prediction.method = name;
+    return result;
+  }
+
+  std::unique_ptr<Tracker2D> tracker;
+  std::string method = name;
+  if (name == "klt") {
+    KltOptions klt = options.klt;
+    klt.progress_label = label;
+    tracker = std::make_unique<KltTracker>(klt);
+  } else if (name == "dis") {
+    DisOptions dis = options.dis;
+    dis.progress_label = label;
+    tracker = std::make_unique<DisFlowTracker>(dis);
+    method = "dis-" + DisPresetName(dis.preset);
+  } else if (name == "oracle2d") {
+    tracker = std::make_unique<Oracle2DTracker>(queries, options.oracle2d);
+  } else {
+    LT3D_CHECK_INPUT(!options.pred2d.empty(),
+                     InvalidArgument,
+                     "baseline external needs a 2D prediction file (pred2d)");
+    tracker = std::make_unique<External2DTracker>(options.pred2d, options.coords);
+  }
+  result.tracks_2d = tracker->Track(seq, queries);
+  LiftResult lifted = LiftTracks(seq, result.tracks_2d, options.lift);
+  result.prediction.tracks = std::move(lifted.tracks);
+  result.prediction.method = method + "+" + InterpName(options.lift.sampling.interp);
+  result.lifted = true;
+  result.lift_stats = lifted.stats;
+  return result;
+}
+
+}  // namespace lt3d

@@ -1,0 +1,75 @@
+// The baselines by name, each one call away: the 2D trackers lifted to 3D with the sequence's
+// depth maps and cameras (protocols.md, "Lifting 2D tracks to 3D"), and scene-flow chaining.
+//
+//   klt       pyramidal Lucas-Kanade (baselines/klt.h)            -> "klt+<interp>"
+//   dis       DIS optical flow chaining (baselines/dense_flow.h)  -> "dis-<preset>+<interp>"
+//   oracle2d  GT 2D tracks + noise (baselines/oracle2d.h)          -> "oracle2d+<interp>"
+//   external  another tracker's 2D output (baselines/external2d.h) -> "external+<interp>"
+//   chain-gt  chaining of GT-derived scene flow + noise (baselines/scene_flow.h) -> "chain-gt"
+//
+// Queries are the sequence's GT queries (Sequence::gt query_frame, query_uv, query_xyz), so a
+// prediction lines up track by track with the GT it is scored against.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "baselines/dense_flow.h"
+#include "baselines/external2d.h"
+#include "baselines/klt.h"
+#include "baselines/oracle2d.h"
+#include "baselines/scene_flow.h"
+#include "core/sequence.h"
+#include "core/tracks.h"
+#include "lifting/lift.h"
+
+namespace lt3d {
+
+struct BaselineInfo {
+  std::string name;
+  std::string description;    // one line for `lt3d baseline --list`
+  bool lifts_2d = true;       // a 2D tracker lifted with depth (else a 3D method)
+  bool needs_pred2d = false;  // reads BaselineOptions::pred2d
+};
+
+// Every baseline RunBaseline accepts, in listing order.
+const std::vector<BaselineInfo>& Baselines();
+// The entry named `name`; InvalidArgument listing the known names otherwise.
+const BaselineInfo& FindBaseline(const std::string& name);
+
+struct BaselineOptions {
+  LiftOptions lift;  // lift.sampling.interp: bilinear, nearest or edge-aware
+  KltOptions klt;
+  DisOptions dis;
+  Oracle2DOptions oracle2d;
+  // external: the prediction file and the convention of its coordinates.
+  std::filesystem::path pred2d;
+  CoordConvention coords = CoordConvention::kPixel;
+  // chain-*: the estimator's noise and the chaining itself.
+  OracleFlowOptions oracle_flow;
+  ChainOptions chain;
+  bool show_progress = false;  // progress bars for the frame sweeps
+
+  // Empty when valid, else what is wrong.
+  std::string Validate() const;
+};
+
+struct BaselineResult {
+  Prediction prediction;  // tracks in the world frame, method set
+  TrackSet tracks_2d;     // the 2D tracks that were lifted (2D baselines only)
+  bool lifted = false;
+  LiftStats lift_stats;  // when lifted
+
+  // A few lines: the method, the track / frame counts, the share predicted occluded, and the
+  // lifting summary when lifted.
+  std::string Summary() const;
+};
+
+// Runs baseline `name` on `seq`. InvalidArgument for an unknown name, invalid options or a
+// sequence without GT queries; the trackers' and lifting's errors otherwise.
+BaselineResult RunBaseline(const std::string& name,
+                           const Sequence& seq,
+                           const BaselineOptions& options);
+
+}  // namespace lt3d
