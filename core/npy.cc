@@ -293,7 +293,8 @@ void ForEachElement(const NpyArray& array, Fn&& fn) {
         fn(static_cast<uint8_t>(*p != 0), i);
         break;
       case DType::kInt8:
-        fn(Load<int8_t>(p), i);
+        // Widened so that no generic code handles a (signed) char.
+        fn(static_cast<int32_t>(Load<int8_t>(p)), i);
         break;
       case DType::kInt16:
         fn(Load<int16_t>(p), i);

@@ -80,7 +80,9 @@ std::string HandZip(const std::vector<Member>& members) {
     Put32(&body, m.zip64_local ? 0xFFFFFFFFu : static_cast<uint32_t>(m.data.size()));
     Put16(&body, static_cast<uint32_t>(m.name.size()));
     Put16(&body, static_cast<uint32_t>(extra.size()));
-    body += m.name + extra + payload;
+    body += m.name;
+    body += extra;
+    body += payload;
 
     Put32(&central, 0x02014b50);
     Put16(&central, 20);
@@ -235,6 +237,7 @@ TEST_CASE("npz_concurrent_reads") {
   WriteNpz(path, {{"a", Ramp({100, 10})}, {"b", Ramp({7})}}, true);
   NpzReader reader(path);
   std::vector<std::thread> threads;
+  threads.reserve(8);
   std::vector<int> ok(8, 0);
   for (int t = 0; t < 8; ++t) {
     threads.emplace_back([&, t] {
