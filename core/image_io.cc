@@ -27,9 +27,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr char kPngSignature[] = "\x89PNG\r\n\x1a\n";
-// Depth maps this large (8192 x 8192) are far beyond any data set lt3d reads; the bound keeps a
-// corrupt EXR header from requesting gigabytes before its pixels are read.
-constexpr int64_t kMaxExrPixels = int64_t{1} << 26;
+// Images this large (8192 x 8192) are far beyond any data set lt3d reads; the bound keeps a
+// corrupt header from requesting gigabytes before its pixels are read.
+constexpr int64_t kMaxPixels = int64_t{1} << 26;
 
 bool StartsWith(std::string_view bytes, const char* prefix, size_t n) {
   return bytes.size() >= n && bytes.compare(0, n, std::string_view(prefix, n)) == 0;
@@ -38,9 +38,59 @@ bool StartsWith(std::string_view bytes, const char* prefix, size_t n) {
 bool IsPng(std::string_view bytes) { return StartsWith(bytes, kPngSignature, 8); }
 bool IsJpeg(std::string_view bytes) { return StartsWith(bytes, "\xFF\xD8", 2); }
 
+uint32_t BigEndian(std::string_view bytes, size_t pos, size_t count) {
+  uint32_t value = 0;
+  for (size_t i = 0; i < count; ++i) value = (value << 8) | static_cast<uint8_t>(bytes[pos + i]);
+  return value;
+}
+
+// Width * height announced by a PNG or JPEG header, or -1 when the data are neither or the
+// header is not found (the decoder then reports the problem).
+int64_t AnnouncedPixels(std::string_view bytes) {
+  if (IsPng(bytes)) {
+    // Signature (8), IHDR length and type (8), then big-endian width and height.
+    if (bytes.size() < 24 || bytes.compare(12, 4, "IHDR") != 0) return -1;
+    return int64_t{BigEndian(bytes, 16, 4)} * int64_t{BigEndian(bytes, 20, 4)};
+  }
+  if (!IsJpeg(bytes)) return -1;
+  size_t pos = 2;
+  while (pos + 4 <= bytes.size()) {
+    if (static_cast<uint8_t>(bytes[pos]) != 0xFF) return -1;
+    uint8_t marker = static_cast<uint8_t>(bytes[pos + 1]);
+    if (marker == 0xFF) {  // fill byte
+      ++pos;
+      continue;
+    }
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD7)) {  // segments without a length
+      pos += 2;
+      continue;
+    }
+    if (marker == 0xDA || marker == 0xD9) return -1;  // scan data or end before any frame header
+    size_t length = BigEndian(bytes, pos + 2, 2);
+    bool frame_header =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (frame_header) {
+      // Length (2), precision (1), then big-endian height and width.
+      if (pos + 9 > bytes.size()) return -1;
+      return int64_t{BigEndian(bytes, pos + 5, 2)} * int64_t{BigEndian(bytes, pos + 7, 2)};
+    }
+    if (length < 2) return -1;
+    pos += 2 + length;
+  }
+  return -1;
+}
+
 // Decodes with OpenCV, turning its exceptions and empty results into a FormatError.
 cv::Mat Decode(std::string_view bytes, int flags, const std::string& name, const char* expected) {
   LT3D_CHECK_INPUT(!bytes.empty(), FormatError, "{}: empty data (expected {})", name, expected);
+  int64_t pixels = AnnouncedPixels(bytes);
+  LT3D_CHECK_INPUT(pixels <= kMaxPixels,
+                   FormatError,
+                   "{}: header announces {} pixels (expected {} of at most {} pixels)",
+                   name,
+                   pixels,
+                   expected,
+                   kMaxPixels);
   LT3D_CHECK_INPUT(bytes.size() <= static_cast<size_t>(INT32_MAX),
                    FormatError,
                    "{}: {} bytes is too large (expected {} under 2 GiB)",
@@ -310,13 +360,13 @@ cv::Mat ReadExrDepth(const fs::path& path) {
     const Imath::Box2i& window = file.header().dataWindow();
     int64_t width = int64_t{window.max.x} - window.min.x + 1;
     int64_t height = int64_t{window.max.y} - window.min.y + 1;
-    LT3D_CHECK_INPUT(width > 0 && height > 0 && width * height <= kMaxExrPixels,
+    LT3D_CHECK_INPUT(width > 0 && height > 0 && width * height <= kMaxPixels,
                      FormatError,
                      "{}: EXR data window {}x{} (expected a non-empty image of at most {} pixels)",
                      name,
                      width,
                      height,
-                     kMaxExrPixels);
+                     kMaxPixels);
     cv::Mat depth(static_cast<int>(height), static_cast<int>(width), CV_32FC1);
     Imf::FrameBuffer frame;
     frame.insert(channel.c_str(),

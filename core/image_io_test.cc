@@ -338,6 +338,21 @@ TEST_CASE("image_io_missing_and_corrupt_files") {
       }
     }
   }
+  // Headers announcing huge images are refused before any allocation.
+  std::string huge_png = png;
+  for (size_t i : {16, 20}) huge_png.replace(i, 4, std::string("\x00\x00\x9c\x40", 4));  // 40000
+  CHECK(FormatErrorOf([&] { DecodeImage8(huge_png, "huge.png"); }) ==
+        "huge.png: header announces 1600000000 pixels (expected an 8-bit PNG or JPEG image of at "
+        "most 67108864 "
+        "pixels)");
+  std::string huge_jpeg = jpeg;
+  size_t sof = huge_jpeg.find("\xFF\xC0");
+  REQUIRE(sof != std::string::npos);
+  huge_jpeg.replace(sof + 5, 4, std::string("\xFF\xFF\xFF\xFF", 4));
+  CHECK(FormatErrorOf([&] {
+          DecodeImage8(huge_jpeg, "huge.jpg");
+        }).find("announces 4294836225 pixels") != std::string::npos);
+
   std::string cut_png = png.substr(0, png.size() / 2);
   WriteBytes(dir / "cut16.png", cut_png);
   CHECK(FormatErrorOf([&] { ReadPng16(dir / "cut16.png"); }).find((dir / "cut16.png").string()) ==
