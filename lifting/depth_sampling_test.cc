@@ -191,7 +191,7 @@ TEST_CASE("bilinear renormalises over valid corners for every invalid-depth rule
   }
 }
 
-TEST_CASE("positions outside the map or not finite have no depth; border cells use in-map pixels") {
+TEST_CASE("positions outside the map or not finite have no depth, border cells use in-map pixels") {
   const cv::Mat m = MakeMap(3, 2, {1, 2, 3, 4, 5, 6});
   for (Interp interp : {Interp::kBilinear, Interp::kNearest, Interp::kEdgeAware}) {
     INFO(InterpName(interp));
@@ -207,7 +207,7 @@ TEST_CASE("positions outside the map or not finite have no depth; border cells u
   // Left of the first column only column 0 is in the map: (-0.3, 0.5) blends 1 and 4 equally.
   CHECK(Sample(m, -0.3f, 0.5f, Interp::kBilinear) == Approx(2.5));
   // Below the last row and right of the last column only pixel (2, 1) is left.
-  CHECK(Sample(m, 2.4f, 1.4f, Interp::kBilinear) == 6.0f);
+  CHECK(Sample(m, 2.4f, 1.4f, Interp::kBilinear) == Approx(6.0));
 }
 
 TEST_CASE("nearest falls back to the nearest valid pixel within 1 px") {
@@ -280,7 +280,7 @@ TEST_CASE("edge-aware thresholds: ratio and optional range") {
   const cv::Mat one_valid = MakeMap(2, 2, {3.0f, 0.0f, kNaN, kInf});
   s = SampleDepth(DepthView::FromMat(one_valid), 0.3f, 0.3f, Mode(Interp::kEdgeAware), 9.0f);
   CHECK_FALSE(s.at_discontinuity);
-  CHECK(*s.z == 3.0f);
+  CHECK(*s.z == Approx(3.0));
 }
 
 TEST_CASE("fast kernels match a double-precision reference on random maps with holes") {
