@@ -478,6 +478,9 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta,
   struct Point {
     int t = 0, x = 0, y = 0, segment = 0;
     Eigen::Vector3d x_in_object, normal_in_object;
+    // TAP-Vid skips the normal test of a point whose normal already faces away at its query
+    // frame (a mesh artefact: the camera does see it there).
+    bool normal_test = true;
   };
   auto to_world =
       [&](const Point& p, int s, Eigen::Vector3d* x_in_world, Eigen::Vector3d* n_in_world) {
@@ -524,7 +527,9 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta,
       segment_seen = segment_seen || maps[s].segmentation.at<int32_t>(yy, xx) == p.segment;
     }
     const bool behind_surface = max_depth < kOcclusionDepthRatio * distance;
-    const bool faces_away = use_normals && n_in_world.dot(o.x_in_world - cam.CentreInWorld()) > 0;
+    // Background points are never tested: the enclosing world faces the camera everywhere.
+    const bool faces_away = use_normals && p.segment != 0 && p.normal_test &&
+                            n_in_world.dot(o.x_in_world - cam.CentreInWorld()) > 0;
     o.occluded = behind_surface || !segment_seen || faces_away;
     return o;
   };
@@ -542,7 +547,7 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta,
 
   // Lift every grid point and test it at its own frame (in parallel, one slot per grid point).
   std::vector<Point> points(grid.size());
-  std::vector<uint8_t> candidate(grid.size(), 0);
+  std::vector<uint8_t> lifted(grid.size(), 0);
   std::vector<std::exception_ptr> errors(grid.size());
   ParallelFor(0, static_cast<std::ptrdiff_t>(grid.size()), [&](std::ptrdiff_t g) {
     const auto [t, y, x] = grid[g];
@@ -583,25 +588,39 @@ TrackSet SampleKubricTracks(const KubricMetadata& meta,
       p.x_in_object = object_from_world * x_in_world;
       p.normal_in_object = object_from_world.rotation * n_in_world;
     }
-    candidate[g] = observe(p, t).occluded ? 0 : 1;
+    p.normal_test = !(segment != 0 && n_in_world.dot(x_in_world - cam.CentreInWorld()) > 0);
+    lifted[g] = 1;
   });
   for (const auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
 
-  // Per-segment quota, then the final draw from the pooled candidates.
+  // TAP-Vid's allocation: segments in increasing order of grid-point count each take an equal
+  // share of the tracks still needed, at most max_object_fraction of their own grid points
+  // (rounded half to even like tf.round); the tracks are then listed by segment id.
   std::vector<std::vector<int>> by_segment(num_instances + 1);
   for (size_t g = 0; g < grid.size(); ++g) {
-    if (candidate[g]) by_segment[points[g].segment].push_back(static_cast<int>(g));
+    if (lifted[g]) by_segment[points[g].segment].push_back(static_cast<int>(g));
   }
-  const size_t quota = static_cast<size_t>(
-      std::floor(options.max_object_fraction * static_cast<double>(grid.size())));
+  std::vector<int> order(by_segment.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return by_segment[a].size() < by_segment[b].size();
+  });
+  std::vector<size_t> to_sample(by_segment.size(), 0);
+  double remaining = options.num_tracks;
+  for (size_t k = 0; k < order.size(); ++k) {
+    const double want = std::nearbyint(remaining / static_cast<double>(order.size() - k));
+    const double cap = std::nearbyint(static_cast<double>(by_segment[order[k]].size()) *
+                                      options.max_object_fraction);
+    to_sample[order[k]] = static_cast<size_t>(std::min(want, cap));
+    remaining -= static_cast<double>(to_sample[order[k]]);
+  }
   std::vector<int> pool;
-  for (auto& ids : by_segment) {
-    ChooseRandom(ids, quota, rng);
-    pool.insert(pool.end(), ids.begin(), ids.end());
+  for (size_t segment = 0; segment < by_segment.size(); ++segment) {
+    ChooseRandom(by_segment[segment], to_sample[segment], rng);
+    pool.insert(pool.end(), by_segment[segment].begin(), by_segment[segment].end());
   }
-  ChooseRandom(pool, static_cast<size_t>(options.num_tracks), rng);
 
   TrackSet tracks(static_cast<int>(pool.size()), T);
   ParallelFor(0, static_cast<std::ptrdiff_t>(pool.size()), [&](std::ptrdiff_t i) {

@@ -30,18 +30,22 @@
 // Ground-truth tracks (KubricOptions::compute_tracks), after TAP-Vid's Kubric point sampling:
 // - Grid: (t, y, x) at stride `sampling_stride` from a random offset in [0, stride) per axis;
 //   each grid point is a candidate query at frame t, pixel (x, y), with its surface point lifted
-//   with the depth map. Points with no finite positive depth, and points that fail the occlusion
-//   test below at their own query frame, are not candidates (a query must be visible).
-// - Per-object quota: each segment id (background included) contributes at most
-//   max_object_fraction of *all* grid points (TAP-Vid's max_sampled_frac), drawn at random; then
-//   `num_tracks` tracks are drawn at random from the pooled candidates (fewer if there are fewer).
+//   with the depth map (points with no finite positive depth are dropped). A query is visible at
+//   its own frame by construction.
+// - Per-object quota, TAP-Vid's allocation (get_num_to_sample): segment ids (background
+//   included) in increasing order of their grid-point count each take an equal share of the
+//   tracks still needed, capped at max_object_fraction of their own grid points (both rounded
+//   half to even); each segment's points are drawn at random without replacement (TAP-Vid draws
+//   with replacement, which can repeat a track) and the tracks are listed by segment id. The
+//   total is num_tracks unless the caps leave fewer.
 // - Motion: background points are static in the world; a point on instance i is fixed in the
 //   object's frame given by instances[i].positions / quaternions at each frame.
 // - Occluded at frame s when the point is behind the camera, leaves the frame, when the largest
 //   depth of the 4 pixels around its projection is < 0.99 x its distance to the camera centre,
-//   when none of those 4 pixels has its segment id, or when its surface normal (read at the query
-//   pixel, turned with the object) faces away from the camera. valid = in front of the camera
-//   and inside the frame.
+//   when none of those 4 pixels has its segment id, or (object points only) when its surface
+//   normal, read at the query pixel and turned with the object, faces away from the camera; as in
+//   TAP-Vid, the normal test is skipped for a point whose normal faces away at its own query frame,
+//   and background points never take it. valid = in front of the camera and inside the frame.
 // - Deterministic: a SplitMix64 stream from KubricOptions::seed; bit-identical on any thread count.
 #pragma once
 

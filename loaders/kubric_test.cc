@@ -151,11 +151,12 @@ HandMade MakeHandMade() {
 TEST_CASE("kubric_track_sampling_quota_and_occlusion_rules") {
   const HandMade h = MakeHandMade();
   KubricOptions options;
-  options.sampling_stride = 1;  // 4 * 8 * 8 = 256 grid points, quota floor(25.6) = 25 per segment
+  // 4 * 8 * 8 = 256 grid points, 128 per segment: each takes at most round(12.8) = 13 tracks.
+  options.sampling_stride = 1;
   const TrackSet tracks = SampleKubricTracks(h.meta, h.maps, options);
   REQUIRE(tracks.Validate().empty());
-  REQUIRE(tracks.num_tracks == 50);
-  int on_object = 0;
+  REQUIRE(tracks.num_tracks == 26);
+  int on_object = 0, object_from_frame0 = 0;
   for (int i = 0; i < tracks.num_tracks; ++i) {
     const bool object = tracks.query_uv[2 * i] < 4;
     on_object += object ? 1 : 0;
@@ -166,6 +167,7 @@ TEST_CASE("kubric_track_sampling_quota_and_occlusion_rules") {
         CHECK((tracks.Xyz(i, t) - tracks.Xyz(i, 0)).norm() == 0.f);
       }
     } else if (tracks.query_frame[i] == 0) {
+      ++object_from_frame0;
       CHECK(tracks.Valid(i, 1));
       CHECK(tracks.Occluded(i, 1));     // the surface faces away from the camera
       CHECK_FALSE(tracks.Valid(i, 2));  // out of the frame
@@ -175,7 +177,8 @@ TEST_CASE("kubric_track_sampling_quota_and_occlusion_rules") {
       CHECK(tracks.Xyz(i, 3).z() == Approx(20.f));
     }
   }
-  CHECK(on_object == 25);
+  CHECK(on_object == 13);
+  CHECK(object_from_frame0 > 0);
   std::set<int> frames(tracks.query_frame.begin(), tracks.query_frame.end());
   CHECK(frames.size() == 4);
 
@@ -200,6 +203,21 @@ TEST_CASE("kubric_track_sampling_quota_and_occlusion_rules") {
       CHECK(b.Occluded(i, 3));
     }
   }
+
+  // Normals facing away at the query frame: TAP-Vid trusts the pixel over the mesh and skips the
+  // normal test for such points (and never tests background points).
+  HandMade flipped = MakeHandMade();
+  flipped.maps[0].normals.setTo(cv::Scalar(0, 0, -1));
+  flipped.meta.instances[0].world_from_object[1] = Rigid3();
+  const TrackSet f = SampleKubricTracks(flipped.meta, flipped.maps, options);
+  int checked = 0;
+  for (int i = 0; i < f.num_tracks; ++i) {
+    if (f.query_frame[i] != 0) continue;
+    CHECK_FALSE(f.Occluded(i, 0));
+    CHECK_FALSE(f.Occluded(i, 1));
+    ++checked;
+  }
+  CHECK(checked > 0);
 
   HandMade wrong = MakeHandMade();
   wrong.maps[1].segmentation.at<int32_t>(0, 0) = 5;
