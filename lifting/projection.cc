@@ -22,11 +22,10 @@ void CheckCameras(const TrackSet& tracks, const std::vector<Camera>& cams) {
                    tracks.num_frames);
 }
 
-}  // namespace
-
-std::vector<float> BackProjectTracks(const TrackSet& tracks_2d,
-                                     const std::vector<float>& z_in_cam,
-                                     const std::vector<Camera>& cams) {
+std::vector<float> BackProject(const TrackSet& tracks_2d,
+                               const std::vector<float>& z_in_cam,
+                               const std::vector<Camera>& cams,
+                               bool to_world) {
   CheckCameras(tracks_2d, cams);
   const size_t num_points = static_cast<size_t>(tracks_2d.num_tracks) * tracks_2d.num_frames;
   LT3D_CHECK_INPUT(z_in_cam.size() == num_points,
@@ -36,20 +35,35 @@ std::vector<float> BackProjectTracks(const TrackSet& tracks_2d,
                    num_points);
   std::vector<Rigid3> world_from_cams;
   world_from_cams.reserve(cams.size());
-  for (const Camera& cam : cams) world_from_cams.push_back(cam.WorldFromCam());
+  for (const Camera& cam : cams)
+    world_from_cams.push_back(to_world ? cam.WorldFromCam() : Rigid3());
 
-  std::vector<float> xyz_in_world(3 * num_points, kNaN);
+  std::vector<float> xyz(3 * num_points, kNaN);
   ParallelFor(0, tracks_2d.num_tracks, [&](std::ptrdiff_t i) {
     for (int t = 0; t < tracks_2d.num_frames; ++t) {
       const size_t p = tracks_2d.Index(static_cast<int>(i), t);
       const double u = tracks_2d.uv[2 * p], v = tracks_2d.uv[2 * p + 1], z = z_in_cam[p];
       if (!(std::isfinite(u) && std::isfinite(v) && std::isfinite(z))) continue;
       const Eigen::Vector3d x_in_cam = cams[t].intrinsics.Unproject(u, v, z);
-      const Eigen::Vector3d x_in_world = world_from_cams[t] * x_in_cam;
-      for (int c = 0; c < 3; ++c) xyz_in_world[3 * p + c] = static_cast<float>(x_in_world[c]);
+      const Eigen::Vector3d x_out = to_world ? world_from_cams[t] * x_in_cam : x_in_cam;
+      for (int c = 0; c < 3; ++c) xyz[3 * p + c] = static_cast<float>(x_out[c]);
     }
   });
-  return xyz_in_world;
+  return xyz;
+}
+
+}  // namespace
+
+std::vector<float> BackProjectTracks(const TrackSet& tracks_2d,
+                                     const std::vector<float>& z_in_cam,
+                                     const std::vector<Camera>& cams) {
+  return BackProject(tracks_2d, z_in_cam, cams, /*to_world=*/true);
+}
+
+std::vector<float> BackProjectTracksInCamera(const TrackSet& tracks_2d,
+                                             const std::vector<float>& z_in_cam,
+                                             const std::vector<Camera>& cams) {
+  return BackProject(tracks_2d, z_in_cam, cams, /*to_world=*/false);
 }
 
 ProjectionResult ProjectTracks(const TrackSet& tracks_world, const std::vector<Camera>& cams) {

@@ -22,6 +22,12 @@ std::vector<float> BackProjectTracks(const TrackSet& tracks_2d,
                                      const std::vector<float>& z_in_cam,
                                      const std::vector<Camera>& cams);
 
+// The same points in each frame's own camera frame (x_in_cam of frame t for point (i, t)), the
+// frame TAPVid-3D stores its tracks in. Only the intrinsics of `cams` are used.
+std::vector<float> BackProjectTracksInCamera(const TrackSet& tracks_2d,
+                                             const std::vector<float>& z_in_cam,
+                                             const std::vector<Camera>& cams);
+
 struct ProjectionResult {
   int num_tracks = 0;
   int num_frames = 0;

@@ -38,6 +38,9 @@ TEST_CASE("BackProjectTracks follows x_in_cam = z K^-1 [u v 1] and world_from_ca
   CHECK(moved[0] == Approx(0.4 + 1));
   CHECK(moved[1] == Approx(-0.2 + 2));
   CHECK(moved[2] == Approx(5.0));
+  // In the camera frame the pose does not matter.
+  const std::vector<float> in_cam = BackProjectTracksInCamera(tracks, {2.0f}, {cam});
+  CHECK(in_cam == xyz);
 }
 
 TEST_CASE("back-projection and projection round-trip on random cameras") {
@@ -56,6 +59,7 @@ TEST_CASE("back-projection and projection round-trip on random cameras") {
     z[p] = static_cast<float>(depth(rng));
   }
   tracks.xyz = BackProjectTracks(tracks, z, cams);
+  const std::vector<float> xyz_in_cam = BackProjectTracksInCamera(tracks, z, cams);
   const ProjectionResult proj = ProjectTracks(tracks, cams);
   REQUIRE(proj.num_tracks == n);
   REQUIRE(proj.num_frames == t_count);
@@ -64,6 +68,12 @@ TEST_CASE("back-projection and projection round-trip on random cameras") {
     CHECK(proj.uv[2 * p] == Approx(tracks.uv[2 * p]).margin(2e-3));
     CHECK(proj.uv[2 * p + 1] == Approx(tracks.uv[2 * p + 1]).margin(2e-3));
     CHECK(proj.z_in_cam[p] == Approx(z[p]).epsilon(1e-5));
+    // The world point seen from its camera is the camera-frame point.
+    const size_t t = p % t_count;
+    const Eigen::Vector3d seen =
+        cams[t].cam_from_world *
+        Eigen::Vector3d(tracks.xyz[3 * p], tracks.xyz[3 * p + 1], tracks.xyz[3 * p + 2]);
+    for (int c = 0; c < 3; ++c) CHECK(seen[c] == Approx(xyz_in_cam[3 * p + c]).margin(1e-4));
   }
 }
 
