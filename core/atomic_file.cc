@@ -60,6 +60,8 @@ void WriteFileAtomic(const fs::path& path, const std::string& bytes) {
 }
 
 std::string ReadFileBytes(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw IoError(fmt::format("{}: is a folder, expected a file", path.string()));
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw IoError(fmt::format("{}: cannot open ({})", path.string(),

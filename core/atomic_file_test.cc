@@ -21,6 +21,7 @@ TEST_CASE("atomic files appear only on commit and leave nothing behind otherwise
   WriteFileAtomic(target, "hello");
   CHECK(ReadFileBytes(target) == "hello");
   CHECK_THROWS_AS(ReadFileBytes(dir / "missing.bin"), IoError);
+  CHECK_THROWS_WITH(ReadFileBytes(dir), Catch::Contains("is a folder"));
 }
 
 }  // namespace
