@@ -132,11 +132,12 @@ std::string ReleaseSplitName(const std::string& split) {
   return s.empty() ? "" : "test";
 }
 
-// One frame pair of the release: where its files are.
-struct ReleaseFrame {
-  std::string scene;  // S, e.g. "TRAIN/A/0000" ("" for a root holding one scene)
-  std::string stem;   // frame number as written, e.g. "0006"
-  std::string next_stem;
+// The files of one frame pair, in either layout.
+struct FrameFiles {
+  std::string name;
+  fs::path disparity, change, flow_pfm, flow_flo, disp_occ, flow_occ, rgb1, rgb2;
+  fs::path camera_data;  // release only; empty otherwise
+  int frame = 0, next_frame = 0;
 };
 
 fs::path SceneDir(const fs::path& dir, const std::string& folder, const std::string& scene) {
@@ -148,9 +149,7 @@ void RequireFile(const fs::path& path, const std::string& what) {
       fs::is_regular_file(path), IoError, "FlyingThings3D {}: missing {}", what, path.string());
 }
 
-void ExpectMap(
-    const cv::Mat& m, int type, const cv::Size& size, const fs::path& path, const char* expected) {
-  LT3D_CHECK_INPUT(m.type() == type, FormatError, "{}: expected {} PFM", path.string(), expected);
+void ExpectSameSize(const cv::Mat& m, const cv::Size& size, const fs::path& path) {
   LT3D_CHECK_INPUT(m.size() == size,
                    FormatError,
                    "{}: size {}x{} (expected {}x{} like the disparity)",
@@ -161,109 +160,80 @@ void ExpectMap(
                    size.height);
 }
 
-SceneFlowPair LoadReleasePair(const fs::path& dir,
-                              const ReleaseFrame& f,
-                              const FlyingThingsOptions& options) {
-  const std::string name = f.scene.empty() ? f.stem : f.scene + "/" + f.stem;
-  const std::string what = "pair " + name;
+void ExpectMap(
+    const cv::Mat& m, int type, const cv::Size& size, const fs::path& path, const char* expected) {
+  LT3D_CHECK_INPUT(m.type() == type, FormatError, "{}: expected {} PFM", path.string(), expected);
+  ExpectSameSize(m, size, path);
+}
 
-  const fs::path disp_path = SceneDir(dir, "disparity", f.scene) / "left" / (f.stem + ".pfm");
-  const fs::path change_path =
-      SceneDir(dir, "disparity_change", f.scene) / "into_future" / "left" / (f.stem + ".pfm");
-  const fs::path flow_dir = SceneDir(dir, "optical_flow", f.scene) / "into_future" / "left";
-  const fs::path flow_pfm = flow_dir / ("OpticalFlowIntoFuture_" + f.stem + "_L.pfm");
-  const fs::path flow_flo = flow_dir / ("OpticalFlowIntoFuture_" + f.stem + "_L.flo");
-  RequireFile(disp_path, what);
-  RequireFile(change_path, what);
-  LT3D_CHECK_INPUT(fs::is_regular_file(flow_pfm) || fs::is_regular_file(flow_flo),
+SceneFlowPair LoadPair(const FrameFiles& f, const FlyingThingsOptions& options) {
+  const std::string what = "pair " + f.name;
+  RequireFile(f.disparity, what);
+  RequireFile(f.change, what);
+  const bool has_pfm = !f.flow_pfm.empty() && fs::is_regular_file(f.flow_pfm);
+  LT3D_CHECK_INPUT(has_pfm || fs::is_regular_file(f.flow_flo),
                    IoError,
-                   "FlyingThings3D {}: missing {} (or .flo)",
+                   "FlyingThings3D {}: missing {}",
                    what,
-                   flow_pfm.string());
+                   f.flow_pfm.empty() ? f.flow_flo.string() : f.flow_pfm.string() + " (or .flo)");
 
-  const cv::Mat disparity = ReadPfm(disp_path);
+  const cv::Mat disparity = ReadPfm(f.disparity);
   LT3D_CHECK_INPUT(disparity.type() == CV_32FC1,
                    FormatError,
                    "{}: expected a 1-channel (Pf) PFM",
-                   disp_path.string());
+                   f.disparity.string());
   const cv::Size size = disparity.size();
-  const cv::Mat change = ReadPfm(change_path);
-  ExpectMap(change, CV_32FC1, size, change_path, "a 1-channel (Pf)");
+  const cv::Mat change = ReadPfm(f.change);
+  ExpectMap(change, CV_32FC1, size, f.change, "a 1-channel (Pf)");
   cv::Mat flow;
-  if (fs::is_regular_file(flow_pfm)) {
-    flow = ReadPfm(flow_pfm);
-    ExpectMap(flow, CV_32FC3, size, flow_pfm, "a 3-channel (PF)");
+  if (has_pfm) {
+    flow = ReadPfm(f.flow_pfm);
+    ExpectMap(flow, CV_32FC3, size, f.flow_pfm, "a 3-channel (PF)");
   } else {
-    flow = ReadFlo(flow_flo);
-    LT3D_CHECK_INPUT(flow.size() == size,
-                     FormatError,
-                     "{}: size {}x{} (expected {}x{} like the disparity)",
-                     flow_flo.string(),
-                     flow.cols,
-                     flow.rows,
-                     size.width,
-                     size.height);
+    flow = ReadFlo(f.flow_flo);
+    ExpectSameSize(flow, size, f.flow_flo);
   }
 
   cv::Mat occluded(size, CV_8UC1, cv::Scalar(0));
-  const fs::path occ_paths[] = {
-      SceneDir(dir, "disparity_occlusions", f.scene) / "left" / (f.stem + ".png"),
-      SceneDir(dir, "flow_occlusions", f.scene) / "into_future" / "left" / (f.stem + ".png")};
-  for (const fs::path& p : occ_paths) {
+  for (const fs::path& p : {f.disp_occ, f.flow_occ}) {
     if (!fs::is_regular_file(p)) continue;
     const cv::Mat occ = ReadImage8(p, ColorMode::kGray);
-    LT3D_CHECK_INPUT(occ.size() == size,
-                     FormatError,
-                     "{}: size {}x{} (expected {}x{} like the disparity)",
-                     p.string(),
-                     occ.cols,
-                     occ.rows,
-                     size.width,
-                     size.height);
+    ExpectSameSize(occ, size, p);
     occluded.setTo(1, occ != 0);
   }
 
-  const fs::path camera_path = SceneDir(dir, "camera_data", f.scene) / "camera_data.txt";
-  if (fs::is_regular_file(camera_path)) {
-    const auto cameras = ReadFlyingThingsCameraData(camera_path);
-    for (const std::string& stem : {f.stem, f.next_stem}) {
-      LT3D_CHECK_INPUT(cameras.count(std::stoi(stem)) == 1,
+  if (!f.camera_data.empty() && fs::is_regular_file(f.camera_data)) {
+    const auto cameras = ReadFlyingThingsCameraData(f.camera_data);
+    for (int frame : {f.frame, f.next_frame}) {
+      LT3D_CHECK_INPUT(cameras.count(frame) == 1,
                        FormatError,
                        "{}: no 'Frame {}' entry",
-                       camera_path.string(),
-                       std::stoi(stem));
+                       f.camera_data.string(),
+                       frame);
     }
   }
 
   cv::Mat rgb1, rgb2;
   if (options.load_rgb) {
-    const fs::path rgb_dir = SceneDir(dir, "frames_cleanpass", f.scene) / "left";
-    rgb1 = ReadImage8(rgb_dir / (f.stem + ".png"));
-    rgb2 = ReadImage8(rgb_dir / (f.next_stem + ".png"));
-    for (const auto& [img, stem] : {std::pair{&rgb1, f.stem}, std::pair{&rgb2, f.next_stem}}) {
-      LT3D_CHECK_INPUT(img->size() == size,
-                       FormatError,
-                       "{}: size {}x{} (expected {}x{} like the disparity)",
-                       (rgb_dir / (stem + ".png")).string(),
-                       img->cols,
-                       img->rows,
-                       size.width,
-                       size.height);
+    rgb1 = ReadImage8(f.rgb1);
+    ExpectSameSize(rgb1, size, f.rgb1);
+    if (!f.rgb2.empty()) {
+      rgb2 = ReadImage8(f.rgb2);
+      ExpectSameSize(rgb2, size, f.rgb2);
     }
   }
   return FlyingThingsFrameToPair(
-      name, disparity, change, flow, occluded, rgb1, rgb2, options.max_depth_m);
+      f.name, disparity, change, flow, occluded, rgb1, rgb2, options.max_depth_m);
+}
+
+bool AllDigits(const std::string& s) {
+  return !s.empty() &&
+         std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
 }
 
 // Every release scene under dir/disparity, in sorted order, with its frame pairs.
-std::vector<ReleaseFrame> FindReleaseFrames(const fs::path& dir,
-                                            const FlyingThingsOptions& options) {
+std::vector<FrameFiles> FindReleaseFrames(const fs::path& dir, const FlyingThingsOptions& options) {
   const fs::path disparity_root = dir / "disparity";
-  LT3D_CHECK_INPUT(fs::is_directory(disparity_root),
-                   IoError,
-                   "FlyingThings3D {}: no disparity/ folder (expected the release layout "
-                   "disparity/<scene>/left/<frame>.pfm)",
-                   dir.string());
   std::vector<fs::path> left_dirs;
   for (auto it = fs::recursive_directory_iterator(disparity_root);
        it != fs::recursive_directory_iterator();
@@ -273,27 +243,75 @@ std::vector<ReleaseFrame> FindReleaseFrames(const fs::path& dir,
   std::sort(left_dirs.begin(), left_dirs.end());
   const std::string split = ReleaseSplitName(options.split);
 
-  std::vector<ReleaseFrame> frames;
+  std::vector<FrameFiles> frames;
   for (const fs::path& left : left_dirs) {
     const std::string scene = fs::relative(left.parent_path(), disparity_root).generic_string();
-    const std::string scene_name = scene == "." ? "" : scene;
-    if (!split.empty()) {
-      const std::string first = scene_name.substr(0, scene_name.find('/'));
-      if (Lower(first) != split) continue;
-    }
+    const std::string S = scene == "." ? "" : scene;
+    if (!split.empty() && Lower(S.substr(0, S.find('/'))) != split) continue;
     std::map<int, std::string> stems;
     for (const auto& entry : fs::directory_iterator(left)) {
       const fs::path& p = entry.path();
-      const std::string stem = p.stem().string();
-      if (p.extension() != ".pfm" || stem.empty() ||
-          !std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); })) {
-        continue;
+      if (p.extension() == ".pfm" && AllDigits(p.stem().string())) {
+        stems[std::stoi(p.stem().string())] = p.stem().string();
       }
-      stems[std::stoi(stem)] = stem;
     }
     for (const auto& [id, stem] : stems) {
       auto next = stems.find(id + 1);
-      if (next != stems.end()) frames.push_back({scene_name, stem, next->second});
+      if (next == stems.end()) continue;
+      FrameFiles f;
+      f.name = S.empty() ? stem : S + "/" + stem;
+      f.frame = id;
+      f.next_frame = id + 1;
+      f.disparity = left / (stem + ".pfm");
+      f.change = SceneDir(dir, "disparity_change", S) / "into_future" / "left" / (stem + ".pfm");
+      const fs::path flow_dir = SceneDir(dir, "optical_flow", S) / "into_future" / "left";
+      f.flow_pfm = flow_dir / ("OpticalFlowIntoFuture_" + stem + "_L.pfm");
+      f.flow_flo = flow_dir / ("OpticalFlowIntoFuture_" + stem + "_L.flo");
+      f.disp_occ = SceneDir(dir, "disparity_occlusions", S) / "left" / (stem + ".png");
+      f.flow_occ = SceneDir(dir, "flow_occlusions", S) / "into_future" / "left" / (stem + ".png");
+      f.camera_data = SceneDir(dir, "camera_data", S) / "camera_data.txt";
+      f.rgb1 = SceneDir(dir, "frames_cleanpass", S) / "left" / (stem + ".png");
+      f.rgb2 = SceneDir(dir, "frames_cleanpass", S) / "left" / (next->second + ".png");
+      frames.push_back(std::move(f));
+    }
+  }
+  return frames;
+}
+
+bool IsSubsetSplit(const fs::path& split_dir) {
+  return fs::is_directory(split_dir / "disparity_change" / "left" / "into_future");
+}
+
+// Every sample of the subset layout: each <id> with a disparity change, per split folder.
+std::vector<FrameFiles> FindSubsetFrames(const fs::path& dir, const FlyingThingsOptions& options) {
+  std::vector<std::pair<std::string, fs::path>> splits;  // (name prefix, folder)
+  if (IsSubsetSplit(dir)) {
+    splits.emplace_back("", dir);
+  } else {
+    const std::string split = HplSplitName(options.split);
+    for (const char* s : {"train", "val"}) {
+      if ((split.empty() || split == s) && IsSubsetSplit(dir / s)) {
+        splits.emplace_back(std::string(s) + "/", dir / s);
+      }
+    }
+  }
+  std::vector<FrameFiles> frames;
+  for (const auto& [prefix, root] : splits) {
+    std::vector<std::string> ids;
+    for (const auto& entry : fs::directory_iterator(root / "disparity_change/left/into_future")) {
+      if (entry.path().extension() == ".pfm") ids.push_back(entry.path().stem().string());
+    }
+    std::sort(ids.begin(), ids.end());
+    for (const std::string& id : ids) {
+      FrameFiles f;
+      f.name = prefix + id;
+      f.disparity = root / "disparity/left" / (id + ".pfm");
+      f.change = root / "disparity_change/left/into_future" / (id + ".pfm");
+      f.flow_flo = root / "flow/left/into_future" / (id + ".flo");
+      f.disp_occ = root / "disparity_occlusions/left" / (id + ".png");
+      f.flow_occ = root / "flow_occlusions/left/into_future" / (id + ".png");
+      f.rgb1 = root / "image_clean/left" / (id + ".png");
+      frames.push_back(std::move(f));
     }
   }
   return frames;
@@ -503,7 +521,7 @@ SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
                      "{}: colours must be empty or CV_8UC3 of the disparity's size",
                      name);
   }
-  const bool with_rgb = !rgb1.empty() && !rgb2.empty();
+  const bool with_rgb1 = !rgb1.empty(), with_rgb2 = with_rgb1 && !rgb2.empty();
   const int flow_channels = optical_flow.channels();
 
   std::vector<Eigen::Vector3f> p1, p2, c1, c2;
@@ -530,12 +548,14 @@ SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
       p2.emplace_back(static_cast<float>((u2 - kFlyingThingsCx) * b / d2),
                       static_cast<float>((v2 - kFlyingThingsCy) * b / d2),
                       static_cast<float>(z2));
-      if (with_rgb) {
+      if (with_rgb1) {
         const cv::Vec3b a = rgb1.at<cv::Vec3b>(v, u);
+        c1.emplace_back(a[0] / 255.f, a[1] / 255.f, a[2] / 255.f);
+      }
+      if (with_rgb2) {
         const int u2i = std::clamp(static_cast<int>(std::lround(u2)), 0, size.width - 1);
         const int v2i = std::clamp(static_cast<int>(std::lround(v2)), 0, size.height - 1);
         const cv::Vec3b c = rgb2.at<cv::Vec3b>(v2i, u2i);
-        c1.emplace_back(a[0] / 255.f, a[1] / 255.f, a[2] / 255.f);
         c2.emplace_back(c[0] / 255.f, c[1] / 255.f, c[2] / 255.f);
       }
     }
@@ -552,14 +572,10 @@ SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
     pair.pc2.row(i) = p2[i].transpose();
   }
   pair.flow = pair.pc2 - pair.pc1;
-  if (with_rgb) {
-    pair.rgb1.resize(n, 3);
-    pair.rgb2.resize(n, 3);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      pair.rgb1.row(i) = c1[i].transpose();
-      pair.rgb2.row(i) = c2[i].transpose();
-    }
-  }
+  pair.rgb1.resize(with_rgb1 ? n : 0, 3);
+  pair.rgb2.resize(with_rgb2 ? n : 0, 3);
+  for (Eigen::Index i = 0; i < pair.rgb1.rows(); ++i) pair.rgb1.row(i) = c1[i].transpose();
+  for (Eigen::Index i = 0; i < pair.rgb2.rows(); ++i) pair.rgb2.row(i) = c2[i].transpose();
   return pair;
 }
 
@@ -587,18 +603,27 @@ std::vector<SceneFlowPair> LoadFlyingThingsPairs(const fs::path& dir,
                                                  const FlyingThingsOptions& options) {
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "FlyingThings3D options: {}", why);
-  std::vector<ReleaseFrame> frames = FindReleaseFrames(dir, options);
-  LT3D_CHECK_INPUT(
-      !frames.empty(),
-      IoError,
-      "FlyingThings3D {}: no frame pair found{} (expected disparity/<scene>/left/<frame>.pfm "
-      "for two consecutive frames)",
-      dir.string(),
-      options.split.empty() ? "" : " in split " + options.split);
+  const bool subset =
+      IsSubsetSplit(dir) || IsSubsetSplit(dir / "train") || IsSubsetSplit(dir / "val");
+  const bool release = !subset && fs::is_directory(dir / "disparity");
+  LT3D_CHECK_INPUT(release || subset,
+                   IoError,
+                   "FlyingThings3D {}: neither the release layout (disparity/<scene>/left/"
+                   "<frame>.pfm) nor the subset layout ([train|val/]disparity_change/left/"
+                   "into_future/<id>.pfm)",
+                   dir.string());
+  std::vector<FrameFiles> frames =
+      release ? FindReleaseFrames(dir, options) : FindSubsetFrames(dir, options);
+  LT3D_CHECK_INPUT(!frames.empty(),
+                   IoError,
+                   "FlyingThings3D {}: no frame pair found{} (release: disparity of two "
+                   "consecutive frames; subset: a disparity_change file)",
+                   dir.string(),
+                   options.split.empty() ? "" : " in split " + options.split);
   if (options.max_pairs > 0 && frames.size() > options.max_pairs) frames.resize(options.max_pairs);
   std::vector<SceneFlowPair> pairs(frames.size());
   ParallelForRethrow(frames.size(), [&](size_t i) {
-    pairs[i] = SampleSceneFlowPair(LoadReleasePair(dir, frames[i], options), options);
+    pairs[i] = SampleSceneFlowPair(LoadPair(frames[i], options), options);
   });
   return pairs;
 }

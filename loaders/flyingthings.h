@@ -13,24 +13,38 @@
 // (u + flow_u, v + flow_v) with disparity d + disparity_change, both read at pc1's pixel (u, v),
 // so flow = pc2 - pc1 includes the camera's own motion, as in HPLFlowNet.
 //
-// Original release layout read by LoadFlyingThingsPairs. `dir` is the release root (or a copy of
-// it holding only some scenes); a scene S is a path such as "TRAIN/A/0000" and frames are %04d
-// numbers (6..15 in the release):
-//   disparity/S/left/%04d.pfm                                         required, 1 channel
-//   disparity_change/S/into_future/left/%04d.pfm                      required, 1 channel
-//   optical_flow/S/into_future/left/OpticalFlowIntoFuture_%04d_L.pfm  3 channels (u, v, 0), or
-//   optical_flow/S/into_future/left/OpticalFlowIntoFuture_%04d_L.flo  (the .pfm wins when both
-//   exist) camera_data/S/camera_data.txt                                     optional (parsed and
-//   checked) frames_cleanpass/S/left/%04d.png                                  optional, colours
-//   (load_rgb) disparity_occlusions/S/left/%04d.png                              optional, non-zero
-//   = occluded flow_occlusions/S/into_future/left/%04d.png                       optional, non-zero
-//   = occluded
-// The occlusion folder names are those of the FlyingThings3D *subset* release that HPLFlowNet
-// reads (the full release has no occlusion maps); when a map is absent every pixel counts as
-// visible for it. Scenes are every folder `disparity/S/left` holding .pfm files; frame t of a
-// scene makes the pair (t, t+1) when the disparity of frame t+1 exists (into_future data at the
-// last frame have no second frame). Kept pixels: unoccluded in both maps, disparity > 0 and
-// finite, and z < max_depth_m in both clouds (HPLFlowNet's 35 m).
+// LoadFlyingThingsPairs reads either of two layouts: the subset when `dir` or its train/ or val/
+// holds disparity_change/left/into_future/, else the release.
+//
+// 1. The full release. `dir` is the release root (or a copy holding only some scenes); a scene S
+//    is a path such as "TRAIN/A/0000"; frames are %04d numbers (6..15 in the release):
+//      disparity/S/left/%04d.pfm                       required, 1 channel
+//      disparity_change/S/into_future/left/%04d.pfm    required, 1 channel
+//      optical_flow/S/into_future/left/OpticalFlowIntoFuture_%04d_L.pfm
+//                                                      3 channels (u, v, 0); or the same name
+//                                                      with .flo (the .pfm wins when both exist)
+//      camera_data/S/camera_data.txt                   optional; parsed, both frames must be in it
+//      frames_cleanpass/S/left/%04d.png                optional: colours (load_rgb)
+//      disparity_occlusions/S/left/%04d.png            optional: non-zero = occluded (assumed name)
+//      flow_occlusions/S/into_future/left/%04d.png     optional: non-zero = occluded (assumed name)
+//    The full release has no occlusion maps: these two folder names are assumed, after the
+//    subset's. Scenes are the folders `disparity/S/left` holding .pfm files; frame t makes the
+//    pair (t, t+1) when frame t+1's disparity exists (the last frame has no second frame).
+//    Pairs are named "S/%04d", e.g. "TRAIN/A/0000/0006".
+// 2. The FlyingThings3D subset ("DispNet/FlowNet2.0 dataset subsets"), which HPLFlowNet's
+//    preprocessing reads. `dir` holds train/ and val/ (or is one of them); per split:
+//      disparity/left/<id>.pfm                          required
+//      disparity_change/left/into_future/<id>.pfm       required; every such file is a pair
+//      flow/left/into_future/<id>.flo                   required
+//      disparity_occlusions/left/<id>.png               optional: non-zero = occluded
+//      flow_occlusions/left/into_future/<id>.png        optional: non-zero = occluded
+//      image_clean/left/<id>.png                        optional: colours of pc1 (load_rgb; the
+//                                                       next id may be another scene, so pc2
+//                                                       gets none)
+//    Pairs are named "<split>/<id>" (or "<id>" when `dir` is a split folder).
+// An absent occlusion map counts every pixel as visible for it. Kept pixels: unoccluded in both
+// maps, disparity and disparity + change > 0 and finite, and z < max_depth_m in both clouds
+// (HPLFlowNet's 35 m), in row-major pixel order.
 //
 // HPL layout read by LoadFlyingThingsHplPairs: `dir`/{train,val}/<id>/pc1.npy, pc2.npy, float32
 // (N,3) (any float dtype is accepted), or `dir` itself a split folder holding <id>/ folders, or a
@@ -67,9 +81,9 @@ inline constexpr int kFlyingThingsWidth = 960;
 inline constexpr int kFlyingThingsHeight = 540;
 
 struct FlyingThingsOptions {
-  // Which part of the data: for the release "TRAIN" or "TEST" (the first component of the scene
-  // path; "train", "val" and "test" are accepted, val = TEST), for HPL "train" or "val". Empty:
-  // all.
+  // Which part of the data, case-insensitive: "train", "val" or "test" (val = test), or empty for
+  // all. The release matches it against the first component of the scene path (TRAIN, TEST); the
+  // subset and HPL layouts against their train/ and val/ folders.
   std::string split;
   size_t max_pairs = 0;       // at most this many pairs, in sorted order (0 = all)
   int n_points = 0;           // sample each cloud to this many points (0 = keep every point)
@@ -105,9 +119,10 @@ cv::Mat FlyingThingsBackProject(const cv::Mat& disparity);
 
 // The scene-flow pair of one frame: disparity (CV_32FC1), disparity_change (CV_32FC1) and optical
 // flow (CV_32FC2 u, v, or CV_32FC3 u, v, 0) of frame 1; occluded (CV_8UC1, non-zero = occluded,
-// or empty = all visible). rgb1/rgb2 (CV_8UC3, or empty) give colours: rgb2 is sampled at the
-// nearest pixel of (u + flow_u, v + flow_v). Points are in row-major pixel order, before sampling.
-// InvalidArgument naming `name` when the maps disagree in size or type.
+// or empty = all visible). rgb1/rgb2 (CV_8UC3, or empty) give colours: rgb1 at the pixel, rgb2
+// (used only with rgb1) at the nearest pixel of (u + flow_u, v + flow_v). Points are in row-major
+// pixel order, before sampling. InvalidArgument naming `name` when the maps disagree in size or
+// type.
 SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
                                       const cv::Mat& disparity,
                                       const cv::Mat& disparity_change,
@@ -117,9 +132,8 @@ SceneFlowPair FlyingThingsFrameToPair(const std::string& name,
                                       const cv::Mat& rgb2,
                                       double max_depth_m);
 
-// Pairs of the original release under `dir` (layout above), named "<S>/<%04d frame>", e.g.
-// "TRAIN/A/0000/0006". IoError when no scene is found, FormatError naming the file when one is
-// malformed or a required file is missing.
+// Pairs of the release or subset layout under `dir` (above), sorted by name. IoError when no
+// pair is found or a required file is missing, FormatError naming the file when one is malformed.
 std::vector<SceneFlowPair> LoadFlyingThingsPairs(const std::filesystem::path& dir,
                                                  const FlyingThingsOptions& options = {});
 

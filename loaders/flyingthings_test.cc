@@ -241,6 +241,54 @@ TEST_CASE("flyingthings_release_hand_made_pair") {
   CHECK((s.pc2 - s.pc1 - s.flow).cwiseAbs().maxCoeff() < 1e-6f);
 }
 
+TEST_CASE("flyingthings_subset_layout") {
+  // The FlyingThings3D subset HPLFlowNet preprocesses: {train,val}/<map>/left[/into_future]/<id>.
+  const fs::path root = test::ScratchDir("ft_subset");
+  const int w = 6, h = 4;
+  cv::Mat d(h, w, CV_32FC1);
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) d.at<float>(v, u) = 40.f + u;
+  }
+  for (const char* split : {"train", "val"}) {
+    const fs::path s = root / split;
+    for (const char* sub : {"disparity/left",
+                            "disparity_change/left/into_future",
+                            "flow/left/into_future",
+                            "flow_occlusions/left/into_future"}) {
+      fs::create_directories(s / sub);
+    }
+    for (const char* id : {"0000000", "0000001"}) {
+      WritePfm(s / "disparity/left" / (std::string(id) + ".pfm"), d);
+      WritePfm(s / "disparity_change/left/into_future" / (std::string(id) + ".pfm"),
+               cv::Mat(h, w, CV_32FC1, cv::Scalar(-1)));
+      WriteFlo(s / "flow/left/into_future" / (std::string(id) + ".flo"),
+               cv::Mat(h, w, CV_32FC2, cv::Scalar(2, 0.5)));
+    }
+    cv::Mat occ(h, w, CV_8UC1, cv::Scalar(0));
+    occ.row(0).setTo(255);
+    WriteImage8(s / "flow_occlusions/left/into_future/0000001.png", occ);
+  }
+  const std::vector<SceneFlowPair> all = LoadFlyingThingsPairs(root);
+  REQUIRE(all.size() == 4);
+  CHECK(all[0].name == "train/0000000");
+  CHECK(all[3].name == "val/0000001");
+  REQUIRE(all[0].pc1.rows() == w * h);
+  CHECK(all[1].pc1.rows() == w * (h - 1));  // the occluded top row is dropped
+  const SceneFlowPair& p = all[0];
+  CHECK(p.pc1(7, 0) == Approx((1 - 479.5) / 41.0));  // pixel (1, 1): d = 41
+  CHECK(p.pc1(7, 1) == Approx((1 - 269.5) / 41.0));
+  CHECK(p.pc2(7, 0) == Approx((3 - 479.5) / 40.0));  // (u + 2, v + 0.5), d + change = 40
+  CHECK(p.pc2(7, 1) == Approx((1.5 - 269.5) / 40.0));
+  CHECK(p.pc2(7, 2) == Approx(1050.0 / 40.0));
+  FlyingThingsOptions val;
+  val.split = "val";
+  REQUIRE(LoadFlyingThingsPairs(root, val).size() == 2);
+  CHECK(LoadFlyingThingsPairs(root / "val").at(0).name == "0000000");
+  fs::remove(root / "val/flow/left/into_future/0000000.flo");
+  CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsPairs(root, val); }),
+             Contains("missing") && Contains("0000000.flo"));
+}
+
 TEST_CASE("flyingthings_release_corrupt_files") {
   const fs::path root = test::ScratchDir("ft_corrupt");
   WriteTinyRelease(root, 12, 8, false);
@@ -264,7 +312,7 @@ TEST_CASE("flyingthings_release_corrupt_files") {
   CHECK_THAT(ErrorOf<FormatError>([&] { LoadFlyingThingsPairs(root); }),
              Contains("no 'Frame 7' entry"));
   CHECK_THAT(ErrorOf<IoError>([&] { LoadFlyingThingsPairs(root / "nothing_here"); }),
-             Contains("no disparity/ folder"));
+             Contains("neither the release layout"));
 }
 
 TEST_CASE("flyingthings_hpl_hand_made") {
