@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "loaders/registry.h"
+#include "synth/options.h"
 
 namespace lt3d {
 namespace fs = std::filesystem;
@@ -69,10 +70,12 @@ DataSpec ParseDataSpec(const std::string& text, const std::string& explicit_root
     spec.format = prefix;
     const std::string rest = text.substr(colon + 1);
     if (spec.format == "synth") {
-      const size_t second = rest.find(':');
-      LT3D_CHECK_INPUT(second != std::string::npos && second > 0 && second + 1 < rest.size(),
-                       InvalidArgument,
-                       "data spec '{}': expected synth:PRESET:SEED (e.g. synth:kubric:7)", text);
+      try {
+        synth::OptionsForSpec(rest);
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(fmt::format(
+            "data spec '{}': expected synth:PRESET[:SEED] (e.g. synth:kubric:7): {}", text, e.what()));
+      }
       spec.path = rest;
       return spec;
     }

@@ -6,7 +6,7 @@
 //   lsfodyssey:DIR (or a folder of them)     kubric:DIR
 //   tapvid3d:FILE.npz (or a folder of them)  tapvid2d:FILE.npz (or a folder of them)
 //   flyingthings:DIR                         flyingthings-hpl:DIR
-//   synth:PRESET:SEED                        (the generator in synth/, e.g. synth:kubric:7)
+//   synth:PRESET[:SEED]                      (the generator in synth/, e.g. synth:kubric:7)
 // A relative PATH that does not exist from the working directory is looked up under DataRoot().
 #pragma once
 

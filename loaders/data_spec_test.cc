@@ -66,7 +66,9 @@ TEST_CASE("ParseDataSpec keeps synth specs and rejects unknown formats with the 
   const DataSpec synth = ParseDataSpec("synth:kubric:7");
   CHECK(synth.format == "synth");
   CHECK(synth.path == fs::path("kubric:7"));
-  CHECK_THROWS_AS(ParseDataSpec("synth:kubric"), InvalidArgument);
+  CHECK(ParseDataSpec("synth:odyssey").path == fs::path("odyssey"));
+  CHECK_THROWS_AS(ParseDataSpec("synth:movi:1"), InvalidArgument);
+  CHECK_THROWS_AS(ParseDataSpec("synth:kubric:x"), InvalidArgument);
   CHECK_THROWS_AS(ParseDataSpec(""), InvalidArgument);
   try {
     ParseDataSpec("davis:/nowhere/at/all");

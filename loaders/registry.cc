@@ -7,15 +7,15 @@
 
 #include "core/error.h"
 #include "core/hdf5_io.h"
-
-#if __has_include("loaders/kubric.h")
-#include "loaders/kubric.h"
-#define LT3D_HAVE_KUBRIC 1
-#endif
-#if __has_include("loaders/flyingthings.h")
 #include "loaders/flyingthings.h"
-#define LT3D_HAVE_FLYINGTHINGS 1
-#endif
+#include "loaders/kubric.h"
+#include "loaders/lsfodyssey.h"
+#include "loaders/pointodyssey.h"
+#include "loaders/tapvid2d.h"
+#include "loaders/tapvid3d.h"
+#include "synth/options.h"
+#include "synth/synth.h"
+
 
 namespace lt3d {
 namespace fs = std::filesystem;
@@ -72,19 +72,21 @@ bool IsHdf5Name(const fs::path& path) {
 }
 
 std::vector<VideoEntry> ListHdf5(const fs::path& path) {
-  std::vector<fs::path> files;
-  if (IsDir(path)) {
-    for (const auto& ext : {".h5", ".hdf5"}) {
-      for (const auto& file : FilesWithExt(path, ext)) files.push_back(file);
-    }
-  } else {
-    files.push_back(path);
-  }
   std::vector<VideoEntry> videos;
-  for (const auto& file : files) {
-    const Hdf5Header header = ReadHdf5Header(file);
-    if (header.kind != "sequence") continue;
-    videos.push_back({header.name.empty() ? file.stem().string() : header.name, file});
+  if (!IsDir(path)) {
+    const Hdf5Header header = ReadHdf5Header(path);
+    LT3D_CHECK_INPUT(header.kind == "sequence", InvalidArgument,
+                     "{}: an lt3d HDF5 file of kind '{}' (expected kind 'sequence')",
+                     path.string(), header.kind);
+    return {{header.name.empty() ? path.stem().string() : header.name, path}};
+  }
+  // In a folder, files of other kinds (predictions, scene-flow pairs) are skipped.
+  for (const auto& ext : {".h5", ".hdf5"}) {
+    for (const auto& file : FilesWithExt(path, ext)) {
+      const Hdf5Header header = ReadHdf5Header(file);
+      if (header.kind != "sequence") continue;
+      videos.push_back({header.name.empty() ? file.stem().string() : header.name, file});
+    }
   }
   return videos;
 }
@@ -121,19 +123,66 @@ std::vector<LoaderInfo> MakeLoaders() {
   pointodyssey.detect = [](const fs::path& p) {
     return HoldsMarker(p, "anno.npz", 2) || HoldsMarker(p, "annotations.npz", 2);
   };
+  pointodyssey.list = [](const fs::path& p) {
+    std::vector<VideoEntry> videos;
+    for (const auto& dir : FindPointOdysseySequences(p)) {
+      videos.push_back({PointOdysseySequenceName(dir), dir});
+    }
+    return videos;
+  };
+  pointodyssey.open = [](const VideoEntry& video) { return LoadPointOdysseySequence(video.path); };
   loaders.push_back(std::move(pointodyssey));
 
   LoaderInfo lsfodyssey;
   lsfodyssey.name = "lsfodyssey";
   lsfodyssey.description = "LSFOdyssey / SceneTracker (track.npz, deps.npz, intris.npz, rgb.mp4)";
-  lsfodyssey.detect = [](const fs::path& p) { return HoldsMarker(p, "track.npz", 1); };
+  lsfodyssey.detect = [](const fs::path& p) { return HoldsMarker(p, "track.npz", 2); };
+  lsfodyssey.list = [](const fs::path& p) {
+    std::vector<VideoEntry> videos;
+    for (const auto& dir : FindLsfOdysseySequences(p)) {
+      videos.push_back({LsfOdysseySequenceName(dir), dir});
+    }
+    return videos;
+  };
+  lsfodyssey.open = [](const VideoEntry& video) { return LoadLsfOdysseySequence(video.path); };
   loaders.push_back(std::move(lsfodyssey));
+
+  LoaderInfo tapvid3d;
+  tapvid3d.name = "tapvid3d";
+  tapvid3d.description = "TAPVid-3D per-video .npz (adt, drivetrack, pstudio), or a folder of them";
+  tapvid3d.detect = [](const fs::path& p) {
+    if (IsFile(p)) return IsTapVid3dFile(p);
+    const std::vector<fs::path> files = FindTapVid3dFiles(p);
+    return IsDir(p) && !files.empty() && IsTapVid3dFile(files.front());
+  };
+  tapvid3d.list = [](const fs::path& p) {
+    std::vector<VideoEntry> videos;
+    for (const auto& file : FindTapVid3dFiles(p)) videos.push_back({TapVid3dSequenceName(file), file});
+    return videos;
+  };
+  tapvid3d.open = [](const VideoEntry& video) { return LoadTapVid3dSequence(video.path); };
+  loaders.push_back(std::move(tapvid3d));
+
+  LoaderInfo tapvid2d;
+  tapvid2d.name = "tapvid2d";
+  tapvid2d.description = "TAP-Vid 2D videos as .npz (video, points, occluded), or a folder of them";
+  tapvid2d.detect = [](const fs::path& p) {
+    if (IsFile(p)) return IsTapVid2dFile(p);
+    const std::vector<fs::path> files = FindTapVid2dFiles(p);
+    return IsDir(p) && !files.empty() && IsTapVid2dFile(files.front());
+  };
+  tapvid2d.list = [](const fs::path& p) {
+    std::vector<VideoEntry> videos;
+    for (const auto& file : FindTapVid2dFiles(p)) videos.push_back({file.stem().string(), file});
+    return videos;
+  };
+  tapvid2d.open = [](const VideoEntry& video) { return LoadTapVid2dSequence(video.path); };
+  loaders.push_back(std::move(tapvid2d));
 
   LoaderInfo kubric;
   kubric.name = "kubric";
   kubric.description = "Kubric MOVi raw worker output (metadata.json + per-frame PNG/TIFF)";
   kubric.detect = [](const fs::path& p) { return HoldsMarker(p, "metadata.json", 1); };
-#ifdef LT3D_HAVE_KUBRIC
   kubric.list = [](const fs::path& p) {
     std::vector<VideoEntry> videos;
     for (const auto& name : ListKubricSequences(p)) {
@@ -142,7 +191,6 @@ std::vector<LoaderInfo> MakeLoaders() {
     return videos;
   };
   kubric.open = [](const VideoEntry& video) { return LoadKubricSequence(video.path); };
-#endif
   loaders.push_back(std::move(kubric));
 
   LoaderInfo hpl;
@@ -150,13 +198,11 @@ std::vector<LoaderInfo> MakeLoaders() {
   hpl.description = "FlyingThings3D scene flow, HPLFlowNet preprocessed pc1.npy/pc2.npy folders";
   hpl.kind = DataKind::kSceneFlow;
   hpl.detect = [](const fs::path& p) { return HoldsMarker(p, "pc1.npy", 2); };
-#ifdef LT3D_HAVE_FLYINGTHINGS
   hpl.open_pairs = [](const fs::path& p, size_t max_pairs) {
     FlyingThingsOptions options;
     options.max_pairs = max_pairs;
     return LoadFlyingThingsHplPairs(p, options);
   };
-#endif
   loaders.push_back(std::move(hpl));
 
   LoaderInfo flyingthings;
@@ -164,14 +210,33 @@ std::vector<LoaderInfo> MakeLoaders() {
   flyingthings.description = "FlyingThings3D scene flow, original PFM disparity/flow release";
   flyingthings.kind = DataKind::kSceneFlow;
   flyingthings.detect = [](const fs::path& p) { return HoldsMarker(p, "disparity", 2); };
-#ifdef LT3D_HAVE_FLYINGTHINGS
   flyingthings.open_pairs = [](const fs::path& p, size_t max_pairs) {
     FlyingThingsOptions options;
     options.max_pairs = max_pairs;
     return LoadFlyingThingsPairs(p, options);
   };
-#endif
   loaders.push_back(std::move(flyingthings));
+
+  // synth specs carry "PRESET:SEED" in their path; nothing on disk to detect.
+  LoaderInfo synth;
+  synth.name = "synth";
+  synth.description = "the seeded synthetic generator: synth:PRESET:SEED (kubric, odyssey, flyingthings)";
+  synth.kind = DataKind::kBoth;
+  synth.list = [](const fs::path& p) {
+    return std::vector<VideoEntry>{{synth::OptionsForSpec(p.string()).SequenceName(), p}};
+  };
+  synth.open = [](const VideoEntry& video) {
+    return synth::GenerateSequence(synth::OptionsForSpec(video.path.string()));
+  };
+  synth.open_pairs = [](const fs::path& p, size_t max_pairs) {
+    synth::SynthOptions options = synth::OptionsForSpec(p.string());
+    // The scene does not depend on the frame count, so fewer frames give the first pairs.
+    if (max_pairs > 0) {
+      options.num_frames = static_cast<int>(std::min<size_t>(options.num_frames, max_pairs + 1));
+    }
+    return synth::GenerateSceneFlowPairs(options);
+  };
+  loaders.push_back(std::move(synth));
 
   // Keep KnownFormats() order.
   std::vector<LoaderInfo> ordered;

@@ -15,3 +15,6 @@ lt3d_add_test(MODULE synth
     lt3d_synth)
 target_sources(lt3d_synth PRIVATE write_flyingthings.cc)
 target_sources(lt3d_synth PRIVATE write_kubric.cc)
+target_sources(lt3d_synth PRIVATE write_pointodyssey.cc)
+target_sources(lt3d_synth PRIVATE write_lsfodyssey.cc)
+target_sources(lt3d_synth PRIVATE write_tapvid3d.cc)

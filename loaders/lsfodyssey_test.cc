@@ -1,0 +1,178 @@
+#include "loaders/lsfodyssey.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include <catch2/catch.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "loaders/registry.h"
+#include "synth/synth.h"
+#include "synth/write_lsfodyssey.h"
+#include "tests/test_util.h"
+
+namespace lt3d {
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path RealSequence() { return test::SharedDir() / "data/real/lsfodyssey_egobody_000005"; }
+
+std::string ErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+double Median(std::vector<double> values) {
+  REQUIRE(!values.empty());
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+}  // namespace
+
+TEST_CASE("LSFOdyssey: the real egobody sequence loads with the expected shapes") {
+  const Sequence seq = LoadLsfOdysseySequence(RealSequence());
+  CHECK(seq.Validate().empty());
+  CHECK(seq.name == "lsfodyssey_egobody_000005");
+  CHECK(seq.source_format == "lsfodyssey");
+  CHECK(seq.width == 960);
+  CHECK(seq.height == 540);
+  REQUIRE(seq.NumFrames() == 40);
+  REQUIRE(seq.gt.has_value());
+  CHECK(seq.gt->num_tracks == 256);
+  CHECK(seq.gt->num_frames == 40);
+  const FrameData first = seq.Frame(0);
+  CHECK(first.rgb.type() == CV_8UC3);
+  CHECK(first.rgb.size() == cv::Size(960, 540));
+  CHECK(first.depth.type() == CV_32FC1);
+  CHECK(first.depth.size() == cv::Size(960, 540));
+  // Sequential, backward and repeated reads of the cached capture agree.
+  const cv::Mat frame7 = seq.Frame(7).rgb.clone();
+  CHECK(cv::norm(seq.Frame(3).rgb, first.rgb, cv::NORM_INF) > 0);
+  CHECK(cv::norm(seq.Frame(7).rgb, frame7, cv::NORM_INF) == 0);
+  CHECK(seq.Frame(39).rgb.cols == 960);
+}
+
+TEST_CASE("LSFOdyssey: GT track depth agrees with deps.npz at the tracks' pixels") {
+  const Sequence seq = LoadLsfOdysseySequence(RealSequence());
+  const TrackSet& gt = *seq.gt;
+  std::vector<double> dz;
+  for (int t = 0; t < seq.NumFrames(); ++t) {
+    const FrameData frame = seq.Frame(t);
+    const Camera& camera = seq.cameras[t];
+    for (int i = 0; i < gt.num_tracks; ++i) {
+      if (!gt.Valid(i, t) || gt.Occluded(i, t)) continue;
+      const int x = static_cast<int>(std::lround(gt.Uv(i, t).x()));
+      const int y = static_cast<int>(std::lround(gt.Uv(i, t).y()));
+      if (x < 0 || y < 0 || x >= seq.width || y >= seq.height) continue;
+      const float depth = frame.depth.at<float>(y, x);
+      if (!(std::isfinite(depth) && depth > 0)) continue;
+      // The loader lifted (x, y, z) to world; z in the camera comes back exactly.
+      const double z = (camera.cam_from_world * gt.Xyz(i, t).cast<double>()).z();
+      dz.push_back(std::abs(z - depth));
+    }
+  }
+  REQUIRE(dz.size() > 1000);
+  // Measured on this sequence: median |dz| = 0.020 m over 9,126 visible valid in-image points
+  // (signed median +0.016 m: the track points lie slightly behind the depth surface). Sampling
+  // frame t+1 instead gives 0.032 m and swapping x/y 0.82 m, so the files are aligned as read.
+  CHECK(Median(dz) < 0.05);
+}
+
+TEST_CASE("LSFOdyssey writer and loader round-trip a synthetic sequence") {
+  synth::SynthOptions options = synth::ParsePreset("odyssey");
+  options.seed = 9;
+  options.num_frames = 8;
+  options.width = 96;
+  options.height = 64;
+  options.num_tracks = 40;
+  const Sequence seq = synth::GenerateSequence(options);
+  const fs::path dir = test::ScratchDir("lsf_roundtrip") / "odyssey_seed9";
+  synth::WriteLsfOdyssey(seq, dir);
+  for (const char* file : {"track.npz", "deps.npz", "intris.npz", "rgb.mp4"}) {
+    CHECK(fs::exists(dir / file));
+  }
+  {
+    cv::VideoCapture capture((dir / "rgb.mp4").string(), cv::CAP_FFMPEG);
+    const int fourcc = static_cast<int>(capture.get(cv::CAP_PROP_FOURCC));
+    const std::string code = {static_cast<char>(fourcc & 255), static_cast<char>((fourcc >> 8) & 255),
+                              static_cast<char>((fourcc >> 16) & 255),
+                              static_cast<char>((fourcc >> 24) & 255)};
+    CHECK(code == "mp4v");  // the first codec of the default list works with Debian's OpenCV
+  }
+  const Sequence loaded = LoadLsfOdysseySequence(dir);
+  CHECK(loaded.Validate().empty());
+  REQUIRE(loaded.NumFrames() == 8);
+  CHECK(loaded.width == 96);
+  const TrackSet& a = *seq.gt;
+  const TrackSet& b = *loaded.gt;
+  REQUIRE(b.num_tracks == a.num_tracks);
+  for (int i = 0; i < a.num_tracks; ++i) {
+    for (int t = 0; t < a.num_frames; ++t) {
+      CHECK(b.Valid(i, t) == a.Valid(i, t));
+      CHECK(b.Occluded(i, t) == (a.Occluded(i, t) || !a.Valid(i, t)));
+      if (!a.Valid(i, t)) continue;
+      CHECK((b.Xyz(i, t) - a.Xyz(i, t)).norm() < 1e-4f * (1 + a.Xyz(i, t).norm()));
+      CHECK((b.Uv(i, t) - a.Uv(i, t)).norm() < 1e-6f);
+    }
+  }
+  for (int t : {0, 6, 2}) {
+    const FrameData original = seq.Frame(t);
+    const FrameData frame = loaded.Frame(t);
+    // mp4v is lossy: colours agree on average to within a few levels.
+    CHECK(cv::norm(original.rgb, frame.rgb, cv::NORM_L1) / original.rgb.total() / 3 < 12.0);
+    for (int y = 0; y < frame.depth.rows; y += 3) {
+      for (int x = 0; x < frame.depth.cols; x += 3) {
+        const float d = original.depth.at<float>(y, x);
+        if (d > 0 && std::isfinite(d)) CHECK(std::abs(frame.depth.at<float>(y, x) - d) <= d / 1024);
+      }
+    }
+  }
+  CHECK(ListSequences(ParseDataSpec(dir.parent_path().string())) ==
+        std::vector<std::string>{"odyssey_seed9"});
+}
+
+TEST_CASE("LSFOdyssey: missing and corrupted files give errors naming the file") {
+  const fs::path dir = test::ScratchDir("lsf_errors") / "seq";
+  fs::create_directories(dir);
+  for (const char* file : {"track.npz", "deps.npz", "intris.npz", "rgb.mp4"}) {
+    fs::copy_file(RealSequence() / file, dir / file);
+  }
+  fs::permissions(dir, fs::perms::owner_all, fs::perm_options::add);
+  for (const char* file : {"track.npz", "deps.npz", "intris.npz", "rgb.mp4"}) {
+    fs::permissions(dir / file, fs::perms::owner_read | fs::perms::owner_write,
+                    fs::perm_options::add);
+  }
+  CHECK(LoadLsfOdysseySequence(dir).NumFrames() == 40);
+
+  const std::string track = ReadFileBytes(dir / "track.npz");
+  WriteFileAtomic(dir / "track.npz", track.substr(0, track.size() / 3));
+  CHECK(ErrorOf([&] { LoadLsfOdysseySequence(dir); }).find("track.npz") != std::string::npos);
+  WriteFileAtomic(dir / "track.npz", track);
+
+  const std::string video = ReadFileBytes(dir / "rgb.mp4");
+  WriteFileAtomic(dir / "rgb.mp4", video.substr(0, 2000));
+  const std::string video_error = ErrorOf([&] { LoadLsfOdysseySequence(dir).Frame(0); });
+  CHECK(video_error.find("rgb.mp4") != std::string::npos);
+  WriteFileAtomic(dir / "rgb.mp4", video);
+
+  const std::string deps = ReadFileBytes(dir / "deps.npz");
+  WriteFileAtomic(dir / "deps.npz", deps.substr(0, deps.size() / 2));
+  const std::string deps_error = ErrorOf([&] { LoadLsfOdysseySequence(dir).Frame(0); });
+  CHECK(deps_error.find("deps.npz") != std::string::npos);
+  WriteFileAtomic(dir / "deps.npz", deps);
+
+  fs::remove(dir / "intris.npz");
+  CHECK(ErrorOf([&] { LoadLsfOdysseySequence(dir); }).find("intris.npz is missing") !=
+        std::string::npos);
+}
+
+}  // namespace lt3d

@@ -1,0 +1,253 @@
+#include "loaders/pointodyssey.h"
+
+#include <algorithm>
+#include <cmath>
+#include <system_error>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "core/image_io.h"
+#include "core/npz.h"
+
+namespace lt3d {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDepthScale = 1000.0 / 65535.0;  // metres per PNG step
+
+bool IsDir(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_directory(path, ec);
+}
+
+bool Exists(const fs::path& path) {
+  std::error_code ec;
+  return fs::exists(path, ec);
+}
+
+std::vector<fs::path> SortedSubDirs(const fs::path& dir) {
+  std::vector<fs::path> dirs;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (IsDir(it->path())) dirs.push_back(it->path());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  return dirs;
+}
+
+fs::path FramePath(const fs::path& seq_dir, const char* folder, const char* stem, const char* ext,
+                   int t) {
+  return seq_dir / folder / fmt::format("{}_{:05d}.{}", stem, t, ext);
+}
+
+// Reads `key` as a numeric array of shape `pattern`, with messages in the PointOdyssey style.
+NpyArray ReadKey(const NpzReader& npz, const std::string& what, const std::string& key,
+                 const ShapePattern& pattern, const std::string& expected) {
+  LT3D_CHECK_INPUT(npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key,
+                   expected);
+  NpyArray array = npz.Read(key);
+  LT3D_CHECK_INPUT(IsNumeric(array.dtype), FormatError, "{}: key '{}' has dtype {} (expected {})",
+                   what, key, array.DTypeName(), "a float, bool or integer dtype");
+  LT3D_CHECK_INPUT(ShapeMatches(array, pattern), FormatError,
+                   "{}: key '{}' has shape {} (expected {})", what, key, array.DescribeShape(),
+                   expected);
+  return array;
+}
+
+cv::Mat ReadMask(const fs::path& path) {
+  cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  LT3D_CHECK_INPUT(!raw.empty(), IoError, "{}: cannot read or decode the mask image",
+                   path.string());
+  cv::Mat ids;
+  if (raw.channels() == 1) {
+    LT3D_CHECK_INPUT(raw.depth() == CV_8U || raw.depth() == CV_16U, FormatError,
+                     "{}: mask has OpenCV depth {} (expected 8 or 16 bits)", path.string(),
+                     raw.depth());
+    raw.convertTo(ids, CV_32S);
+    return ids;
+  }
+  LT3D_CHECK_INPUT(raw.channels() >= 3 && raw.depth() == CV_8U, FormatError,
+                   "{}: mask has {} channels of OpenCV depth {} (expected 1 channel, or 8-bit RGB)",
+                   path.string(), raw.channels(), raw.depth());
+  ids.create(raw.rows, raw.cols, CV_32S);
+  for (int y = 0; y < raw.rows; ++y) {
+    const uint8_t* row = raw.ptr<uint8_t>(y);
+    int32_t* out = ids.ptr<int32_t>(y);
+    for (int x = 0; x < raw.cols; ++x) {
+      const uint8_t* bgr = row + x * raw.channels();
+      out[x] = (int32_t{bgr[2]} << 16) | (int32_t{bgr[1]} << 8) | int32_t{bgr[0]};
+    }
+  }
+  return ids;
+}
+
+void CheckSize(const cv::Mat& image, const fs::path& path, int width, int height) {
+  LT3D_CHECK_INPUT(image.cols == width && image.rows == height, FormatError,
+                   "{}: image is {}x{} (expected {}x{} like rgb_00000.jpg)", path.string(),
+                   image.cols, image.rows, width, height);
+}
+
+FrameData LoadFrame(const fs::path& seq_dir, const PointOdysseyOptions& options, int width,
+                    int height, int t) {
+  FrameData frame;
+  const fs::path rgb_path = FramePath(seq_dir, "rgbs", "rgb", "jpg", t);
+  frame.rgb = ReadImage8(rgb_path, ColorMode::kRgb);
+  CheckSize(frame.rgb, rgb_path, width, height);
+  if (options.load_depth && IsDir(seq_dir / "depths")) {
+    const fs::path path = FramePath(seq_dir, "depths", "depth", "png", t);
+    cv::Mat png = ReadPng16(path);
+    LT3D_CHECK_INPUT(png.channels() == 1, FormatError,
+                     "{}: depth PNG has {} channels (expected 1 uint16 channel)", path.string(),
+                     png.channels());
+    CheckSize(png, path, width, height);
+    png.convertTo(frame.depth, CV_32F, kDepthScale);
+  }
+  if (options.load_masks && IsDir(seq_dir / "masks")) {
+    const fs::path path = FramePath(seq_dir, "masks", "mask", "png", t);
+    frame.mask = ReadMask(path);
+    CheckSize(frame.mask, path, width, height);
+  }
+  if (options.load_normals && IsDir(seq_dir / "normals")) {
+    const fs::path path = FramePath(seq_dir, "normals", "normal", "jpg", t);
+    cv::Mat rgb = ReadImage8(path, ColorMode::kRgb);
+    CheckSize(rgb, path, width, height);
+    rgb.convertTo(frame.normals, CV_32FC3, 1.0 / 127.5, -1.0);
+  }
+  return frame;
+}
+
+bool Finite(const float* values, int n) {
+  for (int k = 0; k < n; ++k) {
+    if (!std::isfinite(values[k])) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool IsPointOdysseySequence(const fs::path& dir) {
+  return IsDir(dir) && (Exists(dir / "anno.npz") || Exists(dir / "annotations.npz"));
+}
+
+std::vector<fs::path> FindPointOdysseySequences(const fs::path& path) {
+  if (IsPointOdysseySequence(path)) return {path};
+  std::vector<fs::path> sequences;
+  for (const auto& sub : SortedSubDirs(path)) {
+    if (IsPointOdysseySequence(sub)) {
+      sequences.push_back(sub);
+      continue;
+    }
+    for (const auto& seq : SortedSubDirs(sub)) {
+      if (IsPointOdysseySequence(seq)) sequences.push_back(seq);
+    }
+  }
+  return sequences;
+}
+
+std::string PointOdysseySequenceName(const fs::path& seq_dir) {
+  const fs::path dir = seq_dir.filename().empty() ? seq_dir.parent_path() : seq_dir;
+  const std::string split = dir.parent_path().filename().string();
+  const std::string name = dir.filename().string();
+  if (split == "train" || split == "val" || split == "test" || split == "sample") {
+    return split + "/" + name;
+  }
+  return name;
+}
+
+Sequence LoadPointOdysseySequence(const fs::path& seq_dir, const PointOdysseyOptions& options) {
+  const std::string name = PointOdysseySequenceName(seq_dir);
+  const bool v10 = !Exists(seq_dir / "anno.npz") && Exists(seq_dir / "annotations.npz");
+  const fs::path anno_path = seq_dir / (v10 ? "annotations.npz" : "anno.npz");
+  LT3D_CHECK_INPUT(Exists(anno_path), IoError,
+                   "PointOdyssey sequence {}: {} has no anno.npz (v1.1+) or annotations.npz (v1.0)",
+                   name, seq_dir.string());
+  const std::string what =
+      fmt::format("PointOdyssey sequence {}: {}", name, anno_path.filename().string());
+
+  const NpzReader npz(anno_path);
+  const NpyArray trajs_2d = ReadKey(npz, what, "trajs_2d", {-1, -1, 2}, "(S,N,2)");
+  const int S = static_cast<int>(trajs_2d.shape[0]);
+  const int N = static_cast<int>(trajs_2d.shape[1]);
+  LT3D_CHECK_INPUT(S > 0, FormatError, "{}: key 'trajs_2d' has no frames (expected (S,N,2), S > 0)",
+                   what);
+  const ShapePattern sn = {S, N};
+  const std::string sn_text = fmt::format("({},{}) like trajs_2d", S, N);
+  const NpyArray trajs_3d =
+      ReadKey(npz, what, "trajs_3d", {S, N, 3}, fmt::format("({},{},3) like trajs_2d", S, N));
+  const NpyArray intrinsics = ReadKey(npz, what, "intrinsics", {S, 3, 3}, fmt::format("({},3,3)", S));
+  const NpyArray extrinsics = ReadKey(npz, what, "extrinsics", {S, 4, 4}, fmt::format("({},4,4)", S));
+
+  std::vector<uint8_t> visible, valid;
+  if (v10) {
+    const std::vector<int64_t> vis = ReadKey(npz, what, "visibilities", sn, sn_text).ToInt64();
+    visible.resize(vis.size());
+    valid.resize(vis.size());
+    for (size_t k = 0; k < vis.size(); ++k) {
+      visible[k] = vis[k] == 1;
+      valid[k] = vis[k] < 2;
+    }
+  } else {
+    visible = ReadKey(npz, what, "visibs", sn, sn_text).ToBool();
+    valid = npz.Has("valids") ? ReadKey(npz, what, "valids", sn, sn_text).ToBool()
+                              : std::vector<uint8_t>(static_cast<size_t>(S) * N, 1);
+  }
+
+  const fs::path first_rgb = FramePath(seq_dir, "rgbs", "rgb", "jpg", 0);
+  const cv::Mat first = ReadImage8(first_rgb, ColorMode::kRgb);
+  const int width = first.cols, height = first.rows;
+  const fs::path last_rgb = FramePath(seq_dir, "rgbs", "rgb", "jpg", S - 1);
+  LT3D_CHECK_INPUT(Exists(last_rgb), IoError,
+                   "PointOdyssey sequence {}: {} is missing (the annotations have {} frames)", name,
+                   last_rgb.string(), S);
+
+  Sequence seq;
+  seq.name = name;
+  seq.source_format = "pointodyssey";
+  seq.width = width;
+  seq.height = height;
+  const std::vector<double> K = intrinsics.ToDouble();
+  const std::vector<double> E = extrinsics.ToDouble();
+  seq.cameras.resize(S);
+  for (int t = 0; t < S; ++t) {
+    const Eigen::Matrix3d k = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&K[9 * t]);
+    const Eigen::Matrix4d e = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&E[16 * t]);
+    LT3D_CHECK_INPUT(k.allFinite() && e.allFinite(), FormatError,
+                     "{}: intrinsics or extrinsics of frame {} are not finite", what, t);
+    seq.cameras[t].intrinsics = Intrinsics::FromMatrix(k, width, height);
+    const std::string bad = seq.cameras[t].intrinsics.Validate();
+    LT3D_CHECK_INPUT(bad.empty(), FormatError, "{}: key 'intrinsics' frame {}: {}", what, t, bad);
+    seq.cameras[t].cam_from_world = Rigid3::FromMatrix(e);
+  }
+
+  const std::vector<float> uv = trajs_2d.ToFloat();
+  const std::vector<float> xyz = trajs_3d.ToFloat();
+  TrackSet gt(N, S);
+  for (int t = 0; t < S; ++t) {
+    for (int i = 0; i < N; ++i) {
+      const size_t src = static_cast<size_t>(t) * N + i;
+      const size_t dst = gt.Index(i, t);
+      const bool finite = Finite(&uv[2 * src], 2) && Finite(&xyz[3 * src], 3);
+      const bool ok = finite && valid[src];
+      gt.valid[dst] = ok;
+      gt.occluded[dst] = !(ok && visible[src]);
+      if (finite) {
+        std::copy_n(&uv[2 * src], 2, &gt.uv[2 * dst]);
+        std::copy_n(&xyz[3 * src], 3, &gt.xyz[3 * dst]);
+      }
+    }
+  }
+  gt.SetQueriesToFirstVisible();
+  seq.gt = std::move(gt);
+  seq.query_mode = QueryMode::kFirst;
+  seq.frames = std::make_shared<LambdaFrames>(
+      S, [seq_dir, options, width, height](int t) {
+        return LoadFrame(seq_dir, options, width, height, t);
+      });
+  return seq;
+}
+
+}  // namespace lt3d
