@@ -539,6 +539,7 @@ FileInfo DescribePfm(const fs::path& path) {
   FileInfo info;
   info.name = path.string();
   info.format = "PFM";
+  info.Add("file size", HumanBytes(fs::file_size(path)));
   info.Add("size", SizeText(image.cols, image.rows));
   info.Add("channels", std::to_string(image.channels()));
   AddChannelRanges(info, image, {});
@@ -550,6 +551,7 @@ FileInfo DescribeFlo(const fs::path& path) {
   FileInfo info;
   info.name = path.string();
   info.format = "FLO";
+  info.Add("file size", HumanBytes(fs::file_size(path)));
   info.Add("size", SizeText(flow.cols, flow.rows));
   info.Add("channels", "2 (u, v)");
   Range u, v, magnitude;

@@ -41,8 +41,24 @@ class Hdf5Lock {
     }
   }
 
+  // Runs `f` without the lock, for caller code (a FrameSource) that may use HDF5 from other
+  // threads, which would deadlock if this thread kept the lock meanwhile. The lock is held again
+  // when `f` returns or throws, so HDF5 handles are never closed unlocked.
+  template <typename F>
+  auto Unlocked(F&& f) {
+    lock_.unlock();
+    try {
+      auto result = f();
+      lock_.lock();
+      return result;
+    } catch (...) {
+      lock_.lock();
+      throw;
+    }
+  }
+
  private:
-  std::lock_guard<std::recursive_mutex> lock_;
+  std::unique_lock<std::recursive_mutex> lock_;
 };
 
 // Owns one HDF5 identifier and closes it with the matching H5?close.
@@ -588,8 +604,8 @@ TrackSet ReadTrackGroup(const Reader& r,
   return tracks;
 }
 
-// Frames of a sequence file, read by hyperslab on demand. Shares the open file with nothing
-// else; every call holds the HDF5 lock.
+// Frames of a sequence file, read by hyperslab on demand. Keeps the file and its frame datasets
+// open for its lifetime; every call holds the HDF5 lock.
 class Hdf5Frames : public FrameSource {
  public:
   Hdf5Frames(std::string file,
@@ -743,7 +759,7 @@ void WriteSequenceHdf5(const fs::path& path, const Sequence& seq, const Hdf5Writ
     rgb = w.CreateDataset<uint8_t>(frames.Id(), "rgb", {T, H, W, 3}, {}, 0);
   }
   for (int t = 0; t < num_frames; ++t) {
-    const FrameData f = seq.Frame(t);
+    const FrameData f = lock.Unlocked([&] { return seq.Frame(t); });
     auto check = [&](const cv::Mat& m, int type, const char* what, const char* type_name) {
       LT3D_CHECK_INPUT(m.type() == type && m.rows == seq.height && m.cols == seq.width,
                        InvalidArgument,

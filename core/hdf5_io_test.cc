@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <future>
 #include <random>
 #include <thread>
 
@@ -312,6 +313,22 @@ TEST_CASE("hdf5_frames_can_be_loaded_from_several_threads", "[hdf5]") {
   }
   for (std::thread& th : threads) th.join();
   CHECK(mismatches == 0);
+}
+
+// Converting one lt3d file into another through a source that decodes frames on worker threads
+// (as loaders do) must not deadlock on the HDF5 lock.
+TEST_CASE("hdf5_write_from_a_source_that_reads_hdf5_on_another_thread", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_convert_threads");
+  const Sequence seq = RandomSequence(31, 4, 5, 6, true, 2);
+  WriteSequenceHdf5(dir / "a.h5", seq);
+  Sequence converted = ReadSequenceHdf5(dir / "a.h5");
+  const std::shared_ptr<const FrameSource> original = converted.frames;
+  converted.frames = std::make_shared<LambdaFrames>(4, [original](int t) {
+    return std::async(std::launch::async, [&] { return original->Load(t); }).get();
+  });
+  WriteSequenceHdf5(dir / "b.h5", converted);
+  const Sequence back = ReadSequenceHdf5(dir / "b.h5");
+  for (int t = 0; t < 4; ++t) CHECK(SameBytes(back.Frame(t).normals, seq.Frame(t).normals));
 }
 
 // Checks the layout with the HDF5 C API alone, independent of ReadSequenceHdf5.
