@@ -1,0 +1,116 @@
+// `lt3d baseline NAME --data SPEC --out PRED.h5`: runs a baseline (baselines/registry.h) on one
+// video and writes its prediction as a canonical prediction HDF5; `lt3d baseline --list` lists
+// the baselines.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "apps/commands.h"
+#include "baselines/registry.h"
+#include "core/hdf5_io.h"
+#include "lifting/depth_sampling.h"
+#include "loaders/data_spec.h"
+#include "loaders/registry.h"
+
+namespace lt3d::cli {
+namespace {
+
+struct BaselineArgs {
+  std::string name;
+  bool list = false;
+  std::string data;
+  std::string root;
+  std::string sequence;
+  std::string out;
+  std::string interp = "bilinear";
+  float max_depth_m = 0;
+  std::string pred2d;
+  std::string coords = "pixel";
+  std::string dis_preset = "medium";
+  float sigma_px = Oracle2DOptions{}.sigma_px;
+  float slip_probability = Oracle2DOptions{}.slip_probability;
+  float flow_sigma_m = OracleFlowOptions{}.sigma_m;
+  uint64_t seed = 0;
+};
+
+void RunBaselineCommand(const BaselineArgs& args) {
+  if (args.list) {
+    for (const BaselineInfo& info : Baselines()) {
+      std::printf("  %-10s %s\n", info.name.c_str(), info.description.c_str());
+    }
+    return;
+  }
+  if (args.name.empty()) throw CLI::RequiredError("NAME (or --list)");
+  if (args.data.empty()) throw CLI::RequiredError("--data");
+  if (args.out.empty()) throw CLI::RequiredError("--out");
+  const BaselineInfo& info = FindBaseline(args.name);
+  if (info.needs_pred2d && args.pred2d.empty())
+    throw CLI::RequiredError("--pred2d (for " + info.name + ")");
+
+  BaselineOptions options;
+  options.lift.sampling.interp = ParseInterp(args.interp);
+  if (args.max_depth_m > 0) {
+    options.lift.sampling.max_depth_m = args.max_depth_m;
+    options.chain.cloud.max_depth_m = args.max_depth_m;
+  }
+  options.pred2d = args.pred2d;
+  options.coords = ParseCoordConvention(args.coords);
+  options.dis.preset = ParseDisPreset(args.dis_preset);
+  options.oracle2d.sigma_px = args.sigma_px;
+  options.oracle2d.slip_probability = args.slip_probability;
+  options.oracle2d.seed = args.seed;
+  options.oracle_flow.sigma_m = args.flow_sigma_m;
+  options.oracle_flow.seed = args.seed;
+  options.show_progress = true;
+
+  const Sequence seq = OpenSequence(ParseDataSpec(args.data, args.root), args.sequence);
+  const BaselineResult result = RunBaseline(args.name, seq, options);
+  Hdf5WriteOptions write_options;
+  write_options.query_mode = seq.query_mode;
+  WritePredictionHdf5(args.out, result.prediction, seq.name, write_options);
+  std::printf("%s\nwrote %s\n", result.Summary().c_str(), args.out.c_str());
+}
+
+void SetupBaseline(CLI::App& app) {
+  auto args = std::make_shared<BaselineArgs>();
+  app.add_option("name", args->name, "Baseline (see --list)");
+  app.add_flag("--list", args->list, "List the baselines and exit");
+  app.add_option("--data",
+                 args->data,
+                 "Data spec of the video, e.g. synth:kubric:7 or pointodyssey:test/ani11");
+  app.add_option("--root",
+                 args->root,
+                 "Data root for relative specs (default: $LT3D_DATA_ROOT, else ~/lt3d_data)");
+  app.add_option("--sequence", args->sequence, "Which video, when the spec names several");
+  app.add_option("--out", args->out, "Prediction HDF5 to write");
+  app.add_option(
+         "--interp", args->interp, "Depth sampling of the lifting: bilinear, nearest or edge-aware")
+      ->capture_default_str();
+  app.add_option(
+      "--max-depth", args->max_depth_m, "Ignore depth beyond this many metres (0 = no limit)");
+  app.add_option(
+      "--pred2d", args->pred2d, "external: 2D tracks (.npz from TAPIR/CoTracker, or lt3d .h5)");
+  app.add_option(
+         "--coords", args->coords, "external: .npz coordinates: pixel, raster or normalized")
+      ->capture_default_str();
+  app.add_option("--dis-preset", args->dis_preset, "dis: ultrafast, fast or medium")
+      ->capture_default_str();
+  app.add_option("--sigma", args->sigma_px, "oracle2d: Gaussian jitter in pixels")
+      ->capture_default_str();
+  app.add_option(
+         "--slip-probability", args->slip_probability, "oracle2d: slip chance per track and frame")
+      ->capture_default_str();
+  app.add_option("--flow-sigma", args->flow_sigma_m, "chain-gt: flow noise in metres per axis")
+      ->capture_default_str();
+  app.add_option("--seed", args->seed, "Seed of the oracles' noise")->capture_default_str();
+  app.callback([args] { RunBaselineCommand(*args); });
+}
+
+}  // namespace
+
+LT3D_REGISTER_COMMAND("baseline",
+                      "Run a baseline (2D tracker + lifting, scene-flow chaining) on a video",
+                      50,
+                      SetupBaseline);
+
+}  // namespace lt3d::cli
