@@ -1,6 +1,7 @@
 #include "core/hdf5_io.h"
 
 #include <hdf5.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -604,8 +605,61 @@ TrackSet ReadTrackGroup(const Reader& r,
   return tracks;
 }
 
-// Frames of a sequence file, read by hyperslab on demand. Keeps the file and its frame datasets
-// open for its lifetime; every call holds the HDF5 lock.
+// One frame dataset of a sequence file and how its chunks can be decoded.
+struct FrameDataset {
+  Handle ds;
+  const char* name = "";
+  int cv_type = 0;
+  hid_t mem_type = -1;
+  int channels = 1;
+  // Set when each chunk is one frame stored in the native dtype with no filters other than
+  // shuffle and deflate (what WriteSequenceHdf5 writes): such chunks are fetched raw under the
+  // HDF5 lock and decompressed outside it, so threads loading frames decode in parallel.
+  bool raw_chunks = false;
+  int shuffle_index = -1, deflate_index = -1;  // position in the filter pipeline, -1 = absent
+};
+
+FrameDataset InspectFrameDataset(
+    Handle ds, const char* name, int cv_type, hid_t mem_type, int channels, int height, int width) {
+  FrameDataset d;
+  d.ds = std::move(ds);
+  d.name = name;
+  d.cv_type = cv_type;
+  d.mem_type = mem_type;
+  d.channels = channels;
+  if (!d.ds.Valid()) return d;
+  Handle type(H5Dget_type(d.ds.Id()), H5Tclose);
+  Handle dcpl(H5Dget_create_plist(d.ds.Id()), H5Pclose);
+  if (!type.Valid() || !dcpl.Valid() || H5Tequal(type.Id(), mem_type) <= 0 ||
+      H5Pget_layout(dcpl.Id()) != H5D_CHUNKED) {
+    return d;
+  }
+  const int rank = channels > 1 ? 4 : 3;
+  std::vector<hsize_t> chunk(rank);
+  if (H5Pget_chunk(dcpl.Id(), rank, chunk.data()) != rank || chunk[0] != 1 ||
+      chunk[1] != static_cast<hsize_t>(height) || chunk[2] != static_cast<hsize_t>(width)) {
+    return d;
+  }
+  const int num_filters = H5Pget_nfilters(dcpl.Id());
+  for (int i = 0; i < num_filters; ++i) {
+    unsigned flags = 0, config = 0;
+    size_t num_values = 0;
+    const H5Z_filter_t filter = H5Pget_filter2(
+        dcpl.Id(), static_cast<unsigned>(i), &flags, &num_values, nullptr, 0, nullptr, &config);
+    if (filter == H5Z_FILTER_SHUFFLE && d.shuffle_index < 0 && d.deflate_index < 0) {
+      d.shuffle_index = i;
+    } else if (filter == H5Z_FILTER_DEFLATE && d.deflate_index < 0) {
+      d.deflate_index = i;
+    } else {
+      return d;
+    }
+  }
+  d.raw_chunks = true;
+  return d;
+}
+
+// Frames of a sequence file, read one frame (one hyperslab or one chunk) per dataset on demand.
+// Keeps the file and its frame datasets open for its lifetime; HDF5 calls hold the HDF5 lock.
 class Hdf5Frames : public FrameSource {
  public:
   Hdf5Frames(std::string file,
@@ -613,31 +667,23 @@ class Hdf5Frames : public FrameSource {
              int num_frames,
              int height,
              int width,
-             Handle rgb,
-             Handle depth,
-             Handle mask,
-             Handle normals)
+             std::vector<FrameDataset> datasets)
       : file_(std::move(file)),
         root_(std::move(root)),
         num_frames_(num_frames),
         height_(height),
         width_(width),
-        rgb_(std::move(rgb)),
-        depth_(std::move(depth)),
-        mask_(std::move(mask)),
-        normals_(std::move(normals)) {}
+        datasets_(std::move(datasets)) {}
 
   ~Hdf5Frames() override {
     Hdf5Lock lock;
-    rgb_.Reset();
-    depth_.Reset();
-    mask_.Reset();
-    normals_.Reset();
+    for (FrameDataset& d : datasets_) d.ds.Reset();
     root_.reset();
   }
 
   int NumFrames() const override { return num_frames_; }
 
+  // Datasets in the order rgb, depth, mask, normals; absent optional ones are invalid handles.
   FrameData Load(int t) const override {
     LT3D_CHECK_INPUT(t >= 0 && t < num_frames_,
                      InvalidArgument,
@@ -645,45 +691,89 @@ class Hdf5Frames : public FrameSource {
                      file_,
                      t,
                      num_frames_);
-    Hdf5Lock lock;
     FrameData f;
-    f.rgb = ReadFrame(rgb_, "/frames/rgb", t, CV_8UC3, H5T_NATIVE_UINT8, 3);
-    if (depth_.Valid())
-      f.depth = ReadFrame(depth_, "/frames/depth", t, CV_32FC1, H5T_NATIVE_FLOAT, 1);
-    if (mask_.Valid()) f.mask = ReadFrame(mask_, "/frames/mask", t, CV_32SC1, H5T_NATIVE_INT32, 1);
-    if (normals_.Valid())
-      f.normals = ReadFrame(normals_, "/frames/normals", t, CV_32FC3, H5T_NATIVE_FLOAT, 3);
+    cv::Mat* outputs[4] = {&f.rgb, &f.depth, &f.mask, &f.normals};
+    for (size_t i = 0; i < datasets_.size(); ++i) {
+      if (datasets_[i].ds.Valid()) *outputs[i] = ReadFrame(datasets_[i], t);
+    }
     return f;
   }
 
  private:
-  cv::Mat ReadFrame(
-      const Handle& ds, const char* name, int t, int cv_type, hid_t mem_type, int channels) const {
-    cv::Mat m(height_, width_, cv_type);
+  [[noreturn]] void Damaged(const FrameDataset& d, int t, const char* why) const {
+    throw FormatError(fmt::format("{}: cannot read frame {} of {} ({})", file_, t, d.name, why));
+  }
+
+  cv::Mat ReadFrame(const FrameDataset& d, int t) const {
+    cv::Mat m(height_, width_, d.cv_type);
+    const size_t frame_bytes = m.total() * m.elemSize();
     std::vector<hsize_t> start = {static_cast<hsize_t>(t), 0, 0};
     std::vector<hsize_t> count = {1, static_cast<hsize_t>(height_), static_cast<hsize_t>(width_)};
-    if (channels > 1) {
+    if (d.channels > 1) {
       start.push_back(0);
-      count.push_back(static_cast<hsize_t>(channels));
+      count.push_back(static_cast<hsize_t>(d.channels));
     }
-    Handle file_space(H5Dget_space(ds.Id()), H5Sclose);
-    Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
-                     H5Sclose);
-    const bool ok =
-        file_space.Valid() && mem_space.Valid() &&
-        H5Sselect_hyperslab(
-            file_space.Id(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) >= 0 &&
-        H5Dread(ds.Id(), mem_type, mem_space.Id(), file_space.Id(), H5P_DEFAULT, m.data) >= 0;
-    if (!ok)
-      throw FormatError(fmt::format(
-          "{}: cannot read frame {} of {} (damaged or truncated file)", file_, t, name));
+    std::vector<uint8_t> chunk;
+    uint32_t filter_mask = 0;
+    {
+      Hdf5Lock lock;
+      hsize_t stored_bytes = 0;
+      // A chunk never written has no storage; the hyperslab read below yields the fill value.
+      if (d.raw_chunks && H5Dget_chunk_storage_size(d.ds.Id(), start.data(), &stored_bytes) >= 0 &&
+          stored_bytes > 0) {
+        chunk.resize(stored_bytes);
+        if (H5Dread_chunk(d.ds.Id(), H5P_DEFAULT, start.data(), &filter_mask, chunk.data()) < 0) {
+          Damaged(d, t, "damaged or truncated file");
+        }
+      } else {
+        Handle file_space(H5Dget_space(d.ds.Id()), H5Sclose);
+        Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
+                         H5Sclose);
+        const bool ok =
+            file_space.Valid() && mem_space.Valid() &&
+            H5Sselect_hyperslab(
+                file_space.Id(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr) >=
+                0 &&
+            H5Dread(d.ds.Id(), d.mem_type, mem_space.Id(), file_space.Id(), H5P_DEFAULT, m.data) >=
+                0;
+        if (!ok) Damaged(d, t, "damaged or truncated file");
+        return m;
+      }
+    }
+    // Undo the pipeline in reverse: inflate, then unshuffle. A set bit in filter_mask means
+    // HDF5 skipped that filter for this chunk (e.g. deflate when it did not shrink the data).
+    auto applied = [&](int index) { return index >= 0 && (filter_mask & (1u << index)) == 0; };
+    std::vector<uint8_t> inflated;
+    const std::vector<uint8_t>* bytes = &chunk;
+    if (applied(d.deflate_index)) {
+      inflated.resize(frame_bytes);
+      uLongf out_bytes = static_cast<uLongf>(frame_bytes);
+      if (uncompress(inflated.data(), &out_bytes, chunk.data(), static_cast<uLong>(chunk.size())) !=
+              Z_OK ||
+          out_bytes != frame_bytes) {
+        Damaged(d, t, "corrupt compressed data");
+      }
+      bytes = &inflated;
+    }
+    if (bytes->size() != frame_bytes) Damaged(d, t, "chunk of the wrong size");
+    const size_t element_bytes = m.elemSize1();
+    if (applied(d.shuffle_index) && element_bytes > 1) {
+      // Shuffled chunks store byte k of every element, then byte k + 1, ...
+      const size_t n = frame_bytes / element_bytes;
+      for (size_t k = 0; k < element_bytes; ++k) {
+        const uint8_t* plane = bytes->data() + k * n;
+        for (size_t i = 0; i < n; ++i) m.data[i * element_bytes + k] = plane[i];
+      }
+    } else {
+      std::memcpy(m.data, bytes->data(), frame_bytes);
+    }
     return m;
   }
 
   std::string file_;
   std::shared_ptr<Handle> root_;
   int num_frames_, height_, width_;
-  Handle rgb_, depth_, mask_, normals_;
+  std::vector<FrameDataset> datasets_;
 };
 
 }  // namespace
@@ -862,15 +952,17 @@ Sequence ReadSequenceHdf5(const fs::path& path) {
 
   if (r.Exists(r.Root(), "/tracks")) seq.gt = ReadTrackGroup(r, sizes, &seq.query_mode, nullptr);
 
-  seq.frames = std::make_shared<Hdf5Frames>(r.File(),
-                                            r.SharedRoot(),
-                                            seq.NumFrames(),
-                                            seq.height,
-                                            seq.width,
-                                            std::move(rgb),
-                                            std::move(depth),
-                                            std::move(mask),
-                                            std::move(normals));
+  std::vector<FrameDataset> datasets;
+  datasets.push_back(InspectFrameDataset(
+      std::move(rgb), "/frames/rgb", CV_8UC3, H5T_NATIVE_UINT8, 3, seq.height, seq.width));
+  datasets.push_back(InspectFrameDataset(
+      std::move(depth), "/frames/depth", CV_32FC1, H5T_NATIVE_FLOAT, 1, seq.height, seq.width));
+  datasets.push_back(InspectFrameDataset(
+      std::move(mask), "/frames/mask", CV_32SC1, H5T_NATIVE_INT32, 1, seq.height, seq.width));
+  datasets.push_back(InspectFrameDataset(
+      std::move(normals), "/frames/normals", CV_32FC3, H5T_NATIVE_FLOAT, 3, seq.height, seq.width));
+  seq.frames = std::make_shared<Hdf5Frames>(
+      r.File(), r.SharedRoot(), seq.NumFrames(), seq.height, seq.width, std::move(datasets));
   return seq;
 }
 

@@ -31,7 +31,9 @@
 // Readers validate the schema version, the required datasets, dtypes and shapes, and throw a
 // one-line FormatError naming the file, the dataset and what was expected. Writers go through
 // AtomicFile, so an interrupted write leaves no output. All lt3d HDF5 calls are serialised by one
-// process-wide mutex, since HDF5 is only thread-safe when built so.
+// process-wide mutex, since HDF5 is only thread-safe when built so; frames written by this
+// module are fetched as raw chunks under it and decompressed outside it, so threads loading
+// frames decode in parallel.
 #pragma once
 
 #include <filesystem>

@@ -581,6 +581,47 @@ TEST_CASE("hdf5_readers_convert_other_numeric_dtypes_and_numpy_bools", "[hdf5]")
   CHECK(back.occluded == gt.occluded);
   CHECK(back.xyz == gt.xyz);
 
+  // Frames as h5py writes them: float64 depth, contiguous (read by hyperslab with conversion),
+  // and rgb with gzip but no shuffle (decoded from raw chunks).
+  EditFile(path, [&](hid_t file) {
+    REQUIRE(H5Ldelete(file, "/frames/depth", H5P_DEFAULT) >= 0);
+    REQUIRE(H5Ldelete(file, "/frames/rgb", H5P_DEFAULT) >= 0);
+    const hsize_t depth_dims[3] = {3, 4, 5}, rgb_dims[4] = {3, 4, 5, 3},
+                  rgb_chunk[4] = {1, 4, 5, 3};
+    std::vector<double> depth_values;
+    std::vector<uint8_t> rgb_values;
+    for (int t = 0; t < 3; ++t) {
+      const FrameData f = seq.Frame(t);
+      depth_values.insert(depth_values.end(), f.depth.begin<float>(), f.depth.end<float>());
+      rgb_values.insert(rgb_values.end(), f.rgb.data, f.rgb.data + f.rgb.total() * 3);
+    }
+    const hid_t depth_space = H5Screate_simple(3, depth_dims, nullptr);
+    const hid_t depth = H5Dcreate2(
+        file, "/frames/depth", H5T_IEEE_F64LE, depth_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    REQUIRE(H5Dwrite(
+                depth, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, depth_values.data()) >= 0);
+    const hid_t rgb_space = H5Screate_simple(4, rgb_dims, nullptr);
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, 4, rgb_chunk);
+    H5Pset_deflate(dcpl, 4);
+    const hid_t rgb =
+        H5Dcreate2(file, "/frames/rgb", H5T_STD_U8LE, rgb_space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    REQUIRE(H5Dwrite(rgb, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, rgb_values.data()) >= 0);
+    H5Dclose(rgb);
+    H5Pclose(dcpl);
+    H5Sclose(rgb_space);
+    H5Dclose(depth);
+    H5Sclose(depth_space);
+  });
+  {
+    // Scoped: the reader keeps the file open, which would block the next edit.
+    const Sequence frames_back = ReadSequenceHdf5(path);
+    for (int t = 0; t < 3; ++t) {
+      CHECK(SameBytes(frames_back.Frame(t).depth, seq.Frame(t).depth));
+      CHECK(SameBytes(frames_back.Frame(t).rgb, seq.Frame(t).rgb));
+    }
+  }
+
   // A string dataset is not a track array.
   EditFile(path, [](hid_t file) {
     REQUIRE(H5Ldelete(file, "/tracks/valid", H5P_DEFAULT) >= 0);
