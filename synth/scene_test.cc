@@ -110,7 +110,7 @@ std::vector<Eigen::Vector3d> RestSurfacePoints(const SceneObject& object) {
       break;
     case ShapeKind::kCylinder:
       for (int a = 0; a < 180; ++a) {
-        const double angle = 2 * M_PI * a / 180;
+        const double angle = 2 * 3.14159265358979323846 * a / 180;
         for (double z : {-h.z(), h.z()})
           points.emplace_back(h.x() * std::cos(angle), h.x() * std::sin(angle), z);
       }
