@@ -11,8 +11,8 @@ namespace lt3d::synth {
 
 std::string SynthOptions::Validate() const {
   if (num_frames < 1) return fmt::format("num_frames must be at least 1 (got {})", num_frames);
-  if (width < 8 || height < 8) {
-    return fmt::format("image size must be at least 8x8 (got {}x{})", width, height);
+  if (width < 8 || height < 8 || width > 8192 || height > 8192) {
+    return fmt::format("image size must be within 8x8 and 8192x8192 (got {}x{})", width, height);
   }
   if (!(std::isfinite(fps) && fps > 0)) return fmt::format("fps must be positive (got {})", fps);
   if (!(std::isfinite(focal_per_width) && focal_per_width > 0)) {

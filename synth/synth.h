@@ -4,9 +4,10 @@
 //
 // Tracks follow core/tracks.h: xyz in the world frame, uv in pixels (OpenCV centre convention),
 // valid = in front of the camera and inside the image, occluded = not visible (invalid points are
-// occluded). Each track is a surface point fixed in its object's rest frame (background points are
-// static), sampled where it is visible: at a random frame for QueryMode::kStrided, at frame 0 for
-// QueryMode::kFirst. The query holds the track's own xyz and uv at the query frame.
+// occluded; behind the camera their uv is (-1, -1)). Each track is a surface point fixed in its
+// object's rest frame (background points are static), sampled where it is visible: at a random
+// frame for QueryMode::kStrided, at frame 0 for QueryMode::kFirst. The query holds the track's own
+// xyz and uv at the query frame.
 //
 // Scene flow, per consecutive frame pair (t, t + 1), in the FlyingThings3D convention:
 //   pc1  = frame t's pixels back-projected with their depth, in camera t's frame;
