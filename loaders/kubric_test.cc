@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/image_io.h"
 #include "core/parallel.h"
 #include "synth/scene.h"
 #include "synth/synth.h"
@@ -232,6 +233,9 @@ TEST_CASE("kubric_writer_round_trip") {
   synth::WriteKubric(scene, dir);
   REQUIRE(ListKubricSequences(root) == std::vector<std::string>{dir.string()});
   REQUIRE(ListKubricSequences(dir) == std::vector<std::string>{dir.string()});
+
+  // The palette segmentation is an ordinary PNG to other readers too.
+  CHECK(ReadImage8(dir / "segmentation_00000.png").size() == cv::Size(256, 256));
 
   const Sequence seq = LoadKubricSequence(dir);
   REQUIRE(seq.Validate().empty());

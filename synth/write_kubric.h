@@ -74,7 +74,9 @@ void WriteKubric(const Sequence& sequence,
 // The poses and boxes of a synthetic scene's objects, in Kubric's instance order.
 std::vector<KubricInstancePoses> KubricInstancesOf(const SynthScene& scene);
 
-// Renders every frame of `scene` and writes it with its objects and optical flows.
+// Renders every frame of `scene` and writes it with its objects and optical flows. The frames and
+// flows of the whole clip are held in memory (about 30 bytes per pixel and frame), since the flow
+// range is global: meant for Kubric-sized clips.
 void WriteKubric(const SynthScene& scene,
                  const std::filesystem::path& dir,
                  const KubricWriteOptions& options = {});
