@@ -27,12 +27,13 @@ constexpr int kRepeats = 7;
 struct Video {
   int n = 0, T = 0;
   std::vector<float> gt, pred;
+  std::vector<float> pred_scaled;  // pred at 1.1x the GT scale, for median scaling to undo
   std::vector<uint8_t> gt_occluded, pred_occluded, valid;
   std::vector<int32_t> query_frame;
 };
 
 // Smooth random walks 1-6 m in front of the camera, predictions off by a few centimetres with
-// 5% drift-away tracks, 20% occlusion, 5% invalid, queries anywhere.
+// 5% drift-away tracks (and a 1.1x scaled copy for TAPVid-3D), 20% occlusion, 5% invalid, queries anywhere.
 Video MakeVideo(int n, int T, std::mt19937& rng) {
   Video v;
   v.n = n;
@@ -40,6 +41,7 @@ Video MakeVideo(int n, int T, std::mt19937& rng) {
   const size_t nt = static_cast<size_t>(n) * T;
   v.gt.resize(3 * nt);
   v.pred.resize(3 * nt);
+  v.pred_scaled.resize(3 * nt);
   v.gt_occluded.resize(nt);
   v.pred_occluded.resize(nt);
   v.valid.resize(nt);
@@ -58,7 +60,8 @@ Video MakeVideo(int n, int T, std::mt19937& rng) {
       const float g[3] = {x, y, z};
       for (int d = 0; d < 3; ++d) {
         v.gt[3 * k + d] = g[d];
-        v.pred[3 * k + d] = 1.1f * g[d] + noise(rng) + drift;
+        v.pred[3 * k + d] = g[d] + noise(rng) + drift;
+        v.pred_scaled[3 * k + d] = 1.1f * v.pred[3 * k + d];
       }
       v.gt_occluded[k] = unit(rng) < 0.2f;
       v.pred_occluded[k] = unit(rng) < 0.2f;
@@ -118,7 +121,7 @@ int main(int argc, char** argv) {
   tap.num_tracks = n;
   tap.num_frames = T;
   tap.gt_xyz = v.gt.data();
-  tap.pred_xyz = v.pred.data();
+  tap.pred_xyz = v.pred_scaled.data();
   tap.gt_occluded = v.gt_occluded.data();
   tap.pred_occluded = v.pred_occluded.data();
   tap.valid = v.valid.data();

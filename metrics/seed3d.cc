@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "metrics/tapvid.h"
 
 namespace lt3d::metrics {
 
@@ -83,7 +84,8 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
 
     // [GT occluded][thresholds passed]: the thresholds increase, so a point within one is within
     // every larger one, and one increment per point records all five tests.
-    int64_t levels[2][kNumThresholds + 1] = {};
+    // Consecutive points go to different lanes so that increments do not chain (see tapvid.h).
+    int64_t lanes[kHistogramLanes][2][kNumThresholds + 1] = {};
     int64_t correct = 0;
     // Backward walk (strided only): frames survived since the last failure before q.
     int64_t back_run = 0, back_total = 0;
@@ -99,7 +101,7 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
       correct += (po[t] != 0) == o;
       int passed = 0;
       for (int k = 0; k < kNumThresholds; ++k) passed += d2 < thr2[k];
-      ++levels[o][passed];
+      ++lanes[t % kHistogramLanes][o][passed];
       // Written so that a NaN error fails the walk.
       return !(d2 <= survival2);
     };
@@ -120,6 +122,12 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
       ++fwd_total;
     }
 
+    int64_t levels[2][kNumThresholds + 1] = {};
+    for (const auto& lane : lanes) {
+      for (int o = 0; o < 2; ++o) {
+        for (int passed = 0; passed <= kNumThresholds; ++passed) levels[o][passed] += lane[o][passed];
+      }
+    }
     int64_t n = 0;
     for (int passed = 0; passed <= kNumThresholds; ++passed) {
       n += levels[0][passed] + levels[1][passed];

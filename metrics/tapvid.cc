@@ -16,6 +16,15 @@ TapvidCounts& TapvidCounts::operator+=(const TapvidCounts& other) {
   return *this;
 }
 
+TapvidLevels& TapvidLevels::operator+=(const TapvidLevels& other) {
+  for (int a = 0; a < 2; ++a) {
+    for (int b = 0; b < 2; ++b) {
+      for (int passed = 0; passed <= kNumThresholds; ++passed) bins[a][b][passed] += other.bins[a][b][passed];
+    }
+  }
+  return *this;
+}
+
 TapvidCounts TapvidLevels::Counts(double weight) const {
   TapvidCounts c;
   for (int gt_vis = 0; gt_vis < 2; ++gt_vis) {
@@ -95,8 +104,8 @@ TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<Real>& in, QueryMode mo
 
   Real thr2[kNumThresholds];
   for (int k = 0; k < kNumThresholds; ++k) thr2[k] = static_cast<Real>(kThresholds[k] * kThresholds[k]);
-  TapvidLevels levels;
-  if (q < 0) return levels.Counts(1.0);  // never queried: nothing is scored
+  TapvidLevels lanes[kHistogramLanes];
+  if (q < 0) return lanes[0].Counts(1.0);  // never queried: nothing is scored
   for (int t = mode == QueryMode::kFirst ? q + 1 : 0; t < T; ++t) {
     if (t == q || (v && !v[t])) continue;
     const Real dx = (p[2 * t] - g[2 * t]) * sx;
@@ -104,9 +113,10 @@ TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<Real>& in, QueryMode mo
     const Real d2 = dx * dx + dy * dy;
     int passed = 0;
     for (int k = 0; k < kNumThresholds; ++k) passed += d2 < thr2[k];
-    levels.Add(go[t] == 0, po[t] == 0, passed);
+    lanes[t % kHistogramLanes].Add(go[t] == 0, po[t] == 0, passed);
   }
-  return levels.Counts(1.0);
+  for (int lane = 1; lane < kHistogramLanes; ++lane) lanes[0] += lanes[lane];
+  return lanes[0].Counts(1.0);
 }
 
 template <typename Real>

@@ -38,9 +38,14 @@ struct TapvidLevels {
   int64_t bins[2][2][kNumThresholds + 1] = {};  // [gt visible][pred visible][thresholds passed]
 
   void Add(bool gt_visible, bool pred_visible, int passed) { ++bins[gt_visible][pred_visible][passed]; }
+  TapvidLevels& operator+=(const TapvidLevels& other);
   // The counts, every point weighted by `weight`.
   TapvidCounts Counts(double weight) const;
 };
+
+// Kernels spread consecutive points over this many histograms: most points land in the same bin,
+// and one histogram would chain every increment on the previous store.
+inline constexpr int kHistogramLanes = 4;
 
 struct TapvidResult {
   TapvidCounts counts;

@@ -44,55 +44,69 @@ struct UintOf<double> {
   using Type = uint64_t;
 };
 
-// Median selection by one radix pass: for positive IEEE numbers the bit pattern orders like the
-// value, so a histogram of 16 bits below the sign (exponent and leading mantissa) locates the bins
-// of the two middle ranks in one streaming pass, and only the few values in those bins are kept and
-// selected in a second pass. No per-point storage, so median scaling costs two cheap passes.
+// Per-thread buffers reused across calls, so that a video's median costs no fresh pages.
+template <typename Real>
+std::vector<Real>& ScratchBuffer(int which) {
+  thread_local std::vector<Real> buffers[3];
+  return buffers[which];
+}
+
+// Median selection by a radix histogram: for positive IEEE numbers the bit pattern orders like
+// the value, so a histogram of the bits below the sign (exponent and leading mantissa) locates the
+// bins of the two middle ranks, and only the values in those bins are selected. Two streaming
+// passes over contiguous values instead of a full selection; the histogram has 4 lanes (see
+// kHistogramLanes) of 2048 bins, 32 KiB, so that it stays in L1.
+constexpr int kRadixBits = 11;
+constexpr int kRadixLanes = 4;
+
 template <typename Real>
 uint32_t RadixBin(Real x) {
   using U = typename UintOf<Real>::Type;
   U bits;
   std::memcpy(&bits, &x, sizeof(U));
-  return static_cast<uint32_t>(bits >> (sizeof(U) * 8 - 17)) & 0xFFFFu;
+  return static_cast<uint32_t>(bits >> (sizeof(U) * 8 - 1 - kRadixBits)) & ((1u << kRadixBits) - 1);
 }
 
-struct MiddleBins {
-  size_t rank_lo = 0, rank_hi = 0;  // ranks n/2 - 1 and n/2 (both n/2 for odd n)
-  size_t before = 0;                // values in bins below bin_lo
+// numpy's median of sqrt(values[0..n)), n > 0, values positive and not NaN.
+template <typename Real>
+double MedianOfRoots(const Real* values, size_t n) {
+  constexpr size_t kBins = size_t{1} << kRadixBits;
+  std::vector<uint32_t> lanes(kRadixLanes * kBins, 0);
+  for (size_t k = 0; k < n; ++k) ++lanes[(k % kRadixLanes) * kBins + RadixBin(values[k])];
+  const size_t rank_hi = n / 2, rank_lo = n % 2 ? rank_hi : rank_hi - 1;
+  size_t before = 0, before_lo = 0;
   uint32_t bin_lo = 0, bin_hi = 0;
-};
-
-MiddleBins FindMiddleBins(const std::vector<uint32_t>& histogram, size_t n) {
-  MiddleBins m;
-  m.rank_hi = n / 2;
-  m.rank_lo = n % 2 ? m.rank_hi : m.rank_hi - 1;
-  size_t before = 0;
   bool found_lo = false;
-  for (uint32_t b = 0; b < histogram.size(); ++b) {
-    if (!found_lo && before + histogram[b] > m.rank_lo) {
-      m.bin_lo = b;
-      m.before = before;
+  for (uint32_t b = 0; b < kBins; ++b) {
+    size_t count = 0;
+    for (int lane = 0; lane < kRadixLanes; ++lane) count += lanes[lane * kBins + b];
+    if (!found_lo && before + count > rank_lo) {
+      bin_lo = b;
+      before_lo = before;
       found_lo = true;
     }
-    if (before + histogram[b] > m.rank_hi) {
-      m.bin_hi = b;
+    if (before + count > rank_hi) {
+      bin_hi = b;
       break;
     }
-    before += histogram[b];
+    before += count;
   }
-  return m;
-}
-
-// numpy's median of sqrt(values) given the values of the middle bins (reordered).
-template <typename Real>
-double MedianOfRoots(std::vector<Real>& middle, const MiddleBins& m) {
+  // Branch-free compaction of the middle bins' values (membership is random per value).
+  std::vector<Real>& middle = ScratchBuffer<Real>(2);
+  if (middle.size() < n) middle.resize(n);
+  size_t m = 0;
+  const uint32_t width = bin_hi - bin_lo;
+  for (size_t k = 0; k < n; ++k) {
+    middle[m] = values[k];
+    m += RadixBin(values[k]) - bin_lo <= width;
+  }
   auto nth = [&](size_t rank) {
-    auto it = middle.begin() + static_cast<std::ptrdiff_t>(rank - m.before);
-    std::nth_element(middle.begin(), it, middle.end());
+    auto it = middle.begin() + static_cast<std::ptrdiff_t>(rank - before_lo);
+    std::nth_element(middle.begin(), it, middle.begin() + static_cast<std::ptrdiff_t>(m));
     return std::sqrt(static_cast<double>(*it));
   };
-  const double hi = nth(m.rank_hi);
-  const double lo = m.rank_lo == m.rank_hi ? hi : nth(m.rank_lo);
+  const double hi = nth(rank_hi);
+  const double lo = rank_lo == rank_hi ? hi : nth(rank_lo);
   return (lo + hi) / 2;
 }
 
@@ -134,13 +148,6 @@ void ForEachScalingPoint(const Tapvid3dInput<Real>& in, bool queries_only, const
   }
 }
 
-// Per-thread buffers reused across calls, so that a video's median costs no fresh pages.
-template <typename Real>
-std::vector<Real>& ScratchBuffer(int which) {
-  thread_local std::vector<Real> buffers[2];
-  return buffers[which];
-}
-
 // Video-wide scale: nanmedian (or nanmean) of GT norms over that of predicted norms.
 template <typename Real>
 double NormRatio(const Tapvid3dInput<Real>& in, Tapvid3dScaling scaling) {
@@ -156,35 +163,22 @@ double NormRatio(const Tapvid3dInput<Real>& in, Tapvid3dScaling scaling) {
     });
     return Ratio(gt_sum, static_cast<double>(gt_n)) / Ratio(pred_sum, static_cast<double>(pred_n));
   }
-  // Pass 1: compact the kept squared norms (branch-free) and histogram them.
+  // Gather the kept squared norms, compacted without branches.
   const size_t capacity = queries_only ? static_cast<size_t>(in.num_tracks)
                                        : static_cast<size_t>(in.num_tracks) * in.num_frames;
   std::vector<Real>& gt_kept = ScratchBuffer<Real>(0);
   std::vector<Real>& pred_kept = ScratchBuffer<Real>(1);
   if (gt_kept.size() < capacity) gt_kept.resize(capacity);
   if (pred_kept.size() < capacity) pred_kept.resize(capacity);
-  std::vector<uint32_t> gt_hist(size_t{1} << 16, 0), pred_hist(size_t{1} << 16, 0);
   size_t gt_n = 0, pred_n = 0;
   ForEachScalingPoint(in, queries_only, [&](bool keep_gt, Real g2, bool keep_pred, Real p2) {
     gt_kept[gt_n] = g2;
     pred_kept[pred_n] = p2;
-    gt_hist[RadixBin(g2)] += keep_gt;
-    pred_hist[RadixBin(p2)] += keep_pred;
     gt_n += keep_gt;
     pred_n += keep_pred;
   });
   if (gt_n == 0 || pred_n == 0) return NaN();
-  // Pass 2: select within the two middle bins.
-  auto median = [](const std::vector<Real>& kept, size_t n, const std::vector<uint32_t>& hist) {
-    const MiddleBins bins = FindMiddleBins(hist, n);
-    std::vector<Real> middle;
-    for (size_t k = 0; k < n; ++k) {
-      const uint32_t b = RadixBin(kept[k]);
-      if (b >= bins.bin_lo && b <= bins.bin_hi) middle.push_back(kept[k]);
-    }
-    return MedianOfRoots(middle, bins);
-  };
-  return median(gt_kept, gt_n, gt_hist) / median(pred_kept, pred_n, pred_hist);
+  return MedianOfRoots(gt_kept.data(), gt_n) / MedianOfRoots(pred_kept.data(), pred_n);
 }
 
 }  // namespace
@@ -256,7 +250,8 @@ template <typename Real, bool kFixed>
 struct PointCounter {
   Real fixed2[kNumThresholds];
   Real mean_focal;
-  TapvidLevels levels;
+  TapvidLevels lanes[kHistogramLanes];
+  int lane = 0;
 
   explicit PointCounter(const Thresholds& thr) : mean_focal(static_cast<Real>(thr.mean_focal)) {
     for (int k = 0; k < kNumThresholds; ++k) fixed2[k] = static_cast<Real>(thr.fixed2[k]);
@@ -274,7 +269,13 @@ struct PointCounter {
     for (int k = 0; k < kNumThresholds; ++k) {
       passed += d2 < (kFixed ? fixed2[k] : static_cast<Real>(kThresholds[k] * kThresholds[k]) * m2);
     }
-    levels.Add(gt_vis, pred_vis, passed);
+    lanes[lane].Add(gt_vis, pred_vis, passed);
+    lane = (lane + 1) % kHistogramLanes;
+  }
+
+  TapvidCounts Counts(double weight) {
+    for (int other = 1; other < kHistogramLanes; ++other) lanes[0] += lanes[other];
+    return lanes[0].Counts(weight);
   }
 };
 
@@ -294,7 +295,7 @@ TapvidCounts AccumulateTrackImpl(const Tapvid3dInput<Real>& in, const Thresholds
     const Real point_scale = kPerPointScale ? g[3 * t + 2] / p[3 * t + 2] : s;
     counter.Add(g + 3 * t, p + 3 * t, point_scale, go[t] == 0, po[t] == 0);
   }
-  return counter.levels.Counts(1.0);
+  return counter.Counts(1.0);
 }
 
 template <typename Real>
@@ -343,7 +344,7 @@ TapvidCounts AccumulateNeighborhood(const Tapvid3dInput<Real>& in,
   }
   const double weight =
       static_cast<double>(own_visible) / std::max<double>(1.0, static_cast<double>(neighbours_visible));
-  return counter.levels.Counts(weight);
+  return counter.Counts(weight);
 }
 
 }  // namespace
