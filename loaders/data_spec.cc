@@ -35,9 +35,15 @@ fs::path ResolvePath(const fs::path& path, const std::string& explicit_root) {
 }  // namespace
 
 const std::vector<std::string>& KnownFormats() {
-  static const std::vector<std::string> formats = {
-      "hdf5",     "pointodyssey",     "lsfodyssey",   "kubric", "tapvid3d",
-      "tapvid2d", "flyingthings-hpl", "flyingthings", "synth"};
+  static const std::vector<std::string> formats = {"hdf5",
+                                                   "pointodyssey",
+                                                   "lsfodyssey",
+                                                   "kubric",
+                                                   "tapvid3d",
+                                                   "tapvid2d",
+                                                   "flyingthings-hpl",
+                                                   "flyingthings",
+                                                   "synth"};
   return formats;
 }
 
@@ -57,8 +63,10 @@ fs::path DataRoot(const std::string& explicit_root) {
 }
 
 DataSpec ParseDataSpec(const std::string& text, const std::string& explicit_root) {
-  LT3D_CHECK_INPUT(!text.empty(), InvalidArgument,
-                   "empty data spec (expected FORMAT:PATH with FORMAT one of {})", FormatList());
+  LT3D_CHECK_INPUT(!text.empty(),
+                   InvalidArgument,
+                   "empty data spec (expected FORMAT:PATH with FORMAT one of {})",
+                   FormatList());
   DataSpec spec;
   spec.text = text;
   const size_t colon = text.find(':');
@@ -73,17 +81,19 @@ DataSpec ParseDataSpec(const std::string& text, const std::string& explicit_root
       try {
         synth::OptionsForSpec(rest);
       } catch (const InvalidArgument& e) {
-        throw InvalidArgument(fmt::format(
-            "data spec '{}': expected synth:PRESET[:SEED] (e.g. synth:kubric:7): {}", text, e.what()));
+        throw InvalidArgument(
+            fmt::format("data spec '{}': expected synth:PRESET[:SEED] (e.g. synth:kubric:7): {}",
+                        text,
+                        e.what()));
       }
       spec.path = rest;
       return spec;
     }
-    LT3D_CHECK_INPUT(!rest.empty(), InvalidArgument, "data spec '{}': no path after '{}:'", text,
-                     prefix);
+    LT3D_CHECK_INPUT(
+        !rest.empty(), InvalidArgument, "data spec '{}': no path after '{}:'", text, prefix);
     spec.path = ResolvePath(rest, explicit_root);
-    LT3D_CHECK_INPUT(Exists(spec.path), IoError, "data spec '{}': {} does not exist", text,
-                     spec.path.string());
+    LT3D_CHECK_INPUT(
+        Exists(spec.path), IoError, "data spec '{}': {} does not exist", text, spec.path.string());
     return spec;
   }
 
@@ -92,13 +102,18 @@ DataSpec ParseDataSpec(const std::string& text, const std::string& explicit_root
     throw InvalidArgument(fmt::format(
         "data spec '{}': no such file or folder, and '{}' is not a format (expected FORMAT:PATH "
         "with FORMAT one of {})",
-        text, prefix.empty() ? text : prefix, FormatList()));
+        text,
+        prefix.empty() ? text : prefix,
+        FormatList()));
   }
   spec.format = GuessFormat(spec.path);
-  LT3D_CHECK_INPUT(!spec.format.empty(), InvalidArgument,
+  LT3D_CHECK_INPUT(!spec.format.empty(),
+                   InvalidArgument,
                    "data spec '{}': cannot tell the format of {} (write FORMAT:PATH with FORMAT "
                    "one of {})",
-                   text, spec.path.string(), FormatList());
+                   text,
+                   spec.path.string(),
+                   FormatList());
   return spec;
 }
 

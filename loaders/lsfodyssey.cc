@@ -39,17 +39,30 @@ std::vector<fs::path> SortedSubDirs(const fs::path& dir) {
   return dirs;
 }
 
-NpyArray ReadKey(const NpzReader& npz, const std::string& what, const std::string& key,
-                 const std::vector<ShapePattern>& patterns, const std::string& expected) {
-  LT3D_CHECK_INPUT(npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key,
-                   expected);
+NpyArray ReadKey(const NpzReader& npz,
+                 const std::string& what,
+                 const std::string& key,
+                 const std::vector<ShapePattern>& patterns,
+                 const std::string& expected) {
+  LT3D_CHECK_INPUT(
+      npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key, expected);
   NpyArray array = npz.Read(key);
-  LT3D_CHECK_INPUT(IsNumeric(array.dtype), FormatError, "{}: key '{}' has dtype {} (expected {})",
-                   what, key, array.DTypeName(), expected);
+  LT3D_CHECK_INPUT(IsNumeric(array.dtype),
+                   FormatError,
+                   "{}: key '{}' has dtype {} (expected {})",
+                   what,
+                   key,
+                   array.DTypeName(),
+                   expected);
   bool matches = false;
   for (const auto& pattern : patterns) matches |= ShapeMatches(array, pattern);
-  LT3D_CHECK_INPUT(matches, FormatError, "{}: key '{}' has shape {} (expected {})", what, key,
-                   array.DescribeShape(), expected);
+  LT3D_CHECK_INPUT(matches,
+                   FormatError,
+                   "{}: key '{}' has shape {} (expected {})",
+                   what,
+                   key,
+                   array.DescribeShape(),
+                   expected);
   return array;
 }
 
@@ -64,23 +77,35 @@ class VideoReader {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!capture_.isOpened() || t < next_) {
       capture_.release();
-      LT3D_CHECK_INPUT(capture_.open(path_.string(), cv::CAP_FFMPEG), IoError, "{}: cannot open {} as a video",
-                       what_, path_.string());
+      LT3D_CHECK_INPUT(capture_.open(path_.string(), cv::CAP_FFMPEG),
+                       IoError,
+                       "{}: cannot open {} as a video",
+                       what_,
+                       path_.string());
       next_ = 0;
     }
     for (; next_ < t; ++next_) {
-      LT3D_CHECK_INPUT(capture_.grab(), FormatError,
-                       "{}: rgb.mp4 ends or is corrupt before frame {} (expected frame {})", what_,
-                       next_, t);
+      LT3D_CHECK_INPUT(capture_.grab(),
+                       FormatError,
+                       "{}: rgb.mp4 ends or is corrupt before frame {} (expected frame {})",
+                       what_,
+                       next_,
+                       t);
     }
     cv::Mat bgr;
     const bool ok = capture_.read(bgr);
-    LT3D_CHECK_INPUT(ok && !bgr.empty(), FormatError,
-                     "{}: rgb.mp4 ends or is corrupt at frame {}", what_, t);
+    LT3D_CHECK_INPUT(
+        ok && !bgr.empty(), FormatError, "{}: rgb.mp4 ends or is corrupt at frame {}", what_, t);
     ++next_;
     LT3D_CHECK_INPUT(bgr.cols == width_ && bgr.rows == height_ && bgr.type() == CV_8UC3,
-                     FormatError, "{}: rgb.mp4 frame {} is {}x{} (expected {}x{} like deps.npz)",
-                     what_, t, bgr.cols, bgr.rows, width_, height_);
+                     FormatError,
+                     "{}: rgb.mp4 frame {} is {}x{} (expected {}x{} like deps.npz)",
+                     what_,
+                     t,
+                     bgr.cols,
+                     bgr.rows,
+                     width_,
+                     height_);
     cv::Mat rgb;
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
     return rgb;
@@ -125,7 +150,9 @@ class DepthStore {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!deps_) {
       const NpzReader npz(path_);
-      NpyArray deps = ReadKey(npz, what_ + ": deps.npz", "deps",
+      NpyArray deps = ReadKey(npz,
+                              what_ + ": deps.npz",
+                              "deps",
                               {{num_frames_, 1, height_, width_}},
                               fmt::format("({},1,{},{})", num_frames_, height_, width_));
       deps_ = std::make_unique<NpyArray>(deps.fortran_order ? deps.ToCOrder() : std::move(deps));
@@ -171,8 +198,8 @@ Sequence LoadLsfOdysseySequence(const fs::path& seq_dir, const LsfOdysseyOptions
   const std::string name = LsfOdysseySequenceName(seq_dir);
   const std::string what = fmt::format("LSFOdyssey sequence {}", name);
   for (const char* file : {"track.npz", "intris.npz", "deps.npz", "rgb.mp4"}) {
-    LT3D_CHECK_INPUT(Exists(seq_dir / file), IoError, "{}: {} is missing", what,
-                     (seq_dir / file).string());
+    LT3D_CHECK_INPUT(
+        Exists(seq_dir / file), IoError, "{}: {} is missing", what, (seq_dir / file).string());
   }
 
   const NpzReader track_npz(seq_dir / "track.npz");
@@ -183,29 +210,40 @@ Sequence LoadLsfOdysseySequence(const fs::path& seq_dir, const LsfOdysseyOptions
   LT3D_CHECK_INPUT(T > 0, FormatError, "{}: track.npz: key 'track_g' has no frames", what);
 
   const NpzReader intris_npz(seq_dir / "intris.npz");
-  const NpyArray intris =
-      ReadKey(intris_npz, what + ": intris.npz", "intris", {{1, T, 3, 3}, {T, 3, 3}},
-              fmt::format("(1,{},3,3) like track_g", T));
-  const NpyArray extris =
-      ReadKey(intris_npz, what + ": intris.npz", "extris", {{1, T, 4, 4}, {T, 4, 4}},
-              fmt::format("(1,{},4,4) like track_g", T));
+  const NpyArray intris = ReadKey(intris_npz,
+                                  what + ": intris.npz",
+                                  "intris",
+                                  {{1, T, 3, 3}, {T, 3, 3}},
+                                  fmt::format("(1,{},3,3) like track_g", T));
+  const NpyArray extris = ReadKey(intris_npz,
+                                  what + ": intris.npz",
+                                  "extris",
+                                  {{1, T, 4, 4}, {T, 4, 4}},
+                                  fmt::format("(1,{},4,4) like track_g", T));
 
   // The image size comes from the depth header, read without decompressing the frames.
   int width = 0, height = 0;
   {
     const NpzReader deps_npz(seq_dir / "deps.npz");
-    LT3D_CHECK_INPUT(deps_npz.Has("deps"), FormatError,
-                     "{}: deps.npz lacks key 'deps' (expected (T,1,H,W))", what);
+    LT3D_CHECK_INPUT(deps_npz.Has("deps"),
+                     FormatError,
+                     "{}: deps.npz lacks key 'deps' (expected (T,1,H,W))",
+                     what);
     cv::VideoCapture capture((seq_dir / "rgb.mp4").string(), cv::CAP_FFMPEG);
-    LT3D_CHECK_INPUT(capture.isOpened(), FormatError, "{}: cannot decode {} as a video", what,
+    LT3D_CHECK_INPUT(capture.isOpened(),
+                     FormatError,
+                     "{}: cannot decode {} as a video",
+                     what,
                      (seq_dir / "rgb.mp4").string());
     width = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_WIDTH));
     height = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_HEIGHT));
     const int video_frames = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
-    LT3D_CHECK_INPUT(width > 0 && height > 0, FormatError, "{}: rgb.mp4 has no frame size",
-                     what);
-    LT3D_CHECK_INPUT(video_frames <= 0 || video_frames >= T, FormatError,
-                     "{}: rgb.mp4 has {} frames (expected {} like track_g)", what, video_frames,
+    LT3D_CHECK_INPUT(width > 0 && height > 0, FormatError, "{}: rgb.mp4 has no frame size", what);
+    LT3D_CHECK_INPUT(video_frames <= 0 || video_frames >= T,
+                     FormatError,
+                     "{}: rgb.mp4 has {} frames (expected {} like track_g)",
+                     what,
+                     video_frames,
                      T);
   }
 
@@ -222,12 +260,15 @@ Sequence LoadLsfOdysseySequence(const fs::path& seq_dir, const LsfOdysseyOptions
         Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&K[9 * t]);
     const Eigen::Matrix4d e =
         Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&E[16 * t]);
-    LT3D_CHECK_INPUT(k.allFinite() && e.allFinite(), FormatError,
-                     "{}: intris.npz: intris or extris of frame {} are not finite", what, t);
+    LT3D_CHECK_INPUT(k.allFinite() && e.allFinite(),
+                     FormatError,
+                     "{}: intris.npz: intris or extris of frame {} are not finite",
+                     what,
+                     t);
     seq.cameras[t].intrinsics = Intrinsics::FromMatrix(k, width, height);
     const std::string bad = seq.cameras[t].intrinsics.Validate();
-    LT3D_CHECK_INPUT(bad.empty(), FormatError, "{}: intris.npz: key 'intris' frame {}: {}", what,
-                     t, bad);
+    LT3D_CHECK_INPUT(
+        bad.empty(), FormatError, "{}: intris.npz: key 'intris' frame {}: {}", what, t, bad);
     seq.cameras[t].cam_from_world = Rigid3::FromMatrix(e);
   }
 

@@ -103,7 +103,8 @@ TEST_CASE("LSFOdyssey writer and loader round-trip a synthetic sequence") {
   {
     cv::VideoCapture capture((dir / "rgb.mp4").string(), cv::CAP_FFMPEG);
     const int fourcc = static_cast<int>(capture.get(cv::CAP_PROP_FOURCC));
-    const std::string code = {static_cast<char>(fourcc & 255), static_cast<char>((fourcc >> 8) & 255),
+    const std::string code = {static_cast<char>(fourcc & 255),
+                              static_cast<char>((fourcc >> 8) & 255),
                               static_cast<char>((fourcc >> 16) & 255),
                               static_cast<char>((fourcc >> 24) & 255)};
     CHECK(code == "mp4v");  // the first codec of the default list works with Debian's OpenCV
@@ -148,8 +149,8 @@ TEST_CASE("LSFOdyssey: missing and corrupted files give errors naming the file")
   }
   fs::permissions(dir, fs::perms::owner_all, fs::perm_options::add);
   for (const char* file : {"track.npz", "deps.npz", "intris.npz", "rgb.mp4"}) {
-    fs::permissions(dir / file, fs::perms::owner_read | fs::perms::owner_write,
-                    fs::perm_options::add);
+    fs::permissions(
+        dir / file, fs::perms::owner_read | fs::perms::owner_write, fs::perm_options::add);
   }
   CHECK(LoadLsfOdysseySequence(dir).NumFrames() == 40);
 
@@ -173,6 +174,32 @@ TEST_CASE("LSFOdyssey: missing and corrupted files give errors naming the file")
   fs::remove(dir / "intris.npz");
   CHECK(ErrorOf([&] { LoadLsfOdysseySequence(dir); }).find("intris.npz is missing") !=
         std::string::npos);
+}
+
+}  // namespace lt3d
+
+namespace lt3d {
+
+TEST_CASE("LSFOdyssey writer leaves nothing behind when a frame fails") {
+  const fs::path root = test::ScratchDir("lsf_writer_fail");
+  synth::SynthOptions options = synth::ParsePreset("odyssey");
+  options.num_frames = 5;
+  options.width = 64;
+  options.height = 48;
+  options.num_tracks = 8;
+  Sequence seq = synth::GenerateSequence(options);
+  const std::shared_ptr<const FrameSource> frames = seq.frames;
+  seq.frames = std::make_shared<LambdaFrames>(seq.NumFrames(), [frames](int t) {
+    if (t == 3) throw IoError("frame 3 is unreadable");
+    return frames->Load(t);
+  });
+  CHECK_THROWS_AS(synth::WriteLsfOdyssey(seq, root / "seq"), IoError);
+  CHECK(fs::is_empty(root));
+  synth::LsfOdysseyWriteOptions bad;
+  bad.fourccs = {"mp4"};
+  CHECK_THROWS_AS(synth::WriteLsfOdyssey(synth::GenerateSequence(options), root / "seq", bad),
+                  InvalidArgument);
+  CHECK(fs::is_empty(root));
 }
 
 }  // namespace lt3d

@@ -39,40 +39,57 @@ std::vector<fs::path> SortedSubDirs(const fs::path& dir) {
   return dirs;
 }
 
-fs::path FramePath(const fs::path& seq_dir, const char* folder, const char* stem, const char* ext,
-                   int t) {
+fs::path FramePath(
+    const fs::path& seq_dir, const char* folder, const char* stem, const char* ext, int t) {
   return seq_dir / folder / fmt::format("{}_{:05d}.{}", stem, t, ext);
 }
 
 // Reads `key` as a numeric array of shape `pattern`, with messages in the PointOdyssey style.
-NpyArray ReadKey(const NpzReader& npz, const std::string& what, const std::string& key,
-                 const ShapePattern& pattern, const std::string& expected) {
-  LT3D_CHECK_INPUT(npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key,
-                   expected);
+NpyArray ReadKey(const NpzReader& npz,
+                 const std::string& what,
+                 const std::string& key,
+                 const ShapePattern& pattern,
+                 const std::string& expected) {
+  LT3D_CHECK_INPUT(
+      npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key, expected);
   NpyArray array = npz.Read(key);
-  LT3D_CHECK_INPUT(IsNumeric(array.dtype), FormatError, "{}: key '{}' has dtype {} (expected {})",
-                   what, key, array.DTypeName(), "a float, bool or integer dtype");
-  LT3D_CHECK_INPUT(ShapeMatches(array, pattern), FormatError,
-                   "{}: key '{}' has shape {} (expected {})", what, key, array.DescribeShape(),
+  LT3D_CHECK_INPUT(IsNumeric(array.dtype),
+                   FormatError,
+                   "{}: key '{}' has dtype {} (expected {})",
+                   what,
+                   key,
+                   array.DTypeName(),
+                   "a float, bool or integer dtype");
+  LT3D_CHECK_INPUT(ShapeMatches(array, pattern),
+                   FormatError,
+                   "{}: key '{}' has shape {} (expected {})",
+                   what,
+                   key,
+                   array.DescribeShape(),
                    expected);
   return array;
 }
 
 cv::Mat ReadMask(const fs::path& path) {
   cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  LT3D_CHECK_INPUT(!raw.empty(), IoError, "{}: cannot read or decode the mask image",
-                   path.string());
+  LT3D_CHECK_INPUT(
+      !raw.empty(), IoError, "{}: cannot read or decode the mask image", path.string());
   cv::Mat ids;
   if (raw.channels() == 1) {
-    LT3D_CHECK_INPUT(raw.depth() == CV_8U || raw.depth() == CV_16U, FormatError,
-                     "{}: mask has OpenCV depth {} (expected 8 or 16 bits)", path.string(),
+    LT3D_CHECK_INPUT(raw.depth() == CV_8U || raw.depth() == CV_16U,
+                     FormatError,
+                     "{}: mask has OpenCV depth {} (expected 8 or 16 bits)",
+                     path.string(),
                      raw.depth());
     raw.convertTo(ids, CV_32S);
     return ids;
   }
-  LT3D_CHECK_INPUT(raw.channels() >= 3 && raw.depth() == CV_8U, FormatError,
+  LT3D_CHECK_INPUT(raw.channels() >= 3 && raw.depth() == CV_8U,
+                   FormatError,
                    "{}: mask has {} channels of OpenCV depth {} (expected 1 channel, or 8-bit RGB)",
-                   path.string(), raw.channels(), raw.depth());
+                   path.string(),
+                   raw.channels(),
+                   raw.depth());
   ids.create(raw.rows, raw.cols, CV_32S);
   for (int y = 0; y < raw.rows; ++y) {
     const uint8_t* row = raw.ptr<uint8_t>(y);
@@ -86,13 +103,18 @@ cv::Mat ReadMask(const fs::path& path) {
 }
 
 void CheckSize(const cv::Mat& image, const fs::path& path, int width, int height) {
-  LT3D_CHECK_INPUT(image.cols == width && image.rows == height, FormatError,
-                   "{}: image is {}x{} (expected {}x{} like rgb_00000.jpg)", path.string(),
-                   image.cols, image.rows, width, height);
+  LT3D_CHECK_INPUT(image.cols == width && image.rows == height,
+                   FormatError,
+                   "{}: image is {}x{} (expected {}x{} like rgb_00000.jpg)",
+                   path.string(),
+                   image.cols,
+                   image.rows,
+                   width,
+                   height);
 }
 
-FrameData LoadFrame(const fs::path& seq_dir, const PointOdysseyOptions& options, int width,
-                    int height, int t) {
+FrameData LoadFrame(
+    const fs::path& seq_dir, const PointOdysseyOptions& options, int width, int height, int t) {
   FrameData frame;
   const fs::path rgb_path = FramePath(seq_dir, "rgbs", "rgb", "jpg", t);
   frame.rgb = ReadImage8(rgb_path, ColorMode::kRgb);
@@ -100,8 +122,10 @@ FrameData LoadFrame(const fs::path& seq_dir, const PointOdysseyOptions& options,
   if (options.load_depth && IsDir(seq_dir / "depths")) {
     const fs::path path = FramePath(seq_dir, "depths", "depth", "png", t);
     cv::Mat png = ReadPng16(path);
-    LT3D_CHECK_INPUT(png.channels() == 1, FormatError,
-                     "{}: depth PNG has {} channels (expected 1 uint16 channel)", path.string(),
+    LT3D_CHECK_INPUT(png.channels() == 1,
+                     FormatError,
+                     "{}: depth PNG has {} channels (expected 1 uint16 channel)",
+                     path.string(),
                      png.channels());
     CheckSize(png, path, width, height);
     png.convertTo(frame.depth, CV_32F, kDepthScale);
@@ -162,9 +186,11 @@ Sequence LoadPointOdysseySequence(const fs::path& seq_dir, const PointOdysseyOpt
   const std::string name = PointOdysseySequenceName(seq_dir);
   const bool v10 = !Exists(seq_dir / "anno.npz") && Exists(seq_dir / "annotations.npz");
   const fs::path anno_path = seq_dir / (v10 ? "annotations.npz" : "anno.npz");
-  LT3D_CHECK_INPUT(Exists(anno_path), IoError,
+  LT3D_CHECK_INPUT(Exists(anno_path),
+                   IoError,
                    "PointOdyssey sequence {}: {} has no anno.npz (v1.1+) or annotations.npz (v1.0)",
-                   name, seq_dir.string());
+                   name,
+                   seq_dir.string());
   const std::string what =
       fmt::format("PointOdyssey sequence {}: {}", name, anno_path.filename().string());
 
@@ -172,14 +198,16 @@ Sequence LoadPointOdysseySequence(const fs::path& seq_dir, const PointOdysseyOpt
   const NpyArray trajs_2d = ReadKey(npz, what, "trajs_2d", {-1, -1, 2}, "(S,N,2)");
   const int S = static_cast<int>(trajs_2d.shape[0]);
   const int N = static_cast<int>(trajs_2d.shape[1]);
-  LT3D_CHECK_INPUT(S > 0, FormatError, "{}: key 'trajs_2d' has no frames (expected (S,N,2), S > 0)",
-                   what);
+  LT3D_CHECK_INPUT(
+      S > 0, FormatError, "{}: key 'trajs_2d' has no frames (expected (S,N,2), S > 0)", what);
   const ShapePattern sn = {S, N};
   const std::string sn_text = fmt::format("({},{}) like trajs_2d", S, N);
   const NpyArray trajs_3d =
       ReadKey(npz, what, "trajs_3d", {S, N, 3}, fmt::format("({},{},3) like trajs_2d", S, N));
-  const NpyArray intrinsics = ReadKey(npz, what, "intrinsics", {S, 3, 3}, fmt::format("({},3,3)", S));
-  const NpyArray extrinsics = ReadKey(npz, what, "extrinsics", {S, 4, 4}, fmt::format("({},4,4)", S));
+  const NpyArray intrinsics =
+      ReadKey(npz, what, "intrinsics", {S, 3, 3}, fmt::format("({},3,3)", S));
+  const NpyArray extrinsics =
+      ReadKey(npz, what, "extrinsics", {S, 4, 4}, fmt::format("({},4,4)", S));
 
   std::vector<uint8_t> visible, valid;
   if (v10) {
@@ -200,9 +228,12 @@ Sequence LoadPointOdysseySequence(const fs::path& seq_dir, const PointOdysseyOpt
   const cv::Mat first = ReadImage8(first_rgb, ColorMode::kRgb);
   const int width = first.cols, height = first.rows;
   const fs::path last_rgb = FramePath(seq_dir, "rgbs", "rgb", "jpg", S - 1);
-  LT3D_CHECK_INPUT(Exists(last_rgb), IoError,
-                   "PointOdyssey sequence {}: {} is missing (the annotations have {} frames)", name,
-                   last_rgb.string(), S);
+  LT3D_CHECK_INPUT(Exists(last_rgb),
+                   IoError,
+                   "PointOdyssey sequence {}: {} is missing (the annotations have {} frames)",
+                   name,
+                   last_rgb.string(),
+                   S);
 
   Sequence seq;
   seq.name = name;
@@ -213,10 +244,15 @@ Sequence LoadPointOdysseySequence(const fs::path& seq_dir, const PointOdysseyOpt
   const std::vector<double> E = extrinsics.ToDouble();
   seq.cameras.resize(S);
   for (int t = 0; t < S; ++t) {
-    const Eigen::Matrix3d k = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&K[9 * t]);
-    const Eigen::Matrix4d e = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&E[16 * t]);
-    LT3D_CHECK_INPUT(k.allFinite() && e.allFinite(), FormatError,
-                     "{}: intrinsics or extrinsics of frame {} are not finite", what, t);
+    const Eigen::Matrix3d k =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(&K[9 * t]);
+    const Eigen::Matrix4d e =
+        Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&E[16 * t]);
+    LT3D_CHECK_INPUT(k.allFinite() && e.allFinite(),
+                     FormatError,
+                     "{}: intrinsics or extrinsics of frame {} are not finite",
+                     what,
+                     t);
     seq.cameras[t].intrinsics = Intrinsics::FromMatrix(k, width, height);
     const std::string bad = seq.cameras[t].intrinsics.Validate();
     LT3D_CHECK_INPUT(bad.empty(), FormatError, "{}: key 'intrinsics' frame {}: {}", what, t, bad);
@@ -243,10 +279,9 @@ Sequence LoadPointOdysseySequence(const fs::path& seq_dir, const PointOdysseyOpt
   gt.SetQueriesToFirstVisible();
   seq.gt = std::move(gt);
   seq.query_mode = QueryMode::kFirst;
-  seq.frames = std::make_shared<LambdaFrames>(
-      S, [seq_dir, options, width, height](int t) {
-        return LoadFrame(seq_dir, options, width, height, t);
-      });
+  seq.frames = std::make_shared<LambdaFrames>(S, [seq_dir, options, width, height](int t) {
+    return LoadFrame(seq_dir, options, width, height, t);
+  });
   return seq;
 }
 

@@ -44,12 +44,14 @@ std::string ErrorOf(const std::function<void()>& fn) {
 
 void Truncate(const fs::path& path, size_t keep) {
   const std::string bytes = ReadFileBytes(path);
-  std::ofstream(path, std::ios::binary | std::ios::trunc).write(bytes.data(), std::min(keep, bytes.size()));
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), std::min(keep, bytes.size()));
 }
 
 }  // namespace
 
-TEST_CASE("PointOdyssey writer and loader round-trip a synthetic sequence to the format's precision") {
+TEST_CASE(
+    "PointOdyssey writer and loader round-trip a synthetic sequence to the format's precision") {
   const Sequence seq = SmallOdyssey(5);
   const fs::path dir = test::ScratchDir("po_roundtrip") / "test" / "odyssey_seed5";
   synth::WritePointOdyssey(seq, dir);
@@ -262,6 +264,33 @@ TEST_CASE("PointOdyssey: ListSequences covers a sequence, a split and the root")
   CHECK_THROWS_AS(OpenSequence(root_spec), InvalidArgument);
   CHECK_THROWS_AS(OpenSequence(root_spec, "nope"), InvalidArgument);
   CHECK_THROWS_AS(OpenSceneFlowPairs(root_spec), InvalidArgument);
+}
+
+}  // namespace lt3d
+
+namespace lt3d {
+
+TEST_CASE("PointOdyssey writer leaves nothing behind when a frame fails or the input is bad") {
+  const fs::path root = test::ScratchDir("po_writer_fail");
+  Sequence seq = SmallOdyssey(6);
+  const std::shared_ptr<const FrameSource> frames = seq.frames;
+  seq.frames = std::make_shared<LambdaFrames>(seq.NumFrames(), [frames](int t) {
+    if (t == 3) throw IoError("frame 3 is unreadable");
+    return frames->Load(t);
+  });
+  CHECK_THROWS_AS(synth::WritePointOdyssey(seq, root / "test" / "seq"), IoError);
+  CHECK(fs::is_empty(root / "test"));
+
+  Sequence no_gt = SmallOdyssey(6);
+  no_gt.gt.reset();
+  CHECK_THROWS_AS(synth::WritePointOdyssey(no_gt, root / "test" / "seq"), InvalidArgument);
+  CHECK(fs::is_empty(root / "test"));
+
+  // A second write replaces the first one whole.
+  synth::WritePointOdyssey(SmallOdyssey(6), root / "test" / "seq");
+  synth::WritePointOdyssey(SmallOdyssey(7), root / "test" / "seq");
+  CHECK(LoadPointOdysseySequence(root / "test" / "seq").gt->xyz.size() == 48 * 6 * 3);
+  CHECK(std::distance(fs::directory_iterator(root / "test"), fs::directory_iterator()) == 1);
 }
 
 }  // namespace lt3d

@@ -16,7 +16,6 @@
 #include "synth/options.h"
 #include "synth/synth.h"
 
-
 namespace lt3d {
 namespace fs = std::filesystem;
 
@@ -75,9 +74,11 @@ std::vector<VideoEntry> ListHdf5(const fs::path& path) {
   std::vector<VideoEntry> videos;
   if (!IsDir(path)) {
     const Hdf5Header header = ReadHdf5Header(path);
-    LT3D_CHECK_INPUT(header.kind == "sequence", InvalidArgument,
+    LT3D_CHECK_INPUT(header.kind == "sequence",
+                     InvalidArgument,
                      "{}: an lt3d HDF5 file of kind '{}' (expected kind 'sequence')",
-                     path.string(), header.kind);
+                     path.string(),
+                     header.kind);
     return {{header.name.empty() ? path.stem().string() : header.name, path}};
   }
   // In a folder, files of other kinds (predictions, scene-flow pairs) are skipped.
@@ -93,9 +94,11 @@ std::vector<VideoEntry> ListHdf5(const fs::path& path) {
 
 std::vector<SceneFlowPair> OpenHdf5Pairs(const fs::path& path, size_t max_pairs) {
   const Hdf5Header header = ReadHdf5Header(path);
-  LT3D_CHECK_INPUT(header.kind == "sceneflow", InvalidArgument,
+  LT3D_CHECK_INPUT(header.kind == "sceneflow",
+                   InvalidArgument,
                    "{}: an lt3d HDF5 file of kind '{}' (expected kind 'sceneflow')",
-                   path.string(), header.kind);
+                   path.string(),
+                   header.kind);
   std::vector<SceneFlowPair> pairs = ReadSceneFlowPairsHdf5(path);
   if (max_pairs > 0 && pairs.size() > max_pairs) pairs.resize(max_pairs);
   return pairs;
@@ -157,7 +160,8 @@ std::vector<LoaderInfo> MakeLoaders() {
   };
   tapvid3d.list = [](const fs::path& p) {
     std::vector<VideoEntry> videos;
-    for (const auto& file : FindTapVid3dFiles(p)) videos.push_back({TapVid3dSequenceName(file), file});
+    for (const auto& file : FindTapVid3dFiles(p))
+      videos.push_back({TapVid3dSequenceName(file), file});
     return videos;
   };
   tapvid3d.open = [](const VideoEntry& video) { return LoadTapVid3dSequence(video.path); };
@@ -182,11 +186,14 @@ std::vector<LoaderInfo> MakeLoaders() {
   LoaderInfo kubric;
   kubric.name = "kubric";
   kubric.description = "Kubric MOVi raw worker output (metadata.json + per-frame PNG/TIFF)";
-  kubric.detect = [](const fs::path& p) { return HoldsMarker(p, "metadata.json", 1); };
+  kubric.detect = [](const fs::path& p) { return HoldsMarker(p, "metadata.json", 2); };
   kubric.list = [](const fs::path& p) {
+    // ListKubricSequences gives clip folder paths; a clip's Sequence::name is its folder name.
     std::vector<VideoEntry> videos;
-    for (const auto& name : ListKubricSequences(p)) {
-      videos.push_back({name, IsDir(p / name) ? p / name : p});
+    for (const auto& clip : ListKubricSequences(p)) {
+      fs::path dir = fs::absolute(clip).lexically_normal();
+      if (dir.filename().empty()) dir = dir.parent_path();
+      videos.push_back({dir.filename().string(), dir});
     }
     return videos;
   };
@@ -220,7 +227,8 @@ std::vector<LoaderInfo> MakeLoaders() {
   // synth specs carry "PRESET:SEED" in their path; nothing on disk to detect.
   LoaderInfo synth;
   synth.name = "synth";
-  synth.description = "the seeded synthetic generator: synth:PRESET:SEED (kubric, odyssey, flyingthings)";
+  synth.description =
+      "the seeded synthetic generator: synth:PRESET:SEED (kubric, odyssey, flyingthings)";
   synth.kind = DataKind::kBoth;
   synth.list = [](const fs::path& p) {
     return std::vector<VideoEntry>{{synth::OptionsForSpec(p.string()).SequenceName(), p}};
@@ -256,17 +264,26 @@ std::string LoaderNames() {
 
 std::vector<VideoEntry> ListVideos(const DataSpec& spec) {
   const LoaderInfo& loader = FindLoader(spec.format);
-  LT3D_CHECK_INPUT(loader.kind != DataKind::kSceneFlow, InvalidArgument,
-                   "data spec '{}': {} holds scene-flow pairs, not tracked videos", spec.text,
+  LT3D_CHECK_INPUT(loader.kind != DataKind::kSceneFlow,
+                   InvalidArgument,
+                   "data spec '{}': {} holds scene-flow pairs, not tracked videos",
+                   spec.text,
                    loader.name);
-  LT3D_CHECK_INPUT(loader.list && loader.open, InvalidArgument,
-                   "data spec '{}': the {} loader is not part of this build", spec.text,
+  LT3D_CHECK_INPUT(loader.list && loader.open,
+                   InvalidArgument,
+                   "data spec '{}': the {} loader is not part of this build",
+                   spec.text,
                    loader.name);
   std::vector<VideoEntry> videos = loader.list(spec.path);
-  std::sort(videos.begin(), videos.end(),
-            [](const VideoEntry& a, const VideoEntry& b) { return a.name < b.name; });
-  LT3D_CHECK_INPUT(!videos.empty(), FormatError, "data spec '{}': no {} video found in {}",
-                   spec.text, loader.name, spec.path.string());
+  std::sort(videos.begin(), videos.end(), [](const VideoEntry& a, const VideoEntry& b) {
+    return a.name < b.name;
+  });
+  LT3D_CHECK_INPUT(!videos.empty(),
+                   FormatError,
+                   "data spec '{}': no {} video found in {}",
+                   spec.text,
+                   loader.name,
+                   spec.path.string());
   return videos;
 }
 
@@ -295,9 +312,12 @@ Sequence OpenSequence(const DataSpec& spec, const std::string& sequence_name) {
   const std::vector<VideoEntry> videos = ListVideos(spec);
   const LoaderInfo& loader = FindLoader(spec.format);
   if (sequence_name.empty()) {
-    LT3D_CHECK_INPUT(videos.size() == 1, InvalidArgument,
-                     "data spec '{}' names {} videos (first: '{}'); pick one by name", spec.text,
-                     videos.size(), videos.front().name);
+    LT3D_CHECK_INPUT(videos.size() == 1,
+                     InvalidArgument,
+                     "data spec '{}' names {} videos (first: '{}'); pick one by name",
+                     spec.text,
+                     videos.size(),
+                     videos.front().name);
     return loader.open(videos.front());
   }
   for (const auto& video : videos) {
@@ -316,20 +336,28 @@ Sequence OpenSequence(const DataSpec& spec, const std::string& sequence_name) {
       ++matches;
     }
   }
-  LT3D_CHECK_INPUT(matches == 1, InvalidArgument,
-                   "data spec '{}': {} video '{}' (it has {} videos, first: '{}')", spec.text,
-                   matches == 0 ? "no" : "more than one", sequence_name, videos.size(),
+  LT3D_CHECK_INPUT(matches == 1,
+                   InvalidArgument,
+                   "data spec '{}': {} video '{}' (it has {} videos, first: '{}')",
+                   spec.text,
+                   matches == 0 ? "no" : "more than one",
+                   sequence_name,
+                   videos.size(),
                    videos.front().name);
   return loader.open(*match);
 }
 
 std::vector<SceneFlowPair> OpenSceneFlowPairs(const DataSpec& spec, size_t max_pairs) {
   const LoaderInfo& loader = FindLoader(spec.format);
-  LT3D_CHECK_INPUT(loader.kind != DataKind::kTracks, InvalidArgument,
-                   "data spec '{}': {} holds tracked videos, not scene-flow pairs", spec.text,
+  LT3D_CHECK_INPUT(loader.kind != DataKind::kTracks,
+                   InvalidArgument,
+                   "data spec '{}': {} holds tracked videos, not scene-flow pairs",
+                   spec.text,
                    loader.name);
-  LT3D_CHECK_INPUT(static_cast<bool>(loader.open_pairs), InvalidArgument,
-                   "data spec '{}': the {} loader is not part of this build", spec.text,
+  LT3D_CHECK_INPUT(static_cast<bool>(loader.open_pairs),
+                   InvalidArgument,
+                   "data spec '{}': the {} loader is not part of this build",
+                   spec.text,
                    loader.name);
   return loader.open_pairs(spec.path, max_pairs);
 }

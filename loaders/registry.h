@@ -28,8 +28,8 @@ enum class DataKind {
 
 // One video found under a spec's path.
 struct VideoEntry {
-  std::string name;             // Sequence::name of the video
-  std::filesystem::path path;   // what `open` takes (folder or file)
+  std::string name;            // Sequence::name of the video
+  std::filesystem::path path;  // what `open` takes (folder or file)
 };
 
 struct LoaderInfo {

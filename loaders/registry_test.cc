@@ -1,11 +1,14 @@
 #include "loaders/registry.h"
 
+#include <fmt/format.h>
 #include <catch2/catch.hpp>
 
 #include "core/error.h"
 #include "core/hdf5_io.h"
 #include "synth/options.h"
 #include "synth/synth.h"
+#include "synth/write_flyingthings.h"
+#include "synth/write_kubric.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
@@ -33,7 +36,8 @@ TEST_CASE("registry: synth specs open the generator's sequences and pairs") {
   CHECK(seq.source_format == "synth");
   CHECK(seq.Validate().empty());
 
-  const std::vector<SceneFlowPair> two = OpenSceneFlowPairs(ParseDataSpec("synth:flyingthings:3"), 2);
+  const std::vector<SceneFlowPair> two =
+      OpenSceneFlowPairs(ParseDataSpec("synth:flyingthings:3"), 2);
   REQUIRE(two.size() == 2);
   const std::vector<SceneFlowPair> all =
       synth::GenerateSceneFlowPairs(synth::OptionsForSpec("flyingthings:3"));
@@ -84,6 +88,56 @@ TEST_CASE("registry: scene-flow formats refuse ListSequences with a clear error"
   } catch (const InvalidArgument& e) {
     CHECK(std::string(e.what()).find("scene-flow") != std::string::npos);
   }
+}
+
+}  // namespace lt3d
+
+namespace lt3d {
+
+TEST_CASE("registry: Kubric clips are listed by folder name under a split root") {
+  const fs::path root = test::ScratchDir("registry_kubric");
+  synth::SynthOptions options = synth::ParsePreset("kubric");
+  options.num_frames = 3;
+  options.width = 48;
+  options.height = 48;
+  options.num_tracks = 8;
+  for (uint64_t seed : {1, 2}) {
+    options.seed = seed;
+    synth::WriteKubric(synth::SynthScene(options), root / "train" / fmt::format("clip{}", seed));
+  }
+  const DataSpec spec = ParseDataSpec(root.string());
+  CHECK(spec.format == "kubric");
+  CHECK(ListSequences(spec) == std::vector<std::string>{"clip1", "clip2"});
+  const Sequence seq = OpenSequence(spec, "clip2");
+  CHECK(seq.name == "clip2");
+  CHECK(seq.source_format == "kubric");
+  CHECK(seq.NumFrames() == 3);
+  CHECK_THROWS_AS(OpenSceneFlowPairs(spec), InvalidArgument);
+}
+
+TEST_CASE("registry: FlyingThings3D release and HPL folders give scene-flow pairs") {
+  const fs::path root = test::ScratchDir("registry_flyingthings");
+  // The release format fixes the camera (960x540, f = 1050): keep the preset's size, one pair.
+  synth::SynthOptions release_options = synth::ParsePreset("flyingthings");
+  release_options.num_frames = 2;
+  synth::WriteFlyingThings(synth::SynthScene(release_options), root / "release");
+  const DataSpec release = ParseDataSpec((root / "release").string());
+  CHECK(release.format == "flyingthings");
+  CHECK(OpenSceneFlowPairs(release).size() == 1);
+  CHECK_THROWS_AS(ListSequences(release), InvalidArgument);
+
+  synth::SynthOptions options = synth::ParsePreset("flyingthings");
+  options.num_frames = 3;
+  options.width = 64;
+  options.height = 40;
+  options.flow_points = 50;
+  synth::WriteFlyingThingsHpl(synth::GenerateSceneFlowPairs(options), root / "hpl");
+  const DataSpec hpl = ParseDataSpec((root / "hpl").string());
+  CHECK(hpl.format == "flyingthings-hpl");
+  CHECK(OpenSceneFlowPairs(hpl).size() == 2);
+  const std::vector<SceneFlowPair> pairs = OpenSceneFlowPairs(hpl, 1);
+  REQUIRE(pairs.size() == 1);
+  CHECK(pairs[0].pc1.rows() > 0);
 }
 
 }  // namespace lt3d

@@ -48,20 +48,24 @@ Sequence LoadTapVid2dSequence(const fs::path& path) {
   const std::string what = fmt::format("TAP-Vid video {}", path.string());
   const NpzReader npz(path);
   for (const char* key : {"video", "points", "occluded"}) {
-    LT3D_CHECK_INPUT(npz.Has(key), FormatError,
+    LT3D_CHECK_INPUT(npz.Has(key),
+                     FormatError,
                      "{} lacks key '{}' (expected video (T,H,W,3), points (n,T,2), occluded (n,T))",
-                     what, key);
+                     what,
+                     key);
   }
   NpyArray video_array = npz.Read("video");
-  auto video = std::make_shared<const NpyArray>(
-      video_array.fortran_order ? video_array.ToCOrder() : std::move(video_array));
+  auto video = std::make_shared<const NpyArray>(video_array.fortran_order ? video_array.ToCOrder()
+                                                                          : std::move(video_array));
   const bool jpeg = video->dtype == DType::kBytes;
-  LT3D_CHECK_INPUT(
-      (jpeg && ShapeMatches(*video, {-1})) ||
-          (video->dtype == DType::kUInt8 && ShapeMatches(*video, {-1, -1, -1, 3})),
-      FormatError, "{}: key 'video' has dtype {} and shape {} (expected (T,H,W,3) uint8 or (T,) "
+  LT3D_CHECK_INPUT((jpeg && ShapeMatches(*video, {-1})) ||
+                       (video->dtype == DType::kUInt8 && ShapeMatches(*video, {-1, -1, -1, 3})),
+                   FormatError,
+                   "{}: key 'video' has dtype {} and shape {} (expected (T,H,W,3) uint8 or (T,) "
                    "JPEG bytes)",
-      what, video->DTypeName(), video->DescribeShape());
+                   what,
+                   video->DTypeName(),
+                   video->DescribeShape());
   const int T = static_cast<int>(video->shape[0]);
   LT3D_CHECK_INPUT(T > 0, FormatError, "{}: key 'video' has no frames", what);
   int width = 0, height = 0;
@@ -111,9 +115,15 @@ Sequence LoadTapVid2dSequence(const fs::path& path) {
     FrameData frame;
     if (jpeg) {
       frame.rgb = DecodeImage8(video->BytesAt(t), fmt::format("{}: video[{}]", what, t));
-      LT3D_CHECK_INPUT(frame.rgb.cols == width && frame.rgb.rows == height, FormatError,
-                       "{}: video[{}] is {}x{} (expected {}x{} like frame 0)", what, t,
-                       frame.rgb.cols, frame.rgb.rows, width, height);
+      LT3D_CHECK_INPUT(frame.rgb.cols == width && frame.rgb.rows == height,
+                       FormatError,
+                       "{}: video[{}] is {}x{} (expected {}x{} like frame 0)",
+                       what,
+                       t,
+                       frame.rgb.cols,
+                       frame.rgb.rows,
+                       width,
+                       height);
     } else {
       const size_t bytes = static_cast<size_t>(width) * height * 3;
       frame.rgb.create(height, width, CV_8UC3);

@@ -28,16 +28,28 @@ void AddNpzFiles(const fs::path& dir, std::vector<fs::path>* files) {
   }
 }
 
-NpyArray ReadKey(const NpzReader& npz, const std::string& what, const std::string& key,
-                 const ShapePattern& pattern, const std::string& expected, bool numeric = true) {
-  LT3D_CHECK_INPUT(npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key,
-                   expected);
+NpyArray ReadKey(const NpzReader& npz,
+                 const std::string& what,
+                 const std::string& key,
+                 const ShapePattern& pattern,
+                 const std::string& expected,
+                 bool numeric = true) {
+  LT3D_CHECK_INPUT(
+      npz.Has(key), FormatError, "{} lacks key '{}' (expected {})", what, key, expected);
   NpyArray array = npz.Read(key);
-  LT3D_CHECK_INPUT(IsNumeric(array.dtype) == numeric, FormatError,
-                   "{}: key '{}' has dtype {} (expected {})", what, key, array.DTypeName(),
+  LT3D_CHECK_INPUT(IsNumeric(array.dtype) == numeric,
+                   FormatError,
+                   "{}: key '{}' has dtype {} (expected {})",
+                   what,
+                   key,
+                   array.DTypeName(),
                    expected);
-  LT3D_CHECK_INPUT(ShapeMatches(array, pattern), FormatError,
-                   "{}: key '{}' has shape {} (expected {})", what, key, array.DescribeShape(),
+  LT3D_CHECK_INPUT(ShapeMatches(array, pattern),
+                   FormatError,
+                   "{}: key '{}' has shape {} (expected {})",
+                   what,
+                   key,
+                   array.DescribeShape(),
                    expected);
   return array;
 }
@@ -134,8 +146,8 @@ Sequence LoadTapVid3dSequence(const fs::path& path) {
     if (!w2c.empty()) {
       const Eigen::Matrix4d m =
           Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&w2c[16 * t]);
-      LT3D_CHECK_INPUT(m.allFinite(), FormatError,
-                       "{}: key 'extrinsics_w2c' frame {} is not finite", what, t);
+      LT3D_CHECK_INPUT(
+          m.allFinite(), FormatError, "{}: key 'extrinsics_w2c' frame {} is not finite", what, t);
       seq.cameras[t].cam_from_world = Rigid3::FromMatrix(m);
     }
   }
@@ -164,7 +176,12 @@ Sequence LoadTapVid3dSequence(const fs::path& path) {
                      FormatError,
                      "{}: key 'queries_xyt' row {} is ({}, {}, {}) (expected finite pixels and a "
                      "frame in [0, {}))",
-                     what, i, q[3 * i], q[3 * i + 1], q[3 * i + 2], T);
+                     what,
+                     i,
+                     q[3 * i],
+                     q[3 * i + 1],
+                     q[3 * i + 2],
+                     T);
     const int t = static_cast<int>(qt);
     gt.query_frame[i] = t;
     gt.query_uv[2 * i] = static_cast<float>(q[3 * i]);
@@ -177,9 +194,15 @@ Sequence LoadTapVid3dSequence(const fs::path& path) {
   seq.frames = std::make_shared<LambdaFrames>(T, [images, what, width, height](int t) {
     FrameData frame;
     frame.rgb = DecodeImage8(images->BytesAt(t), fmt::format("{}: images_jpeg_bytes[{}]", what, t));
-    LT3D_CHECK_INPUT(frame.rgb.cols == width && frame.rgb.rows == height, FormatError,
-                     "{}: images_jpeg_bytes[{}] is {}x{} (expected {}x{} like frame 0)", what, t,
-                     frame.rgb.cols, frame.rgb.rows, width, height);
+    LT3D_CHECK_INPUT(frame.rgb.cols == width && frame.rgb.rows == height,
+                     FormatError,
+                     "{}: images_jpeg_bytes[{}] is {}x{} (expected {}x{} like frame 0)",
+                     what,
+                     t,
+                     frame.rgb.cols,
+                     frame.rgb.rows,
+                     width,
+                     height);
     return frame;
   });
   return seq;

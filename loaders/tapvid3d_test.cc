@@ -87,8 +87,10 @@ TEST_CASE("TAPVid-3D writer and loader round-trip a synthetic sequence") {
   REQUIRE(b.num_tracks == a.num_tracks);  // every synthetic track has a visible query
   for (int i = 0; i < a.num_tracks; ++i) {
     CHECK(b.query_frame[i] == a.query_frame[i]);
-    CHECK((Eigen::Vector2f(&b.query_uv[2 * i]) - Eigen::Vector2f(&a.query_uv[2 * i])).norm() < 1e-6f);
-    CHECK((Eigen::Vector3f(&b.query_xyz[3 * i]) - Eigen::Vector3f(&a.query_xyz[3 * i])).norm() < 1e-4f);
+    CHECK((Eigen::Vector2f(&b.query_uv[2 * i]) - Eigen::Vector2f(&a.query_uv[2 * i])).norm() <
+          1e-6f);
+    CHECK((Eigen::Vector3f(&b.query_xyz[3 * i]) - Eigen::Vector3f(&a.query_xyz[3 * i])).norm() <
+          1e-4f);
     for (int t = 0; t < a.num_frames; ++t) {
       const bool in_front = (seq.cameras[t].cam_from_world * a.Xyz(i, t).cast<double>()).z() > 0;
       CHECK(b.Valid(i, t) == in_front);
@@ -138,8 +140,8 @@ TEST_CASE("TAPVid-3D: registry lists a folder of videos; bad files give clear er
   auto arrays = ReadAll(path);
   const auto original = arrays;
 
-  arrays.erase(std::find_if(arrays.begin(), arrays.end(),
-                            [](const auto& kv) { return kv.first == "visibility"; }));
+  arrays.erase(std::find_if(
+      arrays.begin(), arrays.end(), [](const auto& kv) { return kv.first == "visibility"; }));
   WriteNpz(path, arrays, false);
   CHECK(ErrorOf([&] { LoadTapVid3dSequence(path); }) ==
         "TAPVid-3D video " + path.string() + " lacks key 'visibility' (expected (6,32) bool)");
@@ -171,6 +173,25 @@ TEST_CASE("TAPVid-3D: registry lists a folder of videos; bad files give clear er
   const std::string bytes = ReadFileBytes(dir / "pstudio" / "boxes_7.npz");
   WriteFileAtomic(path, bytes.substr(0, bytes.size() / 2));
   CHECK(ErrorOf([&] { LoadTapVid3dSequence(path); }).find(path.string()) != std::string::npos);
+}
+
+}  // namespace lt3d
+
+namespace lt3d {
+
+TEST_CASE("TAPVid-3D writer refuses changing intrinsics and leaves no file on failure") {
+  const fs::path dir = test::ScratchDir("tv3d_writer_fail");
+  Sequence seq = SmallKubric(8);
+  seq.cameras[2].intrinsics.fx *= 1.1;
+  CHECK_THROWS_AS(synth::WriteTapVid3d(seq, dir / "a.npz"), InvalidArgument);
+  Sequence failing = SmallKubric(8);
+  const std::shared_ptr<const FrameSource> frames = failing.frames;
+  failing.frames = std::make_shared<LambdaFrames>(failing.NumFrames(), [frames](int t) {
+    if (t == 4) throw IoError("frame 4 is unreadable");
+    return frames->Load(t);
+  });
+  CHECK_THROWS_AS(synth::WriteTapVid3d(failing, dir / "a.npz"), IoError);
+  CHECK(fs::is_empty(dir));
 }
 
 }  // namespace lt3d
