@@ -25,8 +25,10 @@ struct KltOptions {
   int max_iterations = 30;            // per level
   double epsilon = 0.01;              // stop when an iteration moves less than this (px)
   double min_eigen_threshold = 1e-4;  // OpenCV's default
-  float max_fb_error_px = 1.0f;
-  float max_lk_error = 20.0f;
+  // On the synthetic kubric preset (3 videos), loosening 1 -> 2 px lifts occlusion accuracy from
+  // 66.5% to 70.2% at the same 3D accuracy; the LK error rarely decides (20 vs 40: +0.5%).
+  float max_fb_error_px = 2.0f;
+  float max_lk_error = 40.0f;
   std::string progress_label;  // empty = no progress bar
 
   // Empty when valid, else what is wrong.

@@ -13,6 +13,7 @@
 #include "baselines/oracle2d.h"
 #include "baselines/test_scene.h"
 #include "core/error.h"
+#include "core/hdf5_io.h"
 #include "core/npz.h"
 #include "core/parallel.h"
 #include "tests/test_util.h"
@@ -71,6 +72,43 @@ TEST_CASE("DIS flow chaining follows a translating texture within 1 px (medium p
     CAPTURE(DisPresetName(preset));
     CHECK(worst < bound);
     CHECK(occluded == 0);
+  }
+}
+
+// A FrameSource over frames in memory that counts how often each frame is read.
+class CountingFrames : public FrameSource {
+ public:
+  explicit CountingFrames(std::vector<FrameData> frames)
+      : frames_(std::move(frames)), loads_(frames_.size()) {}
+  int NumFrames() const override { return static_cast<int>(frames_.size()); }
+  FrameData Load(int t) const override {
+    ++loads_[t];
+    return frames_[t];
+  }
+  std::vector<int> Loads() const { return {loads_.begin(), loads_.end()}; }
+
+ private:
+  std::vector<FrameData> frames_;
+  mutable std::vector<int> loads_;
+};
+
+TEST_CASE("The frame-to-frame trackers read each frame once per sweep direction") {
+  const int num_frames = 8;
+  for (const bool strided : {false, true}) {
+    Sequence seq = MakeSequence({});
+    auto counting = std::make_shared<CountingFrames>(TranslatingFrames(num_frames, 1, 0));
+    seq.frames = counting;
+    seq.cameras.assign(num_frames, test::TestCamera());
+    TrackSet queries = RandomQueries(10, num_frames, 2);
+    // 'first' mode: every query at frame 0, so no backward sweep. Strided: queries at frames 2
+    // and 5 only, so the forward sweep starts at 2 and the backward sweep at 5.
+    for (int i = 0; i < queries.num_tracks; ++i)
+      queries.query_frame[i] = strided ? (i % 2 ? 2 : 5) : 0;
+    KltTracker().Track(seq, queries);
+    std::vector<int> expected(num_frames, 1);
+    if (strided) expected = {1, 1, 2, 2, 2, 2, 1, 1};
+    CAPTURE(strided);
+    CHECK(counting->Loads() == expected);
   }
 }
 
@@ -293,6 +331,22 @@ TEST_CASE("External 2D readers convert each coordinate convention to OpenCV pixe
       CHECK(tracks.occluded == occluded_nt);
     }
   }
+}
+
+TEST_CASE("External 2D readers take canonical prediction HDF5 files in pixels only") {
+  const auto dir = test::ScratchDir("baselines_external_h5");
+  Prediction prediction;
+  prediction.method = "cotracker";
+  prediction.tracks = TrackSet(2, 3);
+  prediction.tracks.uv = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  prediction.tracks.occluded = {0, 1, 0, 1, 1, 0};
+  const auto path = dir / "pred.h5";
+  WritePredictionHdf5(path, prediction, "video");
+  const TrackSet tracks = ReadExternalTracks2D(path, CoordConvention::kPixel, kWidth, kHeight);
+  CHECK(tracks.uv == prediction.tracks.uv);
+  CHECK(tracks.occluded == prediction.tracks.occluded);
+  CHECK_THROWS_AS(ReadExternalTracks2D(path, CoordConvention::kRaster, kWidth, kHeight),
+                  InvalidArgument);
 }
 
 TEST_CASE("External 2D readers name the file, the key and the expected shape on bad input") {
