@@ -17,6 +17,7 @@ PACKAGES=(
   libfmt-dev
   libtorch-dev libgloo-dev
   libopenblas0-pthread
+  libssl-dev
 )
 
 missing=()
