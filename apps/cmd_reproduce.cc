@@ -1,0 +1,33 @@
+// `lt3d reproduce`: the README's main job.
+#include <cstdio>
+
+#include "apps/commands.h"
+#include "reports/reproduce.h"
+
+namespace lt3d::cli {
+namespace {
+
+void SetupReproduce(CLI::App& app) {
+  auto options = std::make_shared<reports::ReproduceOptions>();
+  auto out = std::make_shared<std::string>("results");
+  app.add_option("--out", *out, "Output folder (data cache, results, report)")->capture_default_str();
+  app.add_flag("--quick", options->quick, "Reduced suite for CI (a few minutes)");
+  app.add_flag("--force", options->force, "Recompute cached outputs");
+  app.add_option("--kubric-videos", options->suite.kubric_videos, "Synthetic Kubric test videos")
+      ->capture_default_str();
+  app.add_option("--odyssey-videos", options->suite.odyssey_videos, "Synthetic long videos")
+      ->capture_default_str();
+  app.add_option("--odyssey-frames", options->suite.odyssey_frames, "Frames per long video")
+      ->capture_default_str();
+  app.callback([options, out]() {
+    options->out_dir = *out;
+    const auto result = reports::RunReproduce(*options);
+    std::printf("%s", result.Summary().c_str());
+  });
+}
+
+}  // namespace
+
+LT3D_REGISTER_COMMAND("reproduce", "Run the benchmark end to end (the README's main job)", 0, SetupReproduce);
+
+}  // namespace lt3d::cli
