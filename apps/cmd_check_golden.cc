@@ -31,7 +31,8 @@ void SetupCheckGolden(CLI::App& app) {
     for (const std::string& file : args->files) {
       const metrics::GoldenReport report = metrics::RunGoldenFile(file, args->tolerance);
       for (const auto& c : report.cases) {
-        for (const auto& m : c.mismatches) std::printf("%s: %s\n", file.c_str(), m.ToString().c_str());
+        for (const auto& m : c.mismatches)
+          std::printf("%s: %s\n", file.c_str(), m.ToString().c_str());
       }
       passed += report.NumPassed();
       failed += report.NumFailed();

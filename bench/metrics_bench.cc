@@ -33,7 +33,8 @@ struct Video {
 };
 
 // Smooth random walks 1-6 m in front of the camera, predictions off by a few centimetres with
-// 5% drift-away tracks (and a 1.1x scaled copy for TAPVid-3D), 20% occlusion, 5% invalid, queries anywhere.
+// 5% drift-away tracks (and a 1.1x scaled copy for TAPVid-3D), 20% occlusion, 5% invalid, queries
+// anywhere.
 Video MakeVideo(int n, int T, std::mt19937& rng) {
   Video v;
   v.n = n;
@@ -132,15 +133,19 @@ int main(int argc, char** argv) {
   tap_options.scaling = m::Tapvid3dScaling::kMedian;
 
   const int all_threads = lt3d::NumThreads();
-  std::printf("metrics throughput, %d tracks x %d frames, best of %d (1 thread: CPU time; %d threads: wall)\n",
-              n,
-              T,
-              kRepeats,
-              all_threads);
+  std::printf(
+      "metrics throughput, %d tracks x %d frames, best of %d (1 thread: CPU time; %d threads: "
+      "wall)\n",
+      n,
+      T,
+      kRepeats,
+      all_threads);
   std::printf("%-34s %12s %14s %10s\n", "kernel", "seconds", "M track-fr/s", "vs ref");
 
   bool agree = true;
-  auto run = [&](const char* name, const std::function<double()>& fast, const std::function<double()>& ref) {
+  auto run = [&](const char* name,
+                 const std::function<double()>& fast,
+                 const std::function<double()>& ref) {
     double fast_value = 0, ref_value = 0;
     lt3d::SetNumThreads(1);
     const double ref_s = Best(ThreadCpuSeconds, [&] { ref_value = ref(); });
@@ -148,19 +153,29 @@ int main(int argc, char** argv) {
     lt3d::SetNumThreads(0);
     const double all_s = Best(WallSeconds, [&] { fast_value = fast(); });
     agree = agree && Same(fast_value, ref_value);
-    std::printf("%-34s %12.5f %14.1f %10s\n", (std::string(name) + " reference, 1 thread").c_str(), ref_s,
-                track_frames / ref_s / 1e6, "1.0x");
-    std::printf("%-34s %12.5f %14.1f %9.1fx\n", (std::string(name) + " fast, 1 thread").c_str(), one_s,
-                track_frames / one_s / 1e6, ref_s / one_s);
+    std::printf("%-34s %12.5f %14.1f %10s\n",
+                (std::string(name) + " reference, 1 thread").c_str(),
+                ref_s,
+                track_frames / ref_s / 1e6,
+                "1.0x");
     std::printf("%-34s %12.5f %14.1f %9.1fx\n",
-                (std::string(name) + " fast, " + std::to_string(all_threads) + " threads").c_str(), all_s,
-                track_frames / all_s / 1e6, ref_s / all_s);
+                (std::string(name) + " fast, 1 thread").c_str(),
+                one_s,
+                track_frames / one_s / 1e6,
+                ref_s / one_s);
+    std::printf("%-34s %12.5f %14.1f %9.1fx\n",
+                (std::string(name) + " fast, " + std::to_string(all_threads) + " threads").c_str(),
+                all_s,
+                track_frames / all_s / 1e6,
+                ref_s / all_s);
     std::printf("  value fast %.9f, reference %.9f\n", fast_value, ref_value);
   };
-  run("seed3d strided",
+  run(
+      "seed3d strided",
       [&] { return m::ComputeSeed3d(seed, seed_options).delta_avg; },
       [&] { return m::reference::Seed3d(seed, seed_options).delta_avg; });
-  run("tapvid3d median",
+  run(
+      "tapvid3d median",
       [&] { return m::ComputeTapvid3d(tap, tap_options).average_jaccard; },
       [&] { return m::reference::Tapvid3d(tap, tap_options).average_jaccard; });
   std::printf("fast and reference %s\n", agree ? "agree" : "DISAGREE");

@@ -116,7 +116,8 @@ AggregateResult AggregateVideos(const std::vector<MetricMap>& per_video,
   return result;
 }
 
-SourceMeans MeanOfSourceMeans(const std::vector<MetricMap>& per_video, const std::vector<std::string>& sources) {
+SourceMeans MeanOfSourceMeans(const std::vector<MetricMap>& per_video,
+                              const std::vector<std::string>& sources) {
   LT3D_CHECK_INPUT(per_video.size() == sources.size(),
                    InvalidArgument,
                    "source means: {} videos but {} source names",

@@ -27,11 +27,11 @@ struct AggregateOptions {
 };
 
 struct MetricSummary {
-  double mean = NaN();     // mean over the videos where the metric is defined
-  double pooled = NaN();   // from the summed counts; NaN when the caller gave none
-  double ci_low = NaN();   // bootstrap percentile interval of the mean
+  double mean = NaN();    // mean over the videos where the metric is defined
+  double pooled = NaN();  // from the summed counts; NaN when the caller gave none
+  double ci_low = NaN();  // bootstrap percentile interval of the mean
   double ci_high = NaN();
-  int num_videos = 0;      // videos where the metric is defined
+  int num_videos = 0;  // videos where the metric is defined
 };
 
 struct AggregateResult {
@@ -51,11 +51,13 @@ AggregateResult AggregateVideos(const std::vector<MetricMap>& per_video,
                                 const AggregateOptions& options);
 
 // TAPVid-3D's benchmark number: per metric, the mean over the videos of each source (adt,
-// drivetrack, pstudio...), then the mean of those source means. `sources[v]` names video v's source.
+// drivetrack, pstudio...), then the mean of those source means. `sources[v]` names video v's
+// source.
 struct SourceMeans {
   std::map<std::string, MetricMap> per_source;  // source -> metric -> mean over its videos
   MetricMap overall;                            // metric -> mean of the source means
 };
-SourceMeans MeanOfSourceMeans(const std::vector<MetricMap>& per_video, const std::vector<std::string>& sources);
+SourceMeans MeanOfSourceMeans(const std::vector<MetricMap>& per_video,
+                              const std::vector<std::string>& sources);
 
 }  // namespace lt3d::metrics

@@ -55,7 +55,8 @@ inline bool InEvalMask(QueryMode mode, int t, int q) {
 QueryMode ParseQueryMode(const std::string& name);  // "first" | "strided"
 std::string QueryModeName(QueryMode mode);
 
-// Tracks per parallel work item; fixed so that sums are added in the same order on any thread count.
+// Tracks per parallel work item; fixed so that sums are added in the same order on any thread
+// count.
 inline constexpr int kTrackBlock = 64;
 
 // Calls block_fn(begin, end) -> Counts over fixed blocks of tracks in parallel and adds the
@@ -73,7 +74,8 @@ Counts SumOverTrackBlocks(int num_tracks, const BlockFn& block_fn) {
   return total;
 }
 
-// Throws InvalidArgument naming `what` unless both track sets are well formed and of the same shape.
+// Throws InvalidArgument naming `what` unless both track sets are well formed and of the same
+// shape.
 void CheckSameShape(const TrackSet& gt, const TrackSet& pred, const char* what);
 
 // A flat view of a result: reference metric name -> value (NaN allowed).

@@ -47,7 +47,8 @@ std::vector<double> Flatten(const json& inputs,
       }
       return;
     }
-    if (!node.is_array()) throw CaseError(fmt::format("input '{}' has fewer than {} axes", name, shape.size()));
+    if (!node.is_array())
+      throw CaseError(fmt::format("input '{}' has fewer than {} axes", name, shape.size()));
     const int size = static_cast<int>(node.size());
     if (dims.size() <= depth) {
       dims.push_back(size);
@@ -55,7 +56,8 @@ std::vector<double> Flatten(const json& inputs,
       throw CaseError(fmt::format("input '{}' is ragged on axis {}", name, depth));
     }
     if (shape[depth] >= 0 && shape[depth] != size) {
-      throw CaseError(fmt::format("input '{}' axis {} has {} entries, expected {}", name, depth, size, shape[depth]));
+      throw CaseError(fmt::format(
+          "input '{}' axis {} has {} entries, expected {}", name, depth, size, shape[depth]));
     }
     for (const json& child : node) walk(child, depth + 1);
   };
@@ -79,12 +81,14 @@ std::vector<int32_t> QueryFramesFromPoints(const std::vector<double>& points) {
 }
 
 std::string StringParam(const json& c, const char* name) {
-  if (!c.contains(name) || !c.at(name).is_string()) throw CaseError(fmt::format("parameter '{}' missing", name));
+  if (!c.contains(name) || !c.at(name).is_string())
+    throw CaseError(fmt::format("parameter '{}' missing", name));
   return c.at(name).get<std::string>();
 }
 
 double NumberParam(const json& c, const char* name) {
-  if (!c.contains(name) || !c.at(name).is_number()) throw CaseError(fmt::format("parameter '{}' missing", name));
+  if (!c.contains(name) || !c.at(name).is_number())
+    throw CaseError(fmt::format("parameter '{}' missing", name));
   return c.at(name).get<double>();
 }
 
@@ -177,7 +181,8 @@ Computed RunSeed3d(const json& c) {
   const std::vector<uint8_t> pred_occluded = ToFlags(Flatten(inputs, "pred_occluded", {n, T}));
   const std::vector<uint8_t> valid = ToFlags(Flatten(inputs, "valid", {n, T}));
   std::vector<int32_t> query_frame;
-  for (double q : Flatten(inputs, "query_frames", {n})) query_frame.push_back(static_cast<int32_t>(std::lround(q)));
+  for (double q : Flatten(inputs, "query_frames", {n}))
+    query_frame.push_back(static_cast<int32_t>(std::lround(q)));
   Seed3dInput<double> in;
   in.num_tracks = n;
   in.num_frames = T;
@@ -196,7 +201,8 @@ std::vector<double> ToTrackMajor(const std::vector<double>& frame_major, int S, 
   for (int t = 0; t < S; ++t) {
     for (int i = 0; i < N; ++i) {
       for (int d = 0; d < k; ++d) {
-        out[(static_cast<size_t>(i) * S + t) * k + d] = frame_major[(static_cast<size_t>(t) * N + i) * k + d];
+        out[(static_cast<size_t>(i) * S + t) * k + d] =
+            frame_major[(static_cast<size_t>(t) * N + i) * k + d];
       }
     }
   }
@@ -258,7 +264,8 @@ bool Matches(double expected, double actual, double tolerance) {
 GoldenCaseReport RunCase(const json& c, int index, double tolerance) {
   GoldenCaseReport report;
   report.index = index;
-  report.kind = c.contains("kind") && c.at("kind").is_string() ? c.at("kind").get<std::string>() : "";
+  report.kind =
+      c.contains("kind") && c.at("kind").is_string() ? c.at("kind").get<std::string>() : "";
   auto fail = [&](const std::string& metric, const std::string& reason) {
     GoldenMismatch m;
     m.case_index = index;
@@ -297,29 +304,30 @@ GoldenCaseReport RunCase(const json& c, int index, double tolerance) {
     return report;
   }
 
-  auto check = [&](const std::string& name, int track, const json& expected_json, const double* actual) {
-    ++report.values_checked;
-    GoldenMismatch m;
-    m.case_index = index;
-    m.kind = report.kind;
-    m.metric = name;
-    m.track = track;
-    m.actual = actual ? *actual : NaN();
-    try {
-      m.expected = ExpectedValue(expected_json);
-    } catch (const CaseError& e) {
-      m.expected = NaN();
-      m.reason = e.what();
-      report.mismatches.push_back(m);
-      return;
-    }
-    if (!actual) {
-      m.reason = "not computed";
-    } else if (Matches(m.expected, m.actual, tolerance)) {
-      return;
-    }
-    report.mismatches.push_back(m);
-  };
+  auto check =
+      [&](const std::string& name, int track, const json& expected_json, const double* actual) {
+        ++report.values_checked;
+        GoldenMismatch m;
+        m.case_index = index;
+        m.kind = report.kind;
+        m.metric = name;
+        m.track = track;
+        m.actual = actual ? *actual : NaN();
+        try {
+          m.expected = ExpectedValue(expected_json);
+        } catch (const CaseError& e) {
+          m.expected = NaN();
+          m.reason = e.what();
+          report.mismatches.push_back(m);
+          return;
+        }
+        if (!actual) {
+          m.reason = "not computed";
+        } else if (Matches(m.expected, m.actual, tolerance)) {
+          return;
+        }
+        report.mismatches.push_back(m);
+      };
 
   if (c.contains("expected")) {
     for (const auto& [name, value] : c.at("expected").items()) {
@@ -339,7 +347,8 @@ GoldenCaseReport RunCase(const json& c, int index, double tolerance) {
         check(name, static_cast<int>(i), values[i], have ? &it->second[i] : nullptr);
       }
       if (it != computed.trackwise.end() && it->second.size() != values.size()) {
-        fail(name, fmt::format("{} tracks computed, {} expected", it->second.size(), values.size()));
+        fail(name,
+             fmt::format("{} tracks computed, {} expected", it->second.size(), values.size()));
       }
     }
   }

@@ -15,10 +15,10 @@ struct GoldenMismatch {
   int case_index = 0;
   std::string kind;
   std::string metric;
-  int track = -1;  // index into expected_trackwise, -1 for a per-video value
+  int track = -1;       // index into expected_trackwise, -1 for a per-video value
   double expected = 0;  // NaN for null
   double actual = 0;    // NaN for a NaN result
-  std::string reason;   // empty for a value outside the tolerance, else why it could not be compared
+  std::string reason;  // empty for a value outside the tolerance, else why it could not be compared
 
   std::string ToString() const;
 };

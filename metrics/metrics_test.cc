@@ -158,15 +158,18 @@ TEST_CASE("tapvid2d: fast kernel equals the reference loop on random videos", "[
     in.scale_x = 256.0 / 960;
     in.scale_y = 256.0 / 540;
     const QueryMode mode = trial % 2 ? QueryMode::kStrided : QueryMode::kFirst;
-    RequireSameValues(ComputeTapvid2d(in, mode).Values(), reference::Tapvid2d(in, mode).Values(), 1e-12);
+    RequireSameValues(
+        ComputeTapvid2d(in, mode).Values(), reference::Tapvid2d(in, mode).Values(), 1e-12);
     // The video-level counts are the sums of the per-track counts.
     TapvidCounts summed;
     for (const TapvidResult& r : ComputeTapvid2dTrackwise(in, mode)) summed += r.counts;
-    RequireSameValues(TapvidResult::FromCounts(summed).Values(), ComputeTapvid2d(in, mode).Values(), 1e-12);
+    RequireSameValues(
+        TapvidResult::FromCounts(summed).Values(), ComputeTapvid2d(in, mode).Values(), 1e-12);
   }
 }
 
-TEST_CASE("tapvid3d: fast kernel equals the reference loop for every video-level scaling", "[property]") {
+TEST_CASE("tapvid3d: fast kernel equals the reference loop for every video-level scaling",
+          "[property]") {
   std::mt19937 rng(3);
   const Tapvid3dScaling scalings[] = {Tapvid3dScaling::kNone,
                                       Tapvid3dScaling::kMedian,
@@ -235,9 +238,9 @@ TEST_CASE("seed3d: hand-made track with known survival and deltas", "[seed3d]") 
     const Seed3dResult r = ComputeSeed3d(v.Seed3d(), options);
     CHECK(r.counts.mask == 3);
     CHECK(r.occlusion_accuracy == Approx(2.0 / 3));
-    CHECK(r.delta[0] == 0.0);        // 1 cm: 1.5 and 60 cm are both out
-    CHECK(r.delta[1] == Approx(0.5));  // 2 cm: 1.5 cm in
-    CHECK(r.delta_occluded[0] == 0.0);   // 1 cm is not < 1 cm (strict)
+    CHECK(r.delta[0] == 0.0);           // 1 cm: 1.5 and 60 cm are both out
+    CHECK(r.delta[1] == Approx(0.5));   // 2 cm: 1.5 cm in
+    CHECK(r.delta_occluded[0] == 0.0);  // 1 cm is not < 1 cm (strict)
     CHECK(r.delta_occluded[1] == 1.0);
     CHECK(r.survival_rate == Approx(1.0 / 3));
   }
@@ -263,7 +266,8 @@ TEST_CASE("metrics: an empty video gives NaN everywhere and no crash", "[edge]")
   CHECK(AllNaN(ComputeSeed3d(v.Seed3d(), {}).Values()));
   CHECK(AllNaN(ComputeTapvid2d(v.Tapvid2d(), QueryMode::kStrided).Values()));
   CHECK(ComputeTapvid2dTrackwise(v.Tapvid2d(), QueryMode::kFirst).empty());
-  for (const char* scaling : {"none", "median", "mean", "per_trajectory", "median_on_queries", "reproduce_2d"}) {
+  for (const char* scaling :
+       {"none", "median", "mean", "per_trajectory", "median_on_queries", "reproduce_2d"}) {
     Tapvid3dOptions options;
     options.scaling = ParseTapvid3dScaling(scaling);
     CHECK(AllNaN(ComputeTapvid3d(v.Tapvid3d(), options).Values()));
@@ -358,7 +362,8 @@ TEST_CASE("tapvid2d: pixel sizes rescale to 256x256 and queries are excluded", "
   CHECK_THROWS_AS(ComputeTapvid2d(gt, pred, options), InvalidArgument);
 }
 
-TEST_CASE("tapvid3d: local neighbourhood of isolated tracks is per-trajectory scaling", "[tapvid3d]") {
+TEST_CASE("tapvid3d: local neighbourhood of isolated tracks is per-trajectory scaling",
+          "[tapvid3d]") {
   std::mt19937 rng(7);
   Video v = RandomVideo3d(rng, 12, 10);
   // Tracks 1 m apart, far beyond the 5 cm neighbourhood.
@@ -395,8 +400,8 @@ TEST_CASE("pips2: hand-made errors", "[pips2]") {
   // 2 tracks x 3 frames on a 512x256 frame: x errors are halved, y errors unchanged.
   const std::vector<double> gt(12, 100.0);
   std::vector<double> pred = gt;
-  pred[2 * 1] += 3;   // track 0 frame 1: 1.5 px
-  pred[2 * 2] += 40;  // track 0 frame 2: 20 px, fails survival
+  pred[2 * 1] += 3;      // track 0 frame 1: 1.5 px
+  pred[2 * 2] += 40;     // track 0 frame 2: 20 px, fails survival
   pred[2 * 4 + 1] += 5;  // track 1 frame 1: 5 px
   const std::vector<uint8_t> valid = {1, 1, 1, 1, 1, 0};
   Pips2Input<double> in;
@@ -421,13 +426,14 @@ TEST_CASE("pips2: point selection follows the fullseq loader", "[pips2]") {
   const int N = 5, S = 10;
   std::vector<float> uv(N * S * 2, 50.f);
   std::vector<uint8_t> visible(N * S, 1), valid(N * S, 1);
-  visible[1 * S + 0] = 0;                   // track 1 not visible at frame 0
+  visible[1 * S + 0] = 0;                                  // track 1 not visible at frame 0
   for (int t = 0; t < 3; ++t) visible[2 * S + t + 1] = 0;  // track 2 visible in 7 frames only
-  uv[2 * (3 * S + 4)] = std::nanf("");      // track 3 jumps to (0, 50) at frame 4: invalid, kept
-  uv[2 * (4 * S + 6)] = 700.f;              // track 4 moves 650 px: dropped
+  uv[2 * (3 * S + 4)] = std::nanf("");  // track 3 jumps to (0, 50) at frame 4: invalid, kept
+  uv[2 * (4 * S + 6)] = 700.f;          // track 4 moves 650 px: dropped
   Pips2SelectionOptions options;
   options.num_points = 2;
-  const Pips2Selection s = SelectPips2Points(N, S, uv.data(), visible.data(), valid.data(), options);
+  const Pips2Selection s =
+      SelectPips2Points(N, S, uv.data(), visible.data(), valid.data(), options);
   REQUIRE(s.track_ids == std::vector<int>{0, 3});
   CHECK(s.valid[1 * S + 4] == 0);
   CHECK(s.visible[1 * S + 4] == 0);
@@ -452,7 +458,8 @@ TEST_CASE("sceneflow: hand-made flows", "[sceneflow]") {
   CHECK(r.acc2d == 1.0);
 }
 
-TEST_CASE("novel view: exact predictions score 1 at every angle, points behind miss", "[novel_view]") {
+TEST_CASE("novel view: exact predictions score 1 at every angle, points behind miss",
+          "[novel_view]") {
   TrackSet gt(4, 3);
   for (int i = 0; i < 4; ++i) {
     gt.query_frame[i] = 0;
@@ -480,9 +487,8 @@ TEST_CASE("novel view: exact predictions score 1 at every angle, points behind m
 }
 
 TEST_CASE("aggregate: means, pooled values, seeded bootstrap, source means", "[aggregate]") {
-  const std::vector<MetricMap> videos = {{{"a", 0.2}, {"b", 1.0}},
-                                         {{"a", 0.4}, {"b", NaN()}},
-                                         {{"a", 0.9}, {"b", 3.0}}};
+  const std::vector<MetricMap> videos = {
+      {{"a", 0.2}, {"b", 1.0}}, {{"a", 0.4}, {"b", NaN()}}, {{"a", 0.9}, {"b", 3.0}}};
   AggregateOptions options;
   options.seed = 3;
   const AggregateResult r = AggregateVideos(videos, {{"a", 0.55}}, options);
@@ -511,7 +517,8 @@ TEST_CASE("aggregate: means, pooled values, seeded bootstrap, source means", "[a
 TEST_CASE("golden runner: reports a changed expected value and an unknown kind", "[golden]") {
   std::ifstream in((test::SharedDir() / "data" / "golden" / "reference_formulas.json").string());
   nlohmann::json root = nlohmann::json::parse(in);
-  root["cases"][0]["expected"]["delta_avg"] = root["cases"][0]["expected"]["delta_avg"].get<double>() + 1e-5;
+  root["cases"][0]["expected"]["delta_avg"] =
+      root["cases"][0]["expected"]["delta_avg"].get<double>() + 1e-5;
   root["cases"][1]["kind"] = "no_such_metric";
   const auto path = test::ScratchDir("metrics_golden") / "changed.json";
   std::ofstream(path.string()) << root.dump();

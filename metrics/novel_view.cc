@@ -15,7 +15,8 @@ constexpr double kPi = 3.14159265358979323846;
 void NovelViewOptions::Validate() const {
   LT3D_CHECK_INPUT(!angles_deg.empty(), InvalidArgument, "novel view: no angles");
   LT3D_CHECK_INPUT(up_in_world.norm() > 0, InvalidArgument, "novel view: up axis must be non-zero");
-  LT3D_CHECK_INPUT(look_at_in_world.allFinite(), InvalidArgument, "novel view: look-at point must be finite");
+  LT3D_CHECK_INPUT(
+      look_at_in_world.allFinite(), InvalidArgument, "novel view: look-at point must be finite");
 }
 
 MetricMap NovelViewResult::Values() const {
@@ -49,7 +50,8 @@ Camera RotatedLookAtCamera(const Camera& original,
                            const Eigen::Vector3d& up_in_world) {
   const Eigen::Vector3d axis = up_in_world.normalized();
   const Eigen::Vector3d centre =
-      look_at_in_world + Eigen::AngleAxisd(angle_rad, axis) * (original.CentreInWorld() - look_at_in_world);
+      look_at_in_world +
+      Eigen::AngleAxisd(angle_rad, axis) * (original.CentreInWorld() - look_at_in_world);
   const Eigen::Vector3d view = look_at_in_world - centre;
   LT3D_CHECK_INPUT(view.norm() > 1e-9 && view.normalized().cross(axis).norm() > 1e-9,
                    InvalidArgument,
@@ -93,8 +95,8 @@ NovelViewResult ComputeNovelView(const TrackSet& gt,
   for (double angle_deg : options.angles_deg) {
     std::vector<Camera> rotated;
     for (const Camera& c : cameras) {
-      rotated.push_back(
-          RotatedLookAtCamera(c, angle_deg * kPi / 180.0, options.look_at_in_world, options.up_in_world));
+      rotated.push_back(RotatedLookAtCamera(
+          c, angle_deg * kPi / 180.0, options.look_at_in_world, options.up_in_world));
     }
     struct Counts {
       int64_t visible = 0;
@@ -109,19 +111,22 @@ NovelViewResult ComputeNovelView(const TrackSet& gt,
       Counts c;
       for (int i = begin; i < end; ++i) {
         for (int t = 0; t < T; ++t) {
-          if (!InEvalMask(options.query_mode, t, gt.query_frame[i]) || !gt.Valid(i, t) || gt.Occluded(i, t)) {
+          if (!InEvalMask(options.query_mode, t, gt.query_frame[i]) || !gt.Valid(i, t) ||
+              gt.Occluded(i, t)) {
             continue;
           }
           ++c.visible;
           const Camera& camera = rotated.size() == 1 ? rotated[0] : rotated[t];
           Eigen::Vector2d gt_uv, pred_uv;
-          if (!ProjectInFront(camera, gt.Xyz(i, t), &gt_uv) || !ProjectInFront(camera, pred.Xyz(i, t), &pred_uv)) {
+          if (!ProjectInFront(camera, gt.Xyz(i, t), &gt_uv) ||
+              !ProjectInFront(camera, pred.Xyz(i, t), &pred_uv)) {
             continue;
           }
           const double dx = (pred_uv.x() - gt_uv.x()) * 256.0 / camera.intrinsics.width;
           const double dy = (pred_uv.y() - gt_uv.y()) * 256.0 / camera.intrinsics.height;
           const double d2 = dx * dx + dy * dy;
-          for (int k = 0; k < kNumThresholds; ++k) c.within[k] += d2 < kThresholds[k] * kThresholds[k];
+          for (int k = 0; k < kNumThresholds; ++k)
+            c.within[k] += d2 < kThresholds[k] * kThresholds[k];
         }
       }
       return c;
@@ -130,7 +135,8 @@ NovelViewResult ComputeNovelView(const TrackSet& gt,
     a.angle_deg = angle_deg;
     a.visible = counts.visible;
     a.within = counts.within;
-    for (int k = 0; k < kNumThresholds; ++k) a.pts_within[k] = Ratio(counts.within[k], counts.visible);
+    for (int k = 0; k < kNumThresholds; ++k)
+      a.pts_within[k] = Ratio(counts.within[k], counts.visible);
     a.delta_avg = MeanOf(a.pts_within);
     result.angles.push_back(a);
   }

@@ -74,9 +74,9 @@ Pips2Result ComputePips2(const Pips2Input<Real>& in, const Pips2Options& options
   Pips2Result r;
   double d_sum = 0;
   for (int k = 0; k < kNumThresholds; ++k) {
-    r.d[k] = valid_after_first == 0
-                 ? NaN()
-                 : 100.0 * static_cast<double>(within[k]) / (1e-6 + static_cast<double>(valid_after_first));
+    r.d[k] = valid_after_first == 0 ? NaN()
+                                    : 100.0 * static_cast<double>(within[k]) /
+                                          (1e-6 + static_cast<double>(valid_after_first));
     d_sum += r.d[k];
   }
   r.d_avg = d_sum / kNumThresholds;
@@ -147,7 +147,8 @@ Pips2Selection SelectPips2Points(int num_tracks,
     }
     const size_t first = static_cast<size_t>(i) * S;
     const bool good_at_first = S > 0 && clean_vis[first] && clean_valid[first];
-    if (good_at_first && good_frames >= options.min_visible_frames && max_motion < options.max_motion_px) {
+    if (good_at_first && good_frames >= options.min_visible_frames &&
+        max_motion < options.max_motion_px) {
       kept.push_back(i);
     }
   }

@@ -33,8 +33,8 @@ template <typename Real>
 struct Pips2Input {
   int num_tracks = 0;
   int num_frames = 0;
-  const Real* gt_uv = nullptr;    // [N][S][2]
-  const Real* pred_uv = nullptr;  // [N][S][2]
+  const Real* gt_uv = nullptr;     // [N][S][2]
+  const Real* pred_uv = nullptr;   // [N][S][2]
   const uint8_t* valid = nullptr;  // [N][S]; null: every point valid
 };
 
@@ -68,8 +68,8 @@ struct Pips2SelectionOptions {
 // The kept tracks, in the loader's order, with their cleaned arrays.
 struct Pips2Selection {
   int num_frames = 0;
-  std::vector<int> track_ids;    // indices into the input tracks
-  std::vector<float> uv;         // [n][S][2], non-finite set to 0, clamped to [-32, W+32]x[-32, H+32]
+  std::vector<int> track_ids;  // indices into the input tracks
+  std::vector<float> uv;       // [n][S][2], non-finite set to 0, clamped to [-32, W+32]x[-32, H+32]
   std::vector<uint8_t> visible;  // [n][S]
   std::vector<uint8_t> valid;    // [n][S]
 };

@@ -13,7 +13,8 @@ namespace {
 template <typename Real>
 double Distance(const Real* a, const Real* b, int dims) {
   double sum = 0;
-  for (int d = 0; d < dims; ++d) sum += (static_cast<double>(a[d]) - b[d]) * (static_cast<double>(a[d]) - b[d]);
+  for (int d = 0; d < dims; ++d)
+    sum += (static_cast<double>(a[d]) - b[d]) * (static_cast<double>(a[d]) - b[d]);
   return std::sqrt(sum);
 }
 
@@ -99,8 +100,10 @@ TapvidResult Tapvid2d(const Tapvid2dInput<Real>& in, QueryMode mode) {
     for (int t = 0; t < T; ++t) {
       const size_t index = static_cast<size_t>(i) * T + t;
       if (!InEvalMask(mode, t, in.query_frame[i]) || !IsValid(in.valid, index)) continue;
-      const double dx = (static_cast<double>(in.pred_uv[2 * index]) - in.gt_uv[2 * index]) * in.scale_x;
-      const double dy = (static_cast<double>(in.pred_uv[2 * index + 1]) - in.gt_uv[2 * index + 1]) * in.scale_y;
+      const double dx =
+          (static_cast<double>(in.pred_uv[2 * index]) - in.gt_uv[2 * index]) * in.scale_x;
+      const double dy =
+          (static_cast<double>(in.pred_uv[2 * index + 1]) - in.gt_uv[2 * index + 1]) * in.scale_y;
       const double e = std::sqrt(dx * dx + dy * dy);
       const bool gt_visible = !in.gt_occluded[index], pred_visible = !in.pred_occluded[index];
       c.evaluated += 1;
@@ -145,8 +148,9 @@ TapvidResult Tapvid3d(const Tapvid3dInput<Real>& in, const Tapvid3dOptions& opti
         pred_norms.push_back(norm(in.pred_xyz + 3 * index));
       }
     }
-    const double s = mode == Tapvid3dScaling::kMean ? MeanIgnoringNaN(gt_norms) / MeanIgnoringNaN(pred_norms)
-                                                    : SortedMedian(gt_norms) / SortedMedian(pred_norms);
+    const double s = mode == Tapvid3dScaling::kMean
+                         ? MeanIgnoringNaN(gt_norms) / MeanIgnoringNaN(pred_norms)
+                         : SortedMedian(gt_norms) / SortedMedian(pred_norms);
     std::fill(track_scale.begin(), track_scale.end(), s);
   } else if (mode == Tapvid3dScaling::kPerTrajectory) {
     for (int i = 0; i < N; ++i) {
@@ -163,7 +167,8 @@ TapvidResult Tapvid3d(const Tapvid3dInput<Real>& in, const Tapvid3dOptions& opti
       if (!IsValid(in.valid, index)) continue;
       const Real* g = in.gt_xyz + 3 * index;
       const Real* p = in.pred_xyz + 3 * index;
-      const double s = mode == Tapvid3dScaling::kReproduce2d ? static_cast<double>(g[2]) / p[2] : track_scale[i];
+      const double s =
+          mode == Tapvid3dScaling::kReproduce2d ? static_cast<double>(g[2]) / p[2] : track_scale[i];
       double e2 = 0;
       for (int d = 0; d < 3; ++d) e2 += (p[d] * s - g[d]) * (p[d] * s - g[d]);
       const double e = std::sqrt(e2);
@@ -172,8 +177,9 @@ TapvidResult Tapvid3d(const Tapvid3dInput<Real>& in, const Tapvid3dOptions& opti
       c.occlusion_correct += gt_visible == pred_visible;
       c.visible += gt_visible;
       for (int k = 0; k < kNumThresholds; ++k) {
-        const double threshold = options.use_fixed_metric_threshold ? kTapvid3dFixedThresholdsM[k]
-                                                                    : kThresholds[k] * g[2] / mean_focal;
+        const double threshold = options.use_fixed_metric_threshold
+                                     ? kTapvid3dFixedThresholdsM[k]
+                                     : kThresholds[k] * g[2] / mean_focal;
         const bool close = e < std::abs(threshold);
         c.within[k] += close && gt_visible;
         c.true_positives[k] += close && gt_visible && pred_visible;

@@ -42,9 +42,9 @@ SceneFlowResult ComputeSceneFlow(const SceneFlowInput<Real>& in, const SceneFlow
     const double ey = static_cast<double>(fg[1]) - fp[1];
     const double ez = static_cast<double>(fg[2]) - fp[2];
     const double l2 = std::sqrt(ex * ex + ey * ey + ez * ez);
-    const double gt_norm = std::sqrt(static_cast<double>(fg[0]) * fg[0] +
-                                     static_cast<double>(fg[1]) * fg[1] +
-                                     static_cast<double>(fg[2]) * fg[2]);
+    const double gt_norm =
+        std::sqrt(static_cast<double>(fg[0]) * fg[0] + static_cast<double>(fg[1]) * fg[1] +
+                  static_cast<double>(fg[2]) * fg[2]);
     const double rel = l2 / (gt_norm + 1e-4);
     epe3d += l2;
     strict += l2 < 0.05 || rel < 0.05;

@@ -25,8 +25,8 @@ struct SceneFlowOptions {
 template <typename Real>
 struct SceneFlowInput {
   int num_points = 0;
-  const Real* pc1 = nullptr;      // [n][3]
-  const Real* flow_gt = nullptr;  // [n][3]
+  const Real* pc1 = nullptr;        // [n][3]
+  const Real* flow_gt = nullptr;    // [n][3]
   const Real* flow_pred = nullptr;  // [n][3]
 };
 
@@ -44,6 +44,7 @@ struct SceneFlowResult {
 };
 
 template <typename Real>
-SceneFlowResult ComputeSceneFlow(const SceneFlowInput<Real>& input, const SceneFlowOptions& options);
+SceneFlowResult ComputeSceneFlow(const SceneFlowInput<Real>& input,
+                                 const SceneFlowOptions& options);
 
 }  // namespace lt3d::metrics

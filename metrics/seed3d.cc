@@ -125,7 +125,8 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
     int64_t levels[2][kNumThresholds + 1] = {};
     for (const auto& lane : lanes) {
       for (int o = 0; o < 2; ++o) {
-        for (int passed = 0; passed <= kNumThresholds; ++passed) levels[o][passed] += lane[o][passed];
+        for (int passed = 0; passed <= kNumThresholds; ++passed)
+          levels[o][passed] += lane[o][passed];
       }
     }
     int64_t n = 0;
@@ -142,8 +143,8 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
     out.mask += n;
     out.occlusion_correct += correct;
     if (n > 0) {
-      out.survival_sum +=
-          static_cast<double>(back_run + fwd_survived) / static_cast<double>(back_total + fwd_total);
+      out.survival_sum += static_cast<double>(back_run + fwd_survived) /
+                          static_cast<double>(back_total + fwd_total);
       ++out.survival_tracks;
     }
   }

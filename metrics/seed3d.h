@@ -18,7 +18,8 @@
 
 namespace lt3d::metrics {
 
-inline constexpr std::array<double, kNumThresholds> kSeed3dThresholdsM = {0.01, 0.02, 0.04, 0.08, 0.16};
+inline constexpr std::array<double, kNumThresholds> kSeed3dThresholdsM = {
+    0.01, 0.02, 0.04, 0.08, 0.16};
 
 struct Seed3dOptions {
   QueryMode query_mode = QueryMode::kFirst;
@@ -44,14 +45,14 @@ struct Seed3dInput {
 
 // Sums that videos pool by adding.
 struct Seed3dCounts {
-  int64_t mask = 0;              // scored (i, t)
+  int64_t mask = 0;  // scored (i, t)
   int64_t occlusion_correct = 0;
-  int64_t visible = 0;           // scored and visible in GT
-  int64_t occluded = 0;          // scored and occluded in GT
+  int64_t visible = 0;   // scored and visible in GT
+  int64_t occluded = 0;  // scored and occluded in GT
   std::array<int64_t, kNumThresholds> visible_within{};
   std::array<int64_t, kNumThresholds> occluded_within{};
-  double survival_sum = 0;       // sum of per-track survival rates
-  int64_t survival_tracks = 0;   // tracks with at least one scored frame
+  double survival_sum = 0;      // sum of per-track survival rates
+  int64_t survival_tracks = 0;  // tracks with at least one scored frame
 
   Seed3dCounts& operator+=(const Seed3dCounts& other);
 };

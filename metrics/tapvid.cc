@@ -19,7 +19,8 @@ TapvidCounts& TapvidCounts::operator+=(const TapvidCounts& other) {
 TapvidLevels& TapvidLevels::operator+=(const TapvidLevels& other) {
   for (int a = 0; a < 2; ++a) {
     for (int b = 0; b < 2; ++b) {
-      for (int passed = 0; passed <= kNumThresholds; ++passed) bins[a][b][passed] += other.bins[a][b][passed];
+      for (int passed = 0; passed <= kNumThresholds; ++passed)
+        bins[a][b][passed] += other.bins[a][b][passed];
     }
   }
   return *this;
@@ -74,7 +75,8 @@ MetricMap TapvidResult::Values() const {
 
 nlohmann::json TapvidResult::ToJson() const { return MetricMapToJson(Values()); }
 
-std::map<std::string, std::vector<double>> TrackwiseValues(const std::vector<TapvidResult>& tracks) {
+std::map<std::string, std::vector<double>> TrackwiseValues(
+    const std::vector<TapvidResult>& tracks) {
   std::map<std::string, std::vector<double>> out;
   for (const TapvidResult& r : tracks) {
     for (const auto& [name, value] : r.Values()) out[name].push_back(value);
@@ -83,11 +85,12 @@ std::map<std::string, std::vector<double>> TrackwiseValues(const std::vector<Tap
 }
 
 void Tapvid2dOptions::Validate() const {
-  LT3D_CHECK_INPUT((image_width == 0) == (image_height == 0) && image_width >= 0 && image_height >= 0,
-                   InvalidArgument,
-                   "tapvid2d: image size {}x{}: give both (positive) or neither",
-                   image_width,
-                   image_height);
+  LT3D_CHECK_INPUT(
+      (image_width == 0) == (image_height == 0) && image_width >= 0 && image_height >= 0,
+      InvalidArgument,
+      "tapvid2d: image size {}x{}: give both (positive) or neither",
+      image_width,
+      image_height);
 }
 
 template <typename Real>
@@ -103,7 +106,8 @@ TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<Real>& in, QueryMode mo
   const Real sx = static_cast<Real>(in.scale_x), sy = static_cast<Real>(in.scale_y);
 
   Real thr2[kNumThresholds];
-  for (int k = 0; k < kNumThresholds; ++k) thr2[k] = static_cast<Real>(kThresholds[k] * kThresholds[k]);
+  for (int k = 0; k < kNumThresholds; ++k)
+    thr2[k] = static_cast<Real>(kThresholds[k] * kThresholds[k]);
   TapvidLevels lanes[kHistogramLanes];
   if (q < 0) return lanes[0].Counts(1.0);  // never queried: nothing is scored
   for (int t = mode == QueryMode::kFirst ? q + 1 : 0; t < T; ++t) {
@@ -130,7 +134,8 @@ TapvidResult ComputeTapvid2d(const Tapvid2dInput<Real>& input, QueryMode mode) {
 }
 
 template <typename Real>
-std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<Real>& input, QueryMode mode) {
+std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<Real>& input,
+                                                   QueryMode mode) {
   std::vector<TapvidResult> out(input.num_tracks);
   ParallelFor(0, input.num_tracks, [&](std::ptrdiff_t i) {
     out[i] = TapvidResult::FromCounts(AccumulateTapvid2dTrack(input, mode, static_cast<int>(i)));
@@ -140,7 +145,9 @@ std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<Real>& in
 
 namespace {
 
-Tapvid2dInput<float> MakeInput(const TrackSet& gt, const TrackSet& pred, const Tapvid2dOptions& options) {
+Tapvid2dInput<float> MakeInput(const TrackSet& gt,
+                               const TrackSet& pred,
+                               const Tapvid2dOptions& options) {
   options.Validate();
   CheckSameShape(gt, pred, "tapvid2d");
   Tapvid2dInput<float> in;
@@ -161,7 +168,9 @@ Tapvid2dInput<float> MakeInput(const TrackSet& gt, const TrackSet& pred, const T
 
 }  // namespace
 
-TapvidResult ComputeTapvid2d(const TrackSet& gt, const TrackSet& pred, const Tapvid2dOptions& options) {
+TapvidResult ComputeTapvid2d(const TrackSet& gt,
+                             const TrackSet& pred,
+                             const Tapvid2dOptions& options) {
   return ComputeTapvid2d(MakeInput(gt, pred, options), options.query_mode);
 }
 
@@ -176,6 +185,7 @@ template TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<double>&, Quer
 template TapvidResult ComputeTapvid2d(const Tapvid2dInput<float>&, QueryMode);
 template TapvidResult ComputeTapvid2d(const Tapvid2dInput<double>&, QueryMode);
 template std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<float>&, QueryMode);
-template std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<double>&, QueryMode);
+template std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<double>&,
+                                                            QueryMode);
 
 }  // namespace lt3d::metrics

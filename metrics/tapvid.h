@@ -21,12 +21,13 @@ namespace lt3d::metrics {
 
 // Weighted sums (weight 1 everywhere except TAPVid-3D's local neighbourhoods).
 struct TapvidCounts {
-  double evaluated = 0;           // sum of weights over the mask
-  double occlusion_correct = 0;   // predicted flag == GT flag
-  double visible = 0;             // GT visible (TP + FN)
+  double evaluated = 0;                                 // sum of weights over the mask
+  double occlusion_correct = 0;                         // predicted flag == GT flag
+  double visible = 0;                                   // GT visible (TP + FN)
   std::array<double, kNumThresholds> within{};          // GT visible and within the threshold
   std::array<double, kNumThresholds> true_positives{};  // ... and predicted visible
-  std::array<double, kNumThresholds> false_positives{};  // predicted visible, GT occluded or too far
+  std::array<double, kNumThresholds>
+      false_positives{};  // predicted visible, GT occluded or too far
 
   TapvidCounts& operator+=(const TapvidCounts& other);
 };
@@ -37,7 +38,9 @@ struct TapvidCounts {
 struct TapvidLevels {
   int64_t bins[2][2][kNumThresholds + 1] = {};  // [gt visible][pred visible][thresholds passed]
 
-  void Add(bool gt_visible, bool pred_visible, int passed) { ++bins[gt_visible][pred_visible][passed]; }
+  void Add(bool gt_visible, bool pred_visible, int passed) {
+    ++bins[gt_visible][pred_visible][passed];
+  }
   TapvidLevels& operator+=(const TapvidLevels& other);
   // The counts, every point weighted by `weight`.
   TapvidCounts Counts(double weight) const;
@@ -97,10 +100,13 @@ TapvidCounts AccumulateTapvid2dTrack(const Tapvid2dInput<Real>& input, QueryMode
 template <typename Real>
 TapvidResult ComputeTapvid2d(const Tapvid2dInput<Real>& input, QueryMode mode);
 template <typename Real>
-std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<Real>& input, QueryMode mode);
+std::vector<TapvidResult> ComputeTapvid2dTrackwise(const Tapvid2dInput<Real>& input,
+                                                   QueryMode mode);
 
 // From TrackSets: uv, occluded; GT valid and query_frame.
-TapvidResult ComputeTapvid2d(const TrackSet& gt, const TrackSet& pred, const Tapvid2dOptions& options);
+TapvidResult ComputeTapvid2d(const TrackSet& gt,
+                             const TrackSet& pred,
+                             const Tapvid2dOptions& options);
 std::vector<TapvidResult> ComputeTapvid2dTrackwise(const TrackSet& gt,
                                                    const TrackSet& pred,
                                                    const Tapvid2dOptions& options);

@@ -132,7 +132,8 @@ template <typename Real, typename Fn>
 void ForEachScalingPoint(const Tapvid3dInput<Real>& in, bool queries_only, const Fn& fn) {
   const int N = in.num_tracks, T = in.num_frames;
   auto visit = [&](size_t index) {
-    const bool both = (!in.valid || in.valid[index]) & !in.gt_occluded[index] & !in.pred_occluded[index];
+    const bool both =
+        (!in.valid || in.valid[index]) & !in.gt_occluded[index] & !in.pred_occluded[index];
     const Real g2 = FlooredSquaredNorm(in.gt_xyz + 3 * index);
     const Real p2 = FlooredSquaredNorm(in.pred_xyz + 3 * index);
     fn(both & (g2 == g2), g2, both & (p2 == p2), p2);
@@ -280,7 +281,10 @@ struct PointCounter {
 };
 
 template <bool kFixed, bool kPerPointScale, typename Real>
-TapvidCounts AccumulateTrackImpl(const Tapvid3dInput<Real>& in, const Thresholds& thr, double scale, int i) {
+TapvidCounts AccumulateTrackImpl(const Tapvid3dInput<Real>& in,
+                                 const Thresholds& thr,
+                                 double scale,
+                                 int i) {
   const int T = in.num_frames;
   const size_t row = static_cast<size_t>(i) * T;
   const Real* g = in.gt_xyz + 3 * row;
@@ -316,11 +320,8 @@ TapvidCounts AccumulateTrack(const Tapvid3dInput<Real>& in,
 // radius of its own GT at t, predictions scaled by track i's scale, weighted by
 // #visible(i) / max(1, #visible neighbours).
 template <bool kFixed, typename Real>
-TapvidCounts AccumulateNeighborhood(const Tapvid3dInput<Real>& in,
-                                    const Thresholds& thr,
-                                    double radius,
-                                    double scale,
-                                    int i) {
+TapvidCounts AccumulateNeighborhood(
+    const Tapvid3dInput<Real>& in, const Thresholds& thr, double radius, double scale, int i) {
   const int N = in.num_tracks, T = in.num_frames;
   const double radius2 = radius * radius;
   const Real s = static_cast<Real>(scale);
@@ -342,8 +343,8 @@ TapvidCounts AccumulateNeighborhood(const Tapvid3dInput<Real>& in,
       counter.Add(g, in.pred_xyz + 3 * index, s, gt_vis, !in.pred_occluded[index]);
     }
   }
-  const double weight =
-      static_cast<double>(own_visible) / std::max<double>(1.0, static_cast<double>(neighbours_visible));
+  const double weight = static_cast<double>(own_visible) /
+                        std::max<double>(1.0, static_cast<double>(neighbours_visible));
   return counter.Counts(weight);
 }
 
@@ -387,10 +388,11 @@ void CheckInput(const Tapvid3dInput<Real>& in, const Tapvid3dOptions& options) {
 template <typename Real>
 TapvidResult ComputeTapvid3d(const Tapvid3dInput<Real>& in, const Tapvid3dOptions& options) {
   CheckInput(in, options);
-  LT3D_CHECK_INPUT(options.scaling != Tapvid3dScaling::kLocalNeighborhood,
-                   InvalidArgument,
-                   "tapvid3d: local_neighborhood scaling is defined per track only (use the trackwise "
-                   "metrics)");
+  LT3D_CHECK_INPUT(
+      options.scaling != Tapvid3dScaling::kLocalNeighborhood,
+      InvalidArgument,
+      "tapvid3d: local_neighborhood scaling is defined per track only (use the trackwise "
+      "metrics)");
   const std::vector<double> scales = Tapvid3dTrackScales(in, options.scaling);
   const Thresholds thr(options, in.fx, in.fy);
   const bool per_point = options.scaling == Tapvid3dScaling::kReproduce2d;
@@ -421,7 +423,9 @@ std::vector<TapvidResult> ComputeTapvid3dTrackwise(const Tapvid3dInput<Real>& in
 
 namespace {
 
-Tapvid3dInput<float> MakeInput(const TrackSet& gt, const TrackSet& pred, const Intrinsics& intrinsics) {
+Tapvid3dInput<float> MakeInput(const TrackSet& gt,
+                               const TrackSet& pred,
+                               const Intrinsics& intrinsics) {
   CheckSameShape(gt, pred, "tapvid3d");
   Tapvid3dInput<float> in;
   in.num_tracks = gt.num_tracks;
@@ -481,11 +485,19 @@ TrackSet TracksInCameraFrames(const TrackSet& tracks, const std::vector<Rigid3>&
 
 template std::vector<double> Tapvid3dTrackScales(const Tapvid3dInput<float>&, Tapvid3dScaling);
 template std::vector<double> Tapvid3dTrackScales(const Tapvid3dInput<double>&, Tapvid3dScaling);
-template TapvidCounts AccumulateTapvid3dTrack(const Tapvid3dInput<float>&, const Tapvid3dOptions&, double, int);
-template TapvidCounts AccumulateTapvid3dTrack(const Tapvid3dInput<double>&, const Tapvid3dOptions&, double, int);
+template TapvidCounts AccumulateTapvid3dTrack(const Tapvid3dInput<float>&,
+                                              const Tapvid3dOptions&,
+                                              double,
+                                              int);
+template TapvidCounts AccumulateTapvid3dTrack(const Tapvid3dInput<double>&,
+                                              const Tapvid3dOptions&,
+                                              double,
+                                              int);
 template TapvidResult ComputeTapvid3d(const Tapvid3dInput<float>&, const Tapvid3dOptions&);
 template TapvidResult ComputeTapvid3d(const Tapvid3dInput<double>&, const Tapvid3dOptions&);
-template std::vector<TapvidResult> ComputeTapvid3dTrackwise(const Tapvid3dInput<float>&, const Tapvid3dOptions&);
-template std::vector<TapvidResult> ComputeTapvid3dTrackwise(const Tapvid3dInput<double>&, const Tapvid3dOptions&);
+template std::vector<TapvidResult> ComputeTapvid3dTrackwise(const Tapvid3dInput<float>&,
+                                                            const Tapvid3dOptions&);
+template std::vector<TapvidResult> ComputeTapvid3dTrackwise(const Tapvid3dInput<double>&,
+                                                            const Tapvid3dOptions&);
 
 }  // namespace lt3d::metrics

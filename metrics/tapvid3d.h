@@ -22,20 +22,22 @@
 namespace lt3d::metrics {
 
 enum class Tapvid3dScaling {
-  kNone,             // s = 1
-  kMedian,           // s = nanmedian ||g|| / nanmedian ||p|| over points visible in GT and prediction
-  kMean,             // the same with means
-  kPerTrajectory,    // per track: z_gt / z_pred at its query frame
-  kMedianOnQueries,  // kMedian restricted to each track's query frame
-  kReproduce2d,      // per point: z_gt / z_pred (reproduces the 2D reprojection)
-  kLocalNeighborhood,  // per-trajectory scale, each track scored on its 3D neighbourhood (trackwise)
+  kNone,           // s = 1
+  kMedian,         // s = nanmedian ||g|| / nanmedian ||p|| over points visible in GT and prediction
+  kMean,           // the same with means
+  kPerTrajectory,  // per track: z_gt / z_pred at its query frame
+  kMedianOnQueries,    // kMedian restricted to each track's query frame
+  kReproduce2d,        // per point: z_gt / z_pred (reproduces the 2D reprojection)
+  kLocalNeighborhood,  // per-trajectory scale, each track scored on its 3D neighbourhood
+                       // (trackwise)
 };
 
 Tapvid3dScaling ParseTapvid3dScaling(const std::string& name);  // the reference's names
 std::string Tapvid3dScalingName(Tapvid3dScaling scaling);
 
 // Fixed thresholds (metres) of `use_fixed_metric_threshold`, per pixel threshold 1..16.
-inline constexpr std::array<double, kNumThresholds> kTapvid3dFixedThresholdsM = {0.01, 0.04, 0.16, 0.64, 2.56};
+inline constexpr std::array<double, kNumThresholds> kTapvid3dFixedThresholdsM = {
+    0.01, 0.04, 0.16, 0.64, 2.56};
 
 struct Tapvid3dOptions {
   Tapvid3dScaling scaling = Tapvid3dScaling::kMedian;
@@ -55,7 +57,7 @@ struct Tapvid3dInput {
   const Real* pred_xyz = nullptr;
   const uint8_t* gt_occluded = nullptr;
   const uint8_t* pred_occluded = nullptr;
-  const uint8_t* valid = nullptr;  // null: every point valid
+  const uint8_t* valid = nullptr;        // null: every point valid
   const int32_t* query_frame = nullptr;  // needed by the query-based scalings
   double fx = 0;
   double fy = 0;
