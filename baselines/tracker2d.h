@@ -7,7 +7,7 @@
 // uv / occluded filled for every frame, xyz zero (2D only) and valid = 1, except for tracks whose
 // query_frame is -1 (never visible in the GT, see TrackSet::SetQueriesToFirstVisible): those are
 // not tracked, stay at their query_uv, occluded and valid = 0 in every frame. At its query frame a
-// track is at its query_uv and visible.
+// track is at its query_uv and visible (external predictions keep the file's values there).
 //
 // Frames are read lazily: the frame-to-frame trackers hold at most two grey frames at a time and
 // read each frame once per sweep direction (forward from the earliest query frame, then backward
