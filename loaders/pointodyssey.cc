@@ -173,9 +173,11 @@ std::vector<fs::path> FindPointOdysseySequences(const fs::path& path) {
 }
 
 std::string PointOdysseySequenceName(const fs::path& seq_dir) {
-  const fs::path dir = seq_dir.filename().empty() ? seq_dir.parent_path() : seq_dir;
+  // Normalised so that "seq/", "." or "test/seq/.." name the folder they point to.
+  fs::path dir = fs::absolute(seq_dir).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();
   const std::string split = dir.parent_path().filename().string();
-  const std::string name = dir.filename().string();
+  std::string name = dir.filename().string();
   if (split == "train" || split == "val" || split == "test" || split == "sample") {
     return split + "/" + name;
   }

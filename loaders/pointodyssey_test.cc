@@ -258,6 +258,8 @@ TEST_CASE("PointOdyssey: ListSequences covers a sequence, a split and the root")
         std::vector<std::string>{"test/a", "test/b"});
   const DataSpec one = ParseDataSpec((root / "train" / "c").string());
   CHECK(ListSequences(one) == std::vector<std::string>{"train/c"});
+  CHECK(PointOdysseySequenceName(root / "train" / "c" / "") == "train/c");
+  CHECK(PointOdysseySequenceName(root / "train" / "c" / "..") == "train");
   CHECK(OpenSequence(one).name == "train/c");
   CHECK(OpenSequence(root_spec, "test/b").name == "test/b");
   CHECK(OpenSequence(root_spec, "c").name == "train/c");

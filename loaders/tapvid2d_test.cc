@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/image_io.h"
 #include "core/npz.h"
@@ -114,6 +115,16 @@ TEST_CASE("TAP-Vid 2D npz: missing keys and wrong shapes name the file and the k
             {"occluded", NpyArray::FromBool({kN, kT}, occluded.data())}},
            false);
   CHECK_THROWS_AS(LoadTapVid2dSequence(dir / "c.npz"), FormatError);
+
+  WriteSample(dir / "d.npz", false, std::vector<uint8_t>(kN * kT, 0));
+  const std::string bytes = ReadFileBytes(dir / "d.npz");
+  WriteFileAtomic(dir / "d.npz", bytes.substr(0, bytes.size() - 100));
+  try {
+    LoadTapVid2dSequence(dir / "d.npz");
+    FAIL("expected an error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("d.npz") != std::string::npos);
+  }
 }
 
 }  // namespace lt3d
