@@ -2,6 +2,7 @@
 lt3d_add_test(MODULE cli
   SRCS
     cli_test.cc
+    eval_cli_test.cc
   DEPS
     lt3d_core)
 add_dependencies(lt3d_cli_test lt3d)
