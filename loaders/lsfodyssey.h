@@ -1,7 +1,9 @@
 // LSFOdyssey / SceneTracker 3D tracking samples (formats.md section 2), a format derived from
 // PointOdyssey. One folder per video:
-//   track.npz  'track_g' (T,N,5) float32: pixel x, pixel y (OpenCV convention, the centre of the
-//              top-left pixel is (0,0)), planar z-depth in metres, visible (0/1), valid (0/1)
+//   track.npz  'track_g' (T,N,5) float32: pixel x, pixel y, planar z-depth in metres, visible
+//              (0/1), valid (0/1). x, y are used as OpenCV pixel coordinates (the real sample's
+//              K has cx = 480 at 960 px, and sampling deps at (x, y) or at (x - 0.5, y - 0.5)
+//              matches z equally well on it, so the half-pixel convention is unverified)
 //   deps.npz   'deps' (T,1,H,W) float16 planar depth in metres (0 / non-finite = none)
 //   intris.npz 'intris' (1,T,3,3) intrinsics, 'extris' (1,T,4,4) cam_from_world (OpenCV);
 //              (T,3,3) / (T,4,4) are accepted too

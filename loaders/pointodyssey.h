@@ -19,10 +19,11 @@
 //   info.npz                 ignored (its trajs_3d holds the shape of the tracks, not the tracks).
 // Conversion to lt3d (formats.md section 0): tracks are transposed from [S][N] to track-major
 // [N][T]; points with inf/nan coordinates are invalid and occluded (their coordinates become 0);
-// pixel coordinates are OpenCV's (PointOdyssey renders with the centre of the top-left pixel at
-// (0, 0)); queries are each track's first visible valid frame, frame 0 for the tracks visible
-// there ('first' mode). The image size is read from rgb_00000.jpg and K from the file, never
-// assumed. Frames are decoded lazily, one frame per Load(t): sequences of 4,000 frames exist.
+// trajs_2d is used as given, as OpenCV pixel coordinates (the release's K has cx = 480 at 960 px;
+// whether its pixel centres are at integers or at +0.5 is unverified: at most half a pixel against
+// the image grid). Queries are each track's first visible valid frame, frame 0 for the tracks
+// visible there ('first' mode). The image size is read from rgb_00000.jpg and K from the file,
+// never assumed. Frames are decoded lazily, one frame per Load(t): sequences of 4,000 frames exist.
 #pragma once
 
 #include <filesystem>
