@@ -19,6 +19,14 @@ void SetupReproduce(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--odyssey-frames", options->suite.odyssey_frames, "Frames per long video")
       ->capture_default_str();
+  app.add_option("--flyingthings-scenes", options->suite.flyingthings_scenes, "Synthetic scene-flow scenes")
+      ->capture_default_str();
+  app.add_option("--trackers-2d", options->trackers_2d, "2D trackers lifted to 3D")->delimiter(',')->capture_default_str();
+  app.add_option("--interps", options->interps, "Depth sampling of 2D tracks")->delimiter(',')->capture_default_str();
+  app.add_option("--methods-3d", options->methods_3d, "3D methods")->delimiter(',')->capture_default_str();
+  app.add_option("--bootstrap", options->bootstrap_resamples, "Bootstrap resamples for the 95% intervals")
+      ->capture_default_str();
+  app.add_option("--seed", options->seed, "Seed of the bootstrap")->capture_default_str();
   app.callback([options, out]() {
     options->out_dir = *out;
     const auto result = reports::RunReproduce(*options);

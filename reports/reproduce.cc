@@ -1,13 +1,24 @@
 #include "reports/reproduce.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <fstream>
 
 #include <fmt/format.h>
 
+#include "baselines/registry.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hdf5_io.h"
 #include "core/progress.h"
+#include "lifting/depth_sampling.h"
+#include "lifting/lift.h"
+#include "metrics/aggregate.h"
+#include "metrics/seed3d.h"
+#include "reports/evaluate.h"
+#include "reports/paper_tables.h"
+#include "reports/report_html.h"
 #include "synth/synth.h"
 
 namespace lt3d::reports {
@@ -15,35 +26,27 @@ namespace fs = std::filesystem;
 
 std::string ReproduceOptions::Validate() const {
   if (out_dir.empty()) return "the output folder must not be empty";
+  if (interps.empty()) return "at least one depth interpolation is needed";
+  for (const auto& i : interps) {
+    if (i != "bilinear" && i != "nearest" && i != "edge-aware") {
+      return fmt::format("unknown interpolation '{}' (bilinear, nearest, edge-aware)", i);
+    }
+  }
+  for (const auto& t : trackers_2d) {
+    const BaselineInfo& info = FindBaseline(t);
+    if (!info.lifts_2d || info.needs_pred2d) return fmt::format("'{}' is not a built-in 2D tracker", t);
+  }
+  for (const auto& m : methods_3d) {
+    const BaselineInfo& info = FindBaseline(m);
+    if (info.lifts_2d) return fmt::format("'{}' is a 2D tracker, not a 3D method", m);
+  }
+  if (bootstrap_resamples < 0) return "bootstrap resamples must be >= 0";
   return EffectiveSuite().Validate();
 }
 
-nlohmann::json ReproduceResult::ToJson() const {
-  nlohmann::json j;
-  j["seconds"] = seconds;
-  for (const auto& d : data) {
-    j["data"].push_back({{"role", d.role},
-                         {"name", d.name},
-                         {"path", d.path.string()},
-                         {"num_frames", d.num_frames},
-                         {"num_tracks_or_pairs", d.num_tracks},
-                         {"cached", d.cached}});
-  }
-  for (const auto& s : stages) j["stages"].push_back({{"name", s.name}, {"ran", s.ran}, {"note", s.note}});
-  return j;
-}
-
-std::string ReproduceResult::Summary() const {
-  std::string out;
-  int cached = 0;
-  for (const auto& d : data) cached += d.cached ? 1 : 0;
-  out += fmt::format("data: {} synthetic test files ({} reused from cache)\n", data.size(), cached);
-  for (const auto& s : stages) out += fmt::format("  [{}] {}: {}\n", s.ran ? "done" : "----", s.name, s.note);
-  out += fmt::format("total {:.1f} s\n", seconds);
-  return out;
-}
-
 namespace {
+
+nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 // Generates (or finds cached) one synthetic test file.
 DataEntry MakeData(const SuiteEntry& entry, const fs::path& data_dir, bool force) {
@@ -56,9 +59,9 @@ DataEntry MakeData(const SuiteEntry& entry, const fs::path& data_dir, bool force
     if (entry.role == "flyingthings") {
       d.num_tracks = static_cast<int>(ReadSceneFlowPairsHdf5(d.path).size());
     } else {
-      Sequence seq = ReadSequenceHdf5(d.path);
-      d.num_frames = seq.NumFrames();
-      d.num_tracks = seq.gt ? seq.gt->num_tracks : 0;
+      const TrackSet gt = ReadTrackSetHdf5(d.path);
+      d.num_frames = gt.num_frames;
+      d.num_tracks = gt.num_tracks;
     }
     return d;
   }
@@ -75,30 +78,331 @@ DataEntry MakeData(const SuiteEntry& entry, const fs::path& data_dir, bool force
   return d;
 }
 
+fs::path PredictionPath(const fs::path& out, const std::string& method, const DataEntry& d) {
+  return out / "predictions" / method / d.role / (d.name + ".h5");
+}
+
+// Runs one 2D tracker on one video and lifts it with every interpolation (one 2D run, several
+// liftings). Returns the number of prediction files written.
+int Run2dTracker(const std::string& tracker, const DataEntry& d, const ReproduceOptions& o) {
+  std::vector<std::string> todo;
+  for (const auto& in : o.interps) {
+    if (o.force || !fs::exists(PredictionPath(o.out_dir, tracker + "+" + in, d))) todo.push_back(in);
+  }
+  if (todo.empty()) return 0;
+  const Sequence seq = ReadSequenceHdf5(d.path);
+  BaselineOptions bo;
+  bo.lift.sampling.interp = ParseInterp(todo.front());
+  const BaselineResult first = RunBaseline(tracker, seq, bo);
+  for (const auto& in : todo) {
+    const std::string id = tracker + "+" + in;
+    Prediction pred;
+    if (in == todo.front()) {
+      pred = first.prediction;
+      pred.method = id;
+    } else {
+      LiftOptions lo = bo.lift;
+      lo.sampling.interp = ParseInterp(in);
+      pred = LiftTracks(seq, first.tracks_2d, lo).AsPrediction(id);
+    }
+    Hdf5WriteOptions wo;
+    wo.query_mode = seq.query_mode;
+    WritePredictionHdf5(PredictionPath(o.out_dir, id, d), pred, d.name, wo);
+  }
+  return static_cast<int>(todo.size());
+}
+
+int Run3dMethod(const std::string& method, const DataEntry& d, const ReproduceOptions& o) {
+  const fs::path path = PredictionPath(o.out_dir, method, d);
+  if (!o.force && fs::exists(path)) return 0;
+  const Sequence seq = ReadSequenceHdf5(d.path);
+  BaselineResult r = RunBaseline(method, seq, BaselineOptions{});
+  r.prediction.method = method;
+  Hdf5WriteOptions wo;
+  wo.query_mode = seq.query_mode;
+  WritePredictionHdf5(path, r.prediction, d.name, wo);
+  return 1;
+}
+
+std::map<std::string, SummaryValue> ToSummaries(const metrics::AggregateResult& agg) {
+  std::map<std::string, SummaryValue> out;
+  for (const auto& [name, m] : agg.metrics) out[name] = {m.mean, m.ci_low, m.ci_high, m.num_videos};
+  return out;
+}
+
+// 2D δavg over GT-occluded points (the paper's "2D δavg occ"): TAP-Vid's pts_within (256x256
+// units, strict squared distance) restricted to evaluation-mask points that are occluded in GT.
+double Delta2dOccluded(const TrackSet& gt, const TrackSet& pred, int width, int height) {
+  const double sx = 256.0 / width, sy = 256.0 / height;
+  const double thresholds[] = {1, 2, 4, 8, 16};
+  long counted = 0;
+  long within[5] = {0, 0, 0, 0, 0};
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    const int q = gt.query_frame[i];
+    if (q < 0) continue;
+    for (int t = 0; t < gt.num_frames; ++t) {
+      if (t == q || !gt.Valid(i, t) || !gt.Occluded(i, t)) continue;
+      ++counted;
+      const auto g = gt.Uv(i, t);
+      const auto p = pred.Uv(i, t);
+      const double dx = (p.x() - g.x()) * sx, dy = (p.y() - g.y()) * sy;
+      const double d2 = dx * dx + dy * dy;
+      for (int k = 0; k < 5; ++k) within[k] += (std::isfinite(d2) && d2 < thresholds[k] * thresholds[k]) ? 1 : 0;
+    }
+  }
+  if (counted == 0) return std::nan("");
+  double sum = 0;
+  for (long w : within) sum += static_cast<double>(w) / counted;
+  return sum / 5;
+}
+
+// The odyssey windows (first 128 / 512 frames, full) of one method: seed3d SR and δavg per video.
+std::map<std::string, SummaryValue> OdysseyWindows(const std::string& method, const std::vector<DataEntry>& videos,
+                                                   const ReproduceOptions& o) {
+  std::vector<metrics::MetricMap> per_video;
+  for (const auto& d : videos) {
+    const TrackSet gt = ReadTrackSetHdf5(d.path);
+    const Prediction pred = ReadPredictionHdf5(PredictionPath(o.out_dir, method, d));
+    metrics::MetricMap values;
+    for (const std::string w : {"128", "512", "full"}) {
+      const int frames = w == "full" ? gt.num_frames : std::stoi(w);
+      if (frames > gt.num_frames) continue;  // the window does not exist in this video
+      const TrackSet g = gt.Window(0, frames);
+      const TrackSet p = pred.tracks.Window(0, frames);
+      metrics::Seed3dOptions so;
+      so.query_mode = QueryMode::kFirst;
+      const auto r = metrics::ComputeSeed3d(g, p, so);
+      values["survival_rate_" + w] = r.survival_rate;
+      values["delta_avg_" + w] = r.delta_avg;
+    }
+    per_video.push_back(values);
+  }
+  metrics::AggregateOptions ao;
+  ao.bootstrap_resamples = o.bootstrap_resamples;
+  ao.seed = o.seed;
+  return ToSummaries(metrics::AggregateVideos(per_video, {}, ao));
+}
+
+std::map<std::string, SummaryValue> Occluded2d(const std::string& method, const std::vector<DataEntry>& videos,
+                                               const ReproduceOptions& o) {
+  std::vector<metrics::MetricMap> per_video;
+  for (const auto& d : videos) {
+    const Sequence seq = ReadSequenceHdf5(d.path);
+    const Prediction pred = ReadPredictionHdf5(PredictionPath(o.out_dir, method, d));
+    TrackSet pred_uv = pred.tracks;
+    // 3D methods may carry no uv: project their xyz into the original cameras.
+    for (int i = 0; i < pred_uv.num_tracks; ++i) {
+      for (int t = 0; t < pred_uv.num_frames; ++t) {
+        auto uv = pred_uv.Uv(i, t);
+        if (std::isfinite(uv.x()) && std::isfinite(uv.y()) && !(uv.x() == 0 && uv.y() == 0)) continue;
+        const Eigen::Vector3d x_in_cam = seq.cameras[t].cam_from_world * pred_uv.Xyz(i, t).cast<double>();
+        if (x_in_cam.z() <= 0) {
+          uv.setConstant(std::nanf(""));
+        } else {
+          uv = seq.cameras[t].intrinsics.Project(x_in_cam).cast<float>();
+        }
+      }
+    }
+    per_video.push_back({{"delta_avg_occluded_2d", Delta2dOccluded(*seq.gt, pred_uv, seq.width, seq.height)}});
+  }
+  metrics::AggregateOptions ao;
+  ao.bootstrap_resamples = o.bootstrap_resamples;
+  ao.seed = o.seed;
+  return ToSummaries(metrics::AggregateVideos(per_video, {}, ao));
+}
+
 }  // namespace
+
+nlohmann::json ReproduceResult::ToJson() const {
+  nlohmann::json j;
+  j["schema"] = "lt3d-reproduce-1";
+  j["seconds"] = seconds;
+  for (const auto& d : data) {
+    j["data"].push_back({{"role", d.role},
+                         {"name", d.name},
+                         {"path", d.path.string()},
+                         {"num_frames", d.num_frames},
+                         {"num_tracks_or_pairs", d.num_tracks},
+                         {"cached", d.cached}});
+  }
+  for (const auto& s : stages) j["stages"].push_back({{"name", s.name}, {"ran", s.ran}, {"note", s.note}});
+  nlohmann::json methods = nlohmann::json::object();
+  for (const auto& [method, roles] : summaries) {
+    for (const auto& [role, families] : roles) {
+      for (const auto& [family, metrics] : families) {
+        for (const auto& [name, v] : metrics) {
+          methods[method][role][family][name] = {
+              {"mean", Num(v.mean)}, {"ci_low", Num(v.ci_low)}, {"ci_high", Num(v.ci_high)}, {"num_videos", v.num_videos}};
+        }
+      }
+    }
+  }
+  j["methods"] = methods;
+  for (const auto& t : tables) j["tables"].push_back(t.ToJson());
+  return j;
+}
+
+std::string ReproduceResult::Summary() const {
+  std::string out;
+  int cached = 0;
+  for (const auto& d : data) cached += d.cached ? 1 : 0;
+  out += fmt::format("data: {} synthetic test files ({} reused from cache)\n", data.size(), cached);
+  for (const auto& s : stages) out += fmt::format("  [{}] {}: {}\n", s.ran ? "done" : "----", s.name, s.note);
+  for (const auto& [method, roles] : summaries) {
+    auto r = roles.find("kubric");
+    if (r == roles.end()) continue;
+    auto f = r->second.find("seed3d");
+    if (f == r->second.end()) continue;
+    auto get = [&](const char* k) {
+      auto v = f->second.find(k);
+      return v == f->second.end() ? std::nan("") : v->second.mean;
+    };
+    out += fmt::format("  kubric 3D  {:<28} OA {:>5}  δavg {:>5}  δavg occ {:>5}\n", method,
+                       FormatValue(get("occlusion_accuracy"), true), FormatValue(get("delta_avg"), true),
+                       FormatValue(get("delta_avg_occluded"), true));
+  }
+  out += fmt::format("total {:.1f} s\n", seconds);
+  return out;
+}
 
 ReproduceResult RunReproduce(const ReproduceOptions& options) {
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "reproduce: {}", why);
   const auto start = std::chrono::steady_clock::now();
   ReproduceResult result;
+  const fs::path& out = options.out_dir;
 
+  // 1. Data.
   const auto suite = SyntheticTestSuite(options.EffectiveSuite());
   {
     Progress progress("synthetic data", static_cast<long>(suite.size()));
     for (const auto& entry : suite) {
-      result.data.push_back(MakeData(entry, options.out_dir / "data", options.force));
+      result.data.push_back(MakeData(entry, out / "data", options.force));
       progress.Tick();
     }
   }
-  result.stages.push_back({"synthetic data", true,
-                           fmt::format("{} test files under {}", suite.size(), (options.out_dir / "data").string())});
-  result.stages.push_back({"methods", false, "not built yet: baselines and the 3D tracker come with issues 5 and 6"});
-  result.stages.push_back({"metrics", false, "not built yet: the metrics suite comes with issue 4"});
-  result.stages.push_back({"tables and report", false, "not built yet: tables and report.html come with issue 7"});
+  result.stages.push_back({"synthetic data", true, fmt::format("{} test files under {}", suite.size(), (out / "data").string())});
+  std::map<std::string, std::vector<DataEntry>> by_role;
+  for (const auto& d : result.data) by_role[d.role].push_back(d);
+  const std::vector<std::string> track_roles = {"kubric", "odyssey"};
+
+  // 2. Methods.
+  std::vector<std::string> methods;
+  for (const auto& t : options.trackers_2d) {
+    for (const auto& in : options.interps) methods.push_back(t + "+" + in);
+  }
+  for (const auto& m : options.methods_3d) methods.push_back(m);
+  {
+    long jobs = 0;
+    for (const auto& role : track_roles) {
+      jobs += static_cast<long>(by_role[role].size() * (options.trackers_2d.size() + options.methods_3d.size()));
+    }
+    Progress progress("methods", jobs);
+    int written = 0;
+    for (const auto& role : track_roles) {
+      for (const auto& d : by_role[role]) {
+        for (const auto& t : options.trackers_2d) {
+          written += Run2dTracker(t, d, options);
+          progress.Tick();
+        }
+        for (const auto& m : options.methods_3d) {
+          written += Run3dMethod(m, d, options);
+          progress.Tick();
+        }
+      }
+    }
+    progress.Finish();
+    result.stages.push_back({"methods", true,
+                             fmt::format("{} methods x {} videos ({} predictions computed, the rest cached)",
+                                         methods.size(), by_role["kubric"].size() + by_role["odyssey"].size(), written)});
+  }
+
+  // 3. Metrics.
+  std::string per_video_csv = "method,role,video,family,metric,value\n";
+  {
+    Progress progress("metrics", static_cast<long>(methods.size() * track_roles.size()));
+    for (const auto& method : methods) {
+      for (const auto& role : track_roles) {
+        progress.Tick();
+        if (by_role[role].empty()) continue;
+        EvalOptions eo;
+        eo.gt_spec = "hdf5:" + (out / "data" / role).string();
+        eo.pred = out / "predictions" / method / role;
+        eo.families = role == "kubric" ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid2d,
+                                                                   MetricFamily::kTapvid3d, MetricFamily::kNovelView}
+                                       : std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kPointOdyssey};
+        eo.bootstrap_resamples = options.bootstrap_resamples;
+        eo.seed = options.seed;
+        eo.out = out / "metrics" / method / role / "results.json";
+        const EvalResult er = Evaluate(eo);
+        for (const auto& f : er.families) result.summaries[method][role][f.family] = ToSummaries(f.aggregate);
+        if (role == "kubric") {
+          for (const auto& v : er.videos) {
+            auto fam = v.families.find("seed3d");
+            if (fam == v.families.end()) continue;
+            auto it = fam->second.find("delta_avg");
+            if (it != fam->second.end()) result.kubric_delta_avg_per_video[method].push_back(it->second);
+          }
+        }
+        if (role == "kubric") result.summaries[method][role]["tapvid2d_occluded"] = Occluded2d(method, by_role[role], options);
+        if (role == "odyssey") result.summaries[method][role]["odyssey_windows"] = OdysseyWindows(method, by_role[role], options);
+        // Long format (one row per value) so videos of every role and family share one header.
+        for (const auto& v : er.videos) {
+          for (const auto& [family, values] : v.families) {
+            for (const auto& [name, value] : values) {
+              per_video_csv += fmt::format("{},{},{},{},{},{}\n", method, role, v.video, family, name,
+                                           std::isfinite(value) ? fmt::format("{:.17g}", value) : std::string());
+            }
+          }
+        }
+      }
+    }
+    progress.Finish();
+    result.stages.push_back({"metrics", true, fmt::format("seed3d, tapvid2d, tapvid3d, novel view on kubric; seed3d windows and pips2 on odyssey; per method under {}", (out / "metrics").string())});
+  }
+  result.stages.push_back({"scene flow", false,
+                           "no scene-flow estimator is built yet (NSFP/FastNSF and the tracker's stage 1 need LibTorch: issues 5 and 6); the flyingthings pairs are generated for them"});
+  result.stages.push_back({"3D tracker", false, "the paper's tracker is not built yet (issue 6); its rows show as missing"});
+
+  // 4. Tables.
+  TableContext ctx;
+  const auto suite_options = options.EffectiveSuite();
+  ctx.data["kubric"] = fmt::format("synthetic kubric test split (seeds {}+, 24 frames, 256x256)", kTestSeedBase);
+  ctx.data["odyssey"] = fmt::format("synthetic odyssey test split (seeds {}+, {} frames, 480x270)", kTestSeedBase,
+                                    suite_options.odyssey_frames);
+  ctx.data["flyingthings"] = fmt::format("synthetic flyingthings test split (seeds {}+)", kTestSeedBase);
+  for (const auto& [role, v] : by_role) ctx.num_videos[role] = static_cast<int>(v.size());
+  ctx.trackers_2d = options.trackers_2d;
+  ctx.interps = options.interps;
+  ctx.methods_3d = options.methods_3d;
+  for (const std::string m : {"tracker", "tracker-no-motion-prior", "tracker-single-appearance", "tracker-no-smoothness",
+                              "chain-model"}) {
+    ctx.absent[m] = "the 3D tracker is not built yet (issue 6)";
+  }
+  ctx.absent["nsfp"] = "NSFP is not built yet (issue 5, LibTorch part)";
+  ctx.absent["fastnsf"] = "FastNSF is not built yet (issue 5, LibTorch part)";
+  result.tables = BuildPaperTables(result.summaries, ctx);
+  std::string all_md = "# lt3d reproduction of the seed paper's tables\n\n";
+  for (const auto& t : result.tables) {
+    WriteFileAtomic(out / "tables" / (t.id + ".md"), t.ToMarkdown());
+    WriteFileAtomic(out / "tables" / (t.id + ".tex"), t.ToLatex());
+    all_md += t.ToMarkdown();
+  }
+  WriteFileAtomic(out / "tables.md", all_md);
+  result.stages.push_back({"tables", true, fmt::format("{} tables in {} (Markdown and LaTeX)", result.tables.size(), (out / "tables").string())});
+
+  // 5. Report.
+  WriteReportHtml(out / "report.html", result);
+  result.stages.push_back({"report", true, (out / "report.html").string()});
 
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  WriteFileAtomic(options.out_dir / "reproduce.json", result.ToJson().dump(2) + "\n");
+  WriteFileAtomic(out / "results_per_video.csv", per_video_csv);
+  WriteFileAtomic(out / "results.json", result.ToJson().dump(2) + "\n");
+  WriteFileAtomic(out / "reproduce.json",
+                  nlohmann::json{{"stages", result.ToJson()["stages"]}, {"data", result.ToJson()["data"]},
+                                 {"seconds", result.seconds}}
+                          .dump(2) +
+                      "\n");
   return result;
 }
 

@@ -1,33 +1,45 @@
-// `lt3d reproduce`: the benchmark end to end on the embedded synthetic suite. Every stage caches
-// its outputs per video under the output folder (atomic files: a file that exists is complete),
-// so an interrupted run resumes where it stopped.
+// `lt3d reproduce`: the benchmark end to end on the embedded synthetic suite — data, every method,
+// every metric, the paper's tables and the HTML report. Every stage caches its outputs per
+// (method, video) under the output folder (atomic files: a file that exists is complete), so an
+// interrupted run resumes where it stopped and reaches the same numbers.
 //
 // Output layout (DIR = ReproduceOptions::out_dir):
-//   DIR/data/<role>/<video>.h5   the synthetic test videos (canonical HDF5, see docs/hdf5_schema.md)
-//   DIR/reproduce.json           what ran: data, stages and their status
+//   DIR/data/<role>/<video>.h5                 synthetic test videos (docs/hdf5_schema.md)
+//   DIR/predictions/<method>/<role>/<video>.h5 canonical prediction files
+//   DIR/metrics/<method>/<role>/results.json   `lt3d eval` bundles (+ results_per_video.csv)
+//   DIR/results.json                           every method's aggregated metrics and the tables
+//   DIR/results_per_video.csv                  long format: method,role,video,family,metric,value
+//   DIR/tables/<table>.md, .tex; DIR/tables.md the paper's tables beside the harness's numbers
+//   DIR/report.html                            tables, plots and trajectory renders
+//   DIR/reproduce.json                         what ran: data, stages and their status
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "reports/suite.h"
+#include "reports/tables.h"
 
 namespace lt3d::reports {
 
 struct ReproduceOptions {
   std::filesystem::path out_dir = "results";
-  bool quick = false;          // the reduced CI suite (SuiteOptions::Quick())
-  SuiteOptions suite;          // used when quick is false
-  bool force = false;          // regenerate cached outputs
+  bool quick = false;  // the reduced CI suite (SuiteOptions::Quick())
+  SuiteOptions suite;  // used when quick is false
+  bool force = false;  // recompute cached outputs
+  // 2D trackers lifted to 3D (baselines/registry.h names) and the 3D methods run on every video.
+  std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
+  std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
+  std::vector<std::string> methods_3d = {"chain-gt"};
+  int bootstrap_resamples = 1000;
+  uint64_t seed = 0;
 
   std::string Validate() const;
-  const SuiteOptions& EffectiveSuite() const { return quick ? quick_suite_ : suite; }
-
- private:
-  SuiteOptions quick_suite_ = SuiteOptions::Quick();
+  SuiteOptions EffectiveSuite() const { return quick ? SuiteOptions::Quick() : suite; }
 };
 
 struct DataEntry {
@@ -45,9 +57,25 @@ struct StageStatus {
   std::string note;  // what it did, or why it did not run
 };
 
+// Aggregated values of one metric (see metrics/aggregate.h MetricSummary).
+struct SummaryValue {
+  double mean = std::nan("");
+  double ci_low = std::nan("");
+  double ci_high = std::nan("");
+  int num_videos = 0;
+};
+// method -> role -> family -> metric -> summary.
+using HarnessSummaries =
+    std::map<std::string, std::map<std::string, std::map<std::string, std::map<std::string, SummaryValue>>>>;
+
 struct ReproduceResult {
   std::vector<DataEntry> data;
   std::vector<StageStatus> stages;
+  HarnessSummaries summaries;
+  // method -> per-video 3D δavg on the kubric videos (the report's distribution plot).
+  std::map<std::string, std::vector<double>> kubric_delta_avg_per_video;
+  std::vector<Table> tables;
+  std::vector<std::filesystem::path> renders;  // trajectory renders (PNG, MP4), relative to out_dir
   double seconds = 0;
 
   nlohmann::json ToJson() const;

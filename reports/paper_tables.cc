@@ -1,0 +1,258 @@
+#include "reports/paper_tables.h"
+
+#include <fmt/format.h>
+
+namespace lt3d::reports {
+
+namespace {
+
+using Values = std::vector<std::optional<double>>;
+constexpr std::nullopt_t kNone = std::nullopt;
+
+// The harness cell of (method, role, family, metric), or missing with the reason.
+Cell Lookup(const HarnessSummaries& s, const TableContext& ctx, const std::string& method, const std::string& role,
+            const std::string& family, const std::string& metric) {
+  auto absent = ctx.absent.find(method);
+  if (absent != ctx.absent.end()) return Cell::Missing(absent->second);
+  auto m = s.find(method);
+  if (m == s.end()) return Cell::Missing(fmt::format("{} was not run", method));
+  auto r = m->second.find(role);
+  if (r == m->second.end()) return Cell::Missing(fmt::format("no {} videos in this run", role));
+  auto f = r->second.find(family);
+  if (f == r->second.end()) return Cell::Missing(fmt::format("{} metrics were not computed", family));
+  auto v = f->second.find(metric);
+  if (v == f->second.end() || !std::isfinite(v->second.mean)) {
+    return Cell::Missing(fmt::format("{} undefined on this data", metric));
+  }
+  Cell c;
+  c.value = v->second.mean;
+  c.ci_low = v->second.ci_low;
+  c.ci_high = v->second.ci_high;
+  return c;
+}
+
+struct ColumnSource {
+  Column column;
+  std::string family;
+};
+
+Row MakeRow(const std::string& label, const std::string& paper_method, Values paper, const std::string& method,
+            const std::string& role, const std::vector<ColumnSource>& cols, const HarnessSummaries& s,
+            const TableContext& ctx) {
+  Row row;
+  row.method = label;
+  row.paper_method = paper_method;
+  row.paper = std::move(paper);
+  row.paper.resize(cols.size());
+  for (const auto& c : cols) {
+    row.harness.push_back(method.empty() ? Cell::Missing("not run by the harness")
+                                         : Lookup(s, ctx, method, role, c.family, c.column.key));
+  }
+  return row;
+}
+
+Table MakeTable(const std::string& id, const std::string& title, const std::string& role,
+                const std::vector<ColumnSource>& cols, const TableContext& ctx) {
+  Table t;
+  t.id = id;
+  t.title = title;
+  auto d = ctx.data.find(role);
+  t.data = d != ctx.data.end() ? d->second : role;
+  auto n = ctx.num_videos.find(role);
+  t.num_videos = n != ctx.num_videos.end() ? n->second : 0;
+  for (const auto& c : cols) t.columns.push_back(c.column);
+  return t;
+}
+
+const std::string kExternal =
+    "external predictions not given (score them with `lt3d baseline external --pred2d FILE`)";
+
+}  // namespace
+
+std::string MethodLabel(const std::string& id) {
+  static const std::map<std::string, std::string> trackers = {
+      {"oracle2d", "Oracle 2D + noise"}, {"klt", "KLT"}, {"dis", "DIS flow chaining"}};
+  static const std::map<std::string, std::string> fixed = {
+      {"chain-gt", "Chaining GT flow + noise (oracle)"},
+      {"chain-model", "Scene-flow chaining (stage-1 model)"},
+      {"tracker", "lt3d tracker (the paper's method)"}};
+  auto f = fixed.find(id);
+  if (f != fixed.end()) return f->second;
+  const auto plus = id.find('+');
+  if (plus != std::string::npos) {
+    auto t = trackers.find(id.substr(0, plus));
+    const std::string tracker = t != trackers.end() ? t->second : id.substr(0, plus);
+    return fmt::format("{} + {} depth", tracker, id.substr(plus + 1));
+  }
+  return id;
+}
+
+std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContext& ctx) {
+  std::vector<Table> tables;
+  const std::string first_interp = ctx.interps.empty() ? "bilinear" : ctx.interps.front();
+
+  // 3D Kubric.
+  {
+    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "seed3d"},
+                                            {{"delta_avg", "3D δavg"}, "seed3d"},
+                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
+    Table t = MakeTable("kubric3d", "3D Kubric", "kubric", cols, ctx);
+    t.rows.push_back(MakeRow("TAPIR, lifted (bilinear)", "TAPIR", {96.5, 46.9, 3.8}, "", "kubric", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow("CoTracker, lifted (bilinear)", "CoTracker", {92.5, 57.8, 8.7}, "", "kubric", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "Scene flow chaining", {kNone, 45.6, 5.6}, "chain-model",
+                             "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {93.4, 73.8, 44.4}, "tracker", "kubric", cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      const std::string id = tr + "+" + first_interp;
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
+    }
+    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    t.notes.push_back("OA of a 2D-lifted method is its 2D tracker's occlusion accuracy; δ in 1-16 cm, query frames excluded (strided).");
+    tables.push_back(t);
+  }
+
+  // Interpolation ablation.
+  {
+    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "seed3d"},
+                                            {{"delta_avg", "3D δavg"}, "seed3d"},
+                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
+    Table t = MakeTable("interp", "Interpolation ablation (depth sampling of 2D tracks)", "kubric", cols, ctx);
+    const std::vector<std::tuple<std::string, std::string, Values>> paper = {
+        {"CoTracker, bilinear (BI)", "CoTracker BI", {92.5, 57.8, 8.7}},
+        {"CoTracker, nearest (NI)", "CoTracker NI", {92.5, 58.7, 9.7}},
+        {"TAPIR, bilinear (BI)", "TAPIR BI", {96.5, 46.9, 3.8}},
+        {"TAPIR, nearest (NI)", "TAPIR NI", {96.5, 47.8, 4.4}}};
+    for (const auto& [label, pm, values] : paper) {
+      t.rows.push_back(MakeRow(label, pm, values, "", "kubric", cols, s, ctx));
+      t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    }
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {93.4, 73.1, 44.0}, "tracker", "kubric", cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      for (const auto& in : ctx.interps) {
+        const std::string id = tr + "+" + in;
+        t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
+      }
+    }
+    t.notes.push_back("edge-aware is lt3d's addition: at a depth discontinuity it takes the corner depth closest to the track's previous depth.");
+    tables.push_back(t);
+  }
+
+  // 3D PointOdyssey windows.
+  {
+    std::vector<ColumnSource> cols;
+    for (const std::string w : {"128", "512", "full"}) {
+      cols.push_back({{"survival_rate_" + w, "SR " + w}, "odyssey_windows"});
+      cols.push_back({{"delta_avg_" + w, "δavg " + w}, "odyssey_windows"});
+    }
+    Table t = MakeTable("odyssey3d", "3D PointOdyssey (first 128 / 512 frames, full sequence)", "odyssey", cols, ctx);
+    t.rows.push_back(MakeRow("PIPS++, lifted", "PIPS++", {64.4, 35.0, 39.7, 26.4, 16.0, 14.0}, "", "odyssey", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {91.0, 65.1, 82.6, 52.0, 68.5, 35.0}, "tracker",
+                             "odyssey", cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      const std::string id = tr + "+" + first_interp;
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "odyssey", cols, s, ctx));
+    }
+    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "odyssey", cols, s, ctx));
+    t.notes.push_back("Queries at frame 0; SR = survival rate at 50 cm; δavg over visible points. A window longer than the videos is missing.");
+    tables.push_back(t);
+  }
+
+  // 2D Kubric.
+  {
+    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "tapvid2d"},
+                                            {{"average_pts_within_thresh", "2D δavg"}, "tapvid2d"},
+                                            {{"average_jaccard", "AJ"}, "tapvid2d"},
+                                            {{"delta_avg_occluded_2d", "2D δavg occ"}, "tapvid2d_occluded"}};
+    Table t = MakeTable("kubric2d", "2D Kubric (TAP-Vid metrics, 256x256)", "kubric", cols, ctx);
+    t.rows.push_back(MakeRow("TAPIR", "TAPIR", {96.5, 92.9, 86.1, 36.8}, "", "kubric", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow("CoTracker", "CoTracker", {92.5, 93.9, 84.5, 66.0}, "", "kubric", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "Scene flow chaining", {kNone, 77.0, kNone, 25.8},
+                             "chain-model", "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {93.4, 87.8, 75.4, 61.2}, "tracker", "kubric", cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      const std::string id = tr + "+" + first_interp;
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
+    }
+    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    t.notes.push_back("3D methods are scored on their predictions projected into the original camera.");
+    tables.push_back(t);
+  }
+
+  // Scene flow.
+  {
+    const std::vector<ColumnSource> cols = {{{"EPE3D", "EPE3D (m)", false}, "sceneflow"},
+                                            {{"Acc3DS", "Acc3DS"}, "sceneflow"},
+                                            {{"Acc3DR", "Acc3DR"}, "sceneflow"}};
+    Table t = MakeTable("sceneflow", "Scene flow (FlyingThings3D-like pairs)", "flyingthings", cols, ctx);
+    const std::vector<std::pair<std::string, double>> paper = {
+        {"PointPWC", 0.0588}, {"PCFPWC", 0.0416}, {"PV-RAFT", 0.0461}, {"FLOT", 0.0520}, {"HCRF-Flow", 0.0488},
+        {"HPLFlowNet", 0.0804}, {"FlowNet3D", 0.1136}, {"Ours (8k points)", 0.0509}, {"Ours (60k points)", 0.0399}};
+    for (const auto& [name, epe] : paper) {
+      t.rows.push_back(MakeRow(name, name, {epe}, "", "flyingthings", cols, s, ctx));
+      t.rows.back().harness.assign(cols.size(), Cell::Missing("the paper's number, not re-run by the harness"));
+    }
+    for (const std::string m : {"chain-model", "nsfp", "fastnsf"}) {
+      t.rows.push_back(MakeRow(m == "chain-model" ? "lt3d tracker, stage 1 (scene flow)" : m, "", {}, m,
+                               "flyingthings", cols, s, ctx));
+    }
+    tables.push_back(t);
+  }
+
+  // Novel view.
+  {
+    std::vector<ColumnSource> cols;
+    for (int a : {0, 15, 30, 45, 60, 75, 90}) {
+      cols.push_back({{fmt::format("delta_avg_{}deg", a), fmt::format("{}°", a)}, "novelview"});
+    }
+    Table t = MakeTable("novelview", "Novel view: 2D δavg with the camera rotated about the world z-axis", "kubric",
+                        cols, ctx);
+    t.rows.push_back(MakeRow("CoTracker, lifted", "CoTracker", {93.8, 87.1, 81.2, 74.4, 65.4, 52.4, 43.8}, "",
+                             "kubric", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {87.8, 87.5, 86.3, 84.0, 79.2, 68.6, 62.5}, "tracker",
+                             "kubric", cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      const std::string id = tr + "+" + first_interp;
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
+    }
+    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    tables.push_back(t);
+  }
+
+  // Ablations of the tracker.
+  {
+    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "tapvid2d"},
+                                            {{"average_pts_within_thresh", "2D δ"}, "tapvid2d"},
+                                            {{"delta_avg_occluded_2d", "2D δ occ"}, "tapvid2d_occluded"},
+                                            {{"delta_avg", "3D δ"}, "seed3d"},
+                                            {{"delta_avg_occluded", "3D δ occ"}, "seed3d"}};
+    Table t = MakeTable("ablations", "Ablations of the tracker", "kubric", cols, ctx);
+    const std::vector<std::tuple<std::string, std::string, Values>> rows = {
+        {"multiple appearances + motion prior", "tracker", {93.4, 87.0, 60.8, 73.1, 44.0}},
+        {"multiple appearances, no motion prior", "tracker-no-motion-prior", {92.9, 86.0, 57.9, 71.6, 40.5}},
+        {"single appearance", "tracker-single-appearance", {91.3, 83.5, 52.7, 61.6, 29.8}},
+        {"without smoothness loss", "tracker-no-smoothness", {92.4, 83.0, 55.3, 55.3, 30.0}},
+        {"with rigidity + isometry losses", "tracker", {93.4, 86.8, 60.9, 73.1, 44.4}}};
+    for (const auto& [label, id, values] : rows) t.rows.push_back(MakeRow(label, label, values, id, "kubric", cols, s, ctx));
+    tables.push_back(t);
+  }
+
+  // Selective decoding (the tracker's benchmark; bench/tracker_bench.cc).
+  {
+    const std::vector<ColumnSource> cols = {{{"compression_ratio_level1", "CR level 1", false}, "tracker_bench"},
+                                            {{"compression_ratio_level2", "CR level 2", false}, "tracker_bench"}};
+    Table t = MakeTable("selective", "Selective decoding: points before / after pruning", "kubric", cols, ctx);
+    t.rows.push_back(MakeRow("Ours (PointOdyssey, GPU)", "Ours", {13.99, 9.29}, "", "kubric", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing("the paper's number (37 GB -> 17 GB, 1.7x faster training)"));
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", "kubric", cols, s, ctx));
+    tables.push_back(t);
+  }
+  return tables;
+}
+
+}  // namespace lt3d::reports
