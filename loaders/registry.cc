@@ -1,6 +1,7 @@
 #include "loaders/registry.h"
 
 #include <algorithm>
+#include <optional>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -81,15 +82,33 @@ std::vector<VideoEntry> ListHdf5(const fs::path& path) {
                      header.kind);
     return {{header.name.empty() ? path.stem().string() : header.name, path}};
   }
-  // In a folder, files of other kinds (predictions, scene-flow pairs) are skipped.
-  for (const auto& ext : {".h5", ".hdf5"}) {
-    for (const auto& file : FilesWithExt(path, ext)) {
-      const Hdf5Header header = ReadHdf5Header(file);
-      if (header.kind != "sequence") continue;
-      videos.push_back({header.name.empty() ? file.stem().string() : header.name, file});
-    }
+  // In a folder (searched recursively: converted datasets keep their split folders, e.g.
+  // test/ani11.h5), files of other kinds (predictions, scene-flow pairs) are skipped.
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(path, ec), end; !ec && it != end; it.increment(ec)) {
+    if (IsHdf5Name(it->path()) && IsFile(it->path())) files.push_back(it->path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& file : files) {
+    const Hdf5Header header = ReadHdf5Header(file);
+    if (header.kind != "sequence") continue;
+    videos.push_back({header.name.empty() ? file.stem().string() : header.name, file});
   }
   return videos;
+}
+
+// The file `lt3d data convert` writes for a sequence named `name` (DIR/NAME.h5), when it exists
+// and carries that name: spares reading every header of a large folder.
+std::optional<VideoEntry> FindHdf5(const fs::path& path, const std::string& name) {
+  if (!IsDir(path)) return std::nullopt;
+  for (const auto& ext : {".h5", ".hdf5"}) {
+    const fs::path file = path / (name + ext);
+    if (!IsLt3dHdf5(file)) continue;
+    const Hdf5Header header = ReadHdf5Header(file);
+    if (header.kind == "sequence" && header.name == name) return VideoEntry{name, file};
+  }
+  return std::nullopt;
 }
 
 std::vector<SceneFlowPair> OpenHdf5Pairs(const fs::path& path, size_t max_pairs) {
@@ -116,6 +135,7 @@ std::vector<LoaderInfo> MakeLoaders() {
            (IsDir(p) && (!FilesWithExt(p, ".h5").empty() || !FilesWithExt(p, ".hdf5").empty()));
   };
   hdf5.list = ListHdf5;
+  hdf5.find = FindHdf5;
   hdf5.open = [](const VideoEntry& video) { return ReadSequenceHdf5(video.path); };
   hdf5.open_pairs = OpenHdf5Pairs;
   loaders.push_back(std::move(hdf5));
@@ -309,8 +329,11 @@ std::vector<std::string> ListSequences(const DataSpec& spec) {
 }
 
 Sequence OpenSequence(const DataSpec& spec, const std::string& sequence_name) {
-  const std::vector<VideoEntry> videos = ListVideos(spec);
   const LoaderInfo& loader = FindLoader(spec.format);
+  if (!sequence_name.empty() && loader.find) {
+    if (const auto video = loader.find(spec.path, sequence_name)) return loader.open(*video);
+  }
+  const std::vector<VideoEntry> videos = ListVideos(spec);
   if (sequence_name.empty()) {
     LT3D_CHECK_INPUT(videos.size() == 1,
                      InvalidArgument,

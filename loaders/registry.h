@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,10 @@ struct LoaderInfo {
   std::function<std::vector<VideoEntry>(const std::filesystem::path&)> list;
   // Track formats: opens one video listed by `list`.
   std::function<Sequence(const VideoEntry&)> open;
+  // Optional: the video named `name` under a path without listing them all (nullopt when this
+  // shortcut does not find it; OpenSequence then searches the list).
+  std::function<std::optional<VideoEntry>(const std::filesystem::path&, const std::string& name)>
+      find;
   // Scene-flow formats: at most max_pairs pairs (0 = all), in a deterministic order.
   std::function<std::vector<SceneFlowPair>(const std::filesystem::path&, size_t max_pairs)>
       open_pairs;

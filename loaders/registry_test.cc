@@ -64,6 +64,17 @@ TEST_CASE("registry: hdf5 files round-trip through OpenSequence and OpenSceneFlo
   CHECK(loaded.gt->xyz == seq.gt->xyz);
   CHECK(ListSequences(ParseDataSpec("hdf5:" + (dir / "seqs").string())) ==
         std::vector<std::string>{seq.name});
+  // Converted datasets keep split folders: a folder spec finds files below it, by header name
+  // (a.h5 is named after the sequence, not the file) and through the DIR/NAME.h5 shortcut.
+  options.seed = 1;
+  const Sequence other = synth::GenerateSequence(options);
+  WriteSequenceHdf5(dir / "seqs" / "test" / (other.name + ".h5"), other);
+  const DataSpec folder = ParseDataSpec((dir / "seqs").string());
+  CHECK(folder.format == "hdf5");
+  CHECK(ListSequences(folder) == std::vector<std::string>{"kubric_seed0", "kubric_seed1"});
+  CHECK(OpenSequence(folder, "kubric_seed1").gt->xyz == other.gt->xyz);
+  const DataSpec test_split = ParseDataSpec((dir / "seqs" / "test").string());
+  CHECK(OpenSequence(test_split, "kubric_seed1").gt->xyz == other.gt->xyz);
   CHECK_THROWS_AS(OpenSceneFlowPairs(spec), InvalidArgument);
 
   synth::SynthOptions flow = synth::ParsePreset("flyingthings");
