@@ -131,8 +131,14 @@ std::vector<LoaderInfo> MakeLoaders() {
   hdf5.description = "lt3d canonical HDF5 (a sequence, a folder of them, or scene-flow pairs)";
   hdf5.kind = DataKind::kBoth;
   hdf5.detect = [](const fs::path& p) {
-    return (IsFile(p) && IsHdf5Name(p)) ||
-           (IsDir(p) && (!FilesWithExt(p, ".h5").empty() || !FilesWithExt(p, ".hdf5").empty()));
+    if (IsFile(p)) return IsHdf5Name(p);
+    // A folder of files, or of split folders of files (a converted dataset).
+    const auto holds_files = [](const fs::path& dir) {
+      return !FilesWithExt(dir, ".h5").empty() || !FilesWithExt(dir, ".hdf5").empty();
+    };
+    if (holds_files(p)) return true;
+    const std::vector<fs::path> subs = SubDirs(p);
+    return std::any_of(subs.begin(), subs.end(), holds_files);
   };
   hdf5.list = ListHdf5;
   hdf5.find = FindHdf5;

@@ -71,6 +71,10 @@ TEST_CASE("registry: hdf5 files round-trip through OpenSequence and OpenSceneFlo
   WriteSequenceHdf5(dir / "seqs" / "test" / (other.name + ".h5"), other);
   const DataSpec folder = ParseDataSpec((dir / "seqs").string());
   CHECK(folder.format == "hdf5");
+  fs::create_directories(dir / "converted");
+  fs::rename(dir / "seqs" / "test", dir / "converted" / "test");
+  CHECK(ParseDataSpec((dir / "converted").string()).format == "hdf5");
+  fs::rename(dir / "converted" / "test", dir / "seqs" / "test");
   CHECK(ListSequences(folder) == std::vector<std::string>{"kubric_seed0", "kubric_seed1"});
   CHECK(OpenSequence(folder, "kubric_seed1").gt->xyz == other.gt->xyz);
   const DataSpec test_split = ParseDataSpec((dir / "seqs" / "test").string());
