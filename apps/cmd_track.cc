@@ -1,0 +1,55 @@
+// `lt3d track --data SPEC [--checkpoint FILE] --out PRED.h5 [--chain]`: runs the 3D tracker
+// (tracker/) on one video and writes the canonical prediction HDF5 that `lt3d eval` scores.
+// Compiled only into builds with the tracker (LibTorch).
+#ifdef LT3D_HAVE_TRACKER
+
+#include <cstdio>
+#include <memory>
+
+#include "apps/commands.h"
+#include "core/hdf5_io.h"
+#include "loaders/data_spec.h"
+#include "loaders/registry.h"
+#include "tracker/tracker.h"
+
+namespace lt3d::cli {
+namespace {
+
+struct TrackArgs {
+  std::string data;
+  std::string sequence;
+  std::string out;
+  tracker::TrackOptions options;
+};
+
+void RunTrack(TrackArgs& args) {
+  const Sequence sequence = OpenSequence(ParseDataSpec(args.data), args.sequence);
+  args.options.progress = true;
+  tracker::Tracker model(args.options);
+  tracker::TrackStats stats;
+  const Prediction prediction = model.Track(sequence, &stats);
+  Hdf5WriteOptions write_options;
+  write_options.query_mode = sequence.query_mode;
+  WritePredictionHdf5(args.out, prediction, sequence.name, write_options);
+  std::printf("%s: %d tracks x %d frames (%s), %.2f frames/s\n", args.out.c_str(), prediction.tracks.num_tracks,
+              prediction.tracks.num_frames, prediction.method.c_str(), stats.frames / stats.seconds);
+}
+
+void SetupTrack(CLI::App& app) {
+  auto args = std::make_shared<TrackArgs>();
+  app.add_option("--data", args->data, "Data spec of the video (e.g. synth:kubric:2000000)")->required();
+  app.add_option("--sequence", args->sequence, "Video name when the spec holds several");
+  app.add_option("--checkpoint", args->options.checkpoint, "A <stage>.pt of a checkpoint folder (default: models/cpu/track.pt)");
+  app.add_option("--out", args->out, "Prediction HDF5")->required();
+  app.add_flag("--chain", args->options.chain, "Chain the network frame to frame without memory (stage-1 baseline)");
+  app.add_option("--points", args->options.num_points, "Points per frame (default: the config's)");
+  app.callback([args] { RunTrack(*args); });
+}
+
+}  // namespace
+
+LT3D_REGISTER_COMMAND("track", "Track a video's queries in 3D with the trained tracker", 95, SetupTrack);
+
+}  // namespace lt3d::cli
+
+#endif  // LT3D_HAVE_TRACKER

@@ -1,0 +1,61 @@
+// `lt3d train --stage sceneflow|track --config cpu|paper|FILE.json --out DIR [--resume]
+// [--steps N] [--seed S]`: trains one stage of the 3D tracker on synthetic scenes (tracker/).
+// Compiled only into builds with the tracker (LibTorch).
+#ifdef LT3D_HAVE_TRACKER
+
+#include <cstdio>
+#include <memory>
+
+#include "apps/commands.h"
+#include "tracker/tracker.h"
+
+namespace lt3d::cli {
+namespace {
+
+struct TrainArgs {
+  tracker::TrainOptions options;
+  std::string config = "cpu";
+  bool single_appearance = false;
+  bool no_motion_prior = false;
+  bool no_smooth = false;
+  bool full_decoding = false;
+};
+
+void RunTrain(TrainArgs& args) {
+  args.options.config = tracker::TrackerConfig::Load(args.config);
+  if (args.single_appearance) args.options.config.multi_appearance = false;
+  if (args.no_motion_prior) args.options.config.use_motion_prior = false;
+  if (args.no_smooth) args.options.config.w_smooth = 0;
+  if (args.full_decoding) args.options.config.selective_decoding = false;
+  const tracker::TrainSummary summary = tracker::Train(args.options);
+  std::printf("%s: %d steps in %.0f s, last loss %.4f, validation error %.4f m\n", summary.checkpoint.string().c_str(),
+              summary.steps, summary.seconds, summary.last_loss, summary.val_error_m);
+}
+
+void SetupTrain(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  app.add_option("--stage", args->options.stage, "sceneflow (stage 1) or track (stage 2)")
+      ->check(CLI::IsMember({"sceneflow", "track"}))
+      ->capture_default_str();
+  app.add_option("--config", args->config, "cpu, paper or a config JSON file (stage 1; stage 2 reads DIR/config.json)")
+      ->capture_default_str();
+  app.add_option("--out", args->options.out_dir, "Checkpoint folder")->required();
+  app.add_flag("--resume", args->options.resume, "Continue from DIR/<stage>.pt and its optimiser state");
+  app.add_option("--steps", args->options.steps, "Optimiser steps (default: the config's)");
+  app.add_option("--seed", args->options.seed, "Initialisation and data seed")->capture_default_str();
+  app.add_option("--val-scenes", args->options.val_scenes, "Validation scenes at the end")->capture_default_str();
+  app.add_option("--log-every", args->options.log_every, "Steps per progress line")->capture_default_str();
+  app.add_flag("--single-appearance", args->single_appearance, "Ablation: only the current appearance");
+  app.add_flag("--no-motion-prior", args->no_motion_prior, "Ablation: no motion prior");
+  app.add_flag("--no-smooth", args->no_smooth, "Ablation: no smoothness loss");
+  app.add_flag("--full-decoding", args->full_decoding, "Decode every point (no selective decoding)");
+  app.callback([args] { RunTrain(*args); });
+}
+
+}  // namespace
+
+LT3D_REGISTER_COMMAND("train", "Train the 3D tracker (stage sceneflow, then track) on synthetic scenes", 90, SetupTrain);
+
+}  // namespace lt3d::cli
+
+#endif  // LT3D_HAVE_TRACKER

@@ -1,0 +1,117 @@
+// The 3D tracker's measurements (closing-note numbers):
+//   lt3d_bench_tracker eval [VIDEOS] [DIR]    3D delta_avg / delta_avg_occluded (metrics/seed3d.h,
+//        strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase + i), the
+//        tracker (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt); inference
+//        frames/s with the videos' 256 queries; compression ratio per level.
+//   lt3d_bench_tracker memory selective|full [STEPS] [DIR]   peak RSS (VmHWM) of STEPS stage-1
+//        training steps with or without selective decoding (one mode per process).
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "metrics/seed3d.h"
+#include "reports/suite.h"
+#include "synth/options.h"
+#include "synth/synth.h"
+#include "tracker/tracker.h"
+
+namespace {
+
+long PeakRssKib() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+int Eval(int videos, const std::filesystem::path& dir) {
+  using namespace lt3d;
+  tracker::TrackOptions track_options;
+  track_options.checkpoint = dir / "track.pt";
+  tracker::TrackOptions chain_options;
+  chain_options.checkpoint = dir / "sceneflow.pt";
+  chain_options.chain = true;
+  tracker::Tracker model(track_options), chain(chain_options);
+  metrics::Seed3dOptions seed3d;
+  seed3d.query_mode = QueryMode::kStrided;
+  metrics::Seed3dCounts counts_model, counts_chain;
+  double seconds = 0;
+  long frames = 0;
+  std::vector<double> ratio(model.Config().NumLevels(), 0.0);
+  for (int i = 0; i < videos; ++i) {
+    synth::SynthOptions options = synth::ParsePreset("kubric");
+    options.seed = reports::kTestSeedBase + i;
+    const Sequence sequence = synth::GenerateSequence(options);
+    tracker::TrackStats stats;
+    const Prediction pred = model.Track(sequence, &stats);
+    const Prediction pred_chain = chain.Track(sequence);
+    seconds += stats.seconds;
+    frames += stats.frames;
+    for (size_t l = 0; l < ratio.size(); ++l) ratio[l] += stats.compression_ratio[l] / videos;
+    const auto r = metrics::ComputeSeed3d(*sequence.gt, pred.tracks, seed3d);
+    const auto rc = metrics::ComputeSeed3d(*sequence.gt, pred_chain.tracks, seed3d);
+    counts_model += r.counts;
+    counts_chain += rc.counts;
+    std::printf("  %s: tracker delta_avg %.4f occ %.4f | chain delta_avg %.4f occ %.4f\n", sequence.name.c_str(),
+                r.delta_avg, r.delta_avg_occluded, rc.delta_avg, rc.delta_avg_occluded);
+    std::fflush(stdout);
+  }
+  const auto m = metrics::Seed3dResult::FromCounts(counts_model);
+  const auto c = metrics::Seed3dResult::FromCounts(counts_chain);
+  std::printf("tracker eval: %d kubric test videos (seeds %lu..), %d threads, %d points/frame, 256 queries\n", videos,
+              static_cast<unsigned long>(reports::kTestSeedBase), NumThreads(), model.Config().num_points);
+  std::printf("  tracker : delta_avg %.4f  delta_avg_occluded %.4f  occlusion_accuracy %.4f  survival %.4f\n", m.delta_avg,
+              m.delta_avg_occluded, m.occlusion_accuracy, m.survival_rate);
+  std::printf("  chaining: delta_avg %.4f  delta_avg_occluded %.4f  survival %.4f\n", c.delta_avg, c.delta_avg_occluded,
+              c.survival_rate);
+  std::printf("  inference: %.2f frames/s (forward + backward passes, %ld frame steps)\n", frames / seconds, frames);
+  std::printf("  compression ratio per level (inference, points before / decoded):");
+  for (double r : ratio) std::printf(" %.2f", r);
+  std::printf("\n");
+  return 0;
+}
+
+int Memory(bool selective, int steps, const std::filesystem::path& dir) {
+  using namespace lt3d;
+  tracker::TrainOptions options;
+  options.config = tracker::TrackerConfig::Preset("cpu");
+  options.config.selective_decoding = selective;
+  options.steps = steps;
+  options.val_scenes = 0;
+  options.log_every = steps;
+  options.checkpoint_every = steps + 1;
+  options.out_dir = dir;
+  const long before = PeakRssKib();
+  const tracker::TrainSummary summary = tracker::Train(options);
+  std::printf("tracker memory (%s decoding): %d stage-1 steps, %.2f s/step, peak RSS %.1f MiB (before training %.1f MiB)\n",
+              selective ? "selective" : "full", summary.steps, summary.seconds / summary.steps, PeakRssKib() / 1024.0,
+              before / 1024.0);
+  std::filesystem::remove_all(dir);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    lt3d::SetQuiet(true);
+    const std::string mode = argc > 1 ? argv[1] : "eval";
+    if (mode == "eval") {
+      return Eval(argc > 2 ? std::stoi(argv[2]) : 20, argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path());
+    }
+    if (mode == "memory" && argc > 2) {
+      return Memory(std::string(argv[2]) == "selective", argc > 3 ? std::stoi(argv[3]) : 10,
+                    argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory");
+    }
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] | memory selective|full [STEPS] [DIR]\n");
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());
+    return 1;
+  }
+}

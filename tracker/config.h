@@ -1,0 +1,85 @@
+// Configuration of the 3D tracker (tracker.md): backbone sizes, query/fusion sizes, training
+// schedule, loss weights and the paper's ablation switches. Two presets: `cpu` (a small model
+// that trains in minutes on 2 cores; the shipped models/cpu checkpoint) and `paper` (60k points,
+// 16-frame clips, batch 8). Distances are metres in the point clouds' (world) frame.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace lt3d::tracker {
+
+struct TrackerConfig {
+  std::string name = "cpu";
+
+  // Point clouds: points per frame (a deterministic subset of the back-projected pixels) and the
+  // grid-subsampling voxel of level l (l = 2..L) = voxel_base * 2^(l-1); level 1 is the cloud.
+  int num_points = 2048;
+  double voxel_base = 0.1;
+  std::vector<int> channels = {16, 32, 64, 128};  // one per level, densest first
+  int k = 16;                                      // neighbours in every kNN
+  int weight_mid = 16;                             // WeightNet 3 -> 8 -> 8 -> weight_mid
+  int pcf_heads = 4;                               // PointConvFormer attention heads
+
+  // Query features, cost volume, motion prior and fusion.
+  int query_dim = 64;
+  int cost_dim = 64;
+  int motion_history = 4;        // M past motions in the motion prior
+  int fusion_layers = 2;
+  int fusion_heads = 4;
+  std::vector<int> memory_offsets = {6, 2};  // appearances at t0, T-6, T-2, T
+  bool selective_decoding = true;            // levels 1 and 2
+
+  // Ablation switches (paper Table "ablation").
+  bool multi_appearance = true;  // false: only the current frame's appearance
+  bool use_motion_prior = true;
+
+  // Training data: synthetic kubric-like videos rendered at this size.
+  int train_width = 256;
+  int train_height = 256;
+  int clip_frames = 8;           // stage 2 clip length
+  int batch = 1;                 // samples per optimiser step
+  int train_queries = 128;       // GT track queries per sample
+  int sceneflow_points = 256;    // scene points supervised with GT flow per pair
+  int samples_per_scene = 8;     // samples drawn from one generated scene before the next
+
+  // Optimiser: Adam, lr decayed by lr_decay every lr_decay_steps.
+  double lr = 1e-3;
+  double weight_decay = 1e-4;
+  int lr_decay_steps = 400;
+  double lr_decay = 0.5;
+  int sceneflow_steps = 1200;  // stage 1 default length
+  int track_steps = 300;       // stage 2 default length
+
+  // Loss weights. level_gamma weights level l by level_gamma^(l-1).
+  double w_sceneflow = 2.0;
+  double w_track = 1.0;
+  double w_smooth = 0.3;
+  double w_rigid = 0.2;
+  double w_iso = 0.2;
+  double w_occlusion = 1.0;
+  double level_gamma = 0.8;
+  int rigid_neighbours = 4;
+
+  // Augmentation.
+  bool aug_flip = true;          // random horizontal flip (x -> -x in the camera frame)
+  double aug_scale_min = 0.9;    // random isotropic coordinate scaling
+  double aug_scale_max = 1.1;
+  bool aug_temporal_flip = true;  // stage 2: play the clip backwards
+
+  int NumLevels() const { return static_cast<int>(channels.size()); }
+  double Voxel(int level) const;  // level >= 2 (1-based)
+
+  // Throws InvalidArgument naming the first field outside its domain.
+  void Validate() const;
+  nlohmann::json ToJson() const;
+  // Missing fields keep their defaults; unknown fields are an error.
+  static TrackerConfig FromJson(const nlohmann::json& json);
+  // "cpu" or "paper"; anything else is read as a JSON file.
+  static TrackerConfig Load(const std::string& preset_or_file);
+  static TrackerConfig Preset(const std::string& name);
+};
+
+}  // namespace lt3d::tracker

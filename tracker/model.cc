@@ -1,0 +1,423 @@
+#include "tracker/model.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace lt3d::tracker {
+namespace {
+
+torch::Tensor Leaky(const torch::Tensor& x) { return torch::leaky_relu(x, 0.1); }
+
+// Unique indices (sorted) and the inverse map, so shared neighbours are decoded once.
+std::pair<torch::Tensor, torch::Tensor> UniqueInverse(const torch::Tensor& idx) {
+  auto result = torch::_unique(idx.reshape({-1}), /*sorted=*/true, /*return_inverse=*/true);
+  return {std::get<0>(result), std::get<1>(result)};
+}
+
+// Positions of `ref` at `nbr` [M,K] relative to `centre` [M,3], divided by `voxel`.
+torch::Tensor Relative(const torch::Tensor& ref, const torch::Tensor& nbr,
+                       const torch::Tensor& centre, double voxel) {
+  const int64_t m = nbr.size(0), k = nbr.size(1);
+  return (ref.index_select(0, nbr.reshape({-1})).view({m, k, 3}) - centre.unsqueeze(1)) / voxel;
+}
+
+torch::Tensor Gather(const torch::Tensor& feats, const torch::Tensor& nbr) {
+  return feats.index_select(0, nbr.reshape({-1})).view({nbr.size(0), nbr.size(1), feats.size(1)});
+}
+
+}  // namespace
+
+GridSubsampleResult GridSubsample(const torch::Tensor& points, double voxel) {
+  LT3D_CHECK_INPUT(points.dim() == 2 && points.size(1) == 3, InvalidArgument,
+                   "GridSubsample: expected points [N,3]");
+  const torch::Tensor p = points.to(torch::kCPU, torch::kFloat).contiguous();
+  const int64_t n = p.size(0);
+  const float* data = p.data_ptr<float>();
+  std::vector<std::array<int64_t, 3>> keys(n);
+  for (int64_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) keys[i][c] = static_cast<int64_t>(std::floor(data[3 * i + c] / voxel));
+  }
+  std::vector<int64_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int64_t a, int64_t b) {
+    return keys[a] != keys[b] ? keys[a] < keys[b] : a < b;
+  });
+  torch::Tensor assign = torch::empty({n}, torch::kLong);
+  int64_t* assign_data = assign.data_ptr<int64_t>();
+  std::vector<std::array<double, 4>> sums;
+  for (int64_t r = 0; r < n; ++r) {
+    const int64_t i = order[r];
+    if (r == 0 || keys[i] != keys[order[r - 1]]) sums.push_back({0, 0, 0, 0});
+    auto& s = sums.back();
+    for (int c = 0; c < 3; ++c) s[c] += data[3 * i + c];
+    s[3] += 1;
+    assign_data[i] = static_cast<int64_t>(sums.size()) - 1;
+  }
+  torch::Tensor out = torch::empty({static_cast<int64_t>(sums.size()), 3}, torch::kFloat);
+  float* out_data = out.data_ptr<float>();
+  for (size_t v = 0; v < sums.size(); ++v) {
+    for (int c = 0; c < 3; ++c) out_data[3 * v + c] = static_cast<float>(sums[v][c] / sums[v][3]);
+  }
+  return {out.to(points.device()), assign.to(points.device())};
+}
+
+torch::Tensor Knn(const torch::Tensor& query, const torch::Tensor& ref, int k) {
+  LT3D_CHECK_INPUT(k >= 1 && k <= 64, InvalidArgument, "Knn: k = {} outside [1, 64]", k);
+  LT3D_CHECK_INPUT(ref.size(0) >= 1, InvalidArgument, "Knn: empty reference cloud");
+  const torch::Tensor q = query.to(torch::kCPU, torch::kFloat).contiguous();
+  const torch::Tensor r = ref.to(torch::kCPU, torch::kFloat).contiguous();
+  const int64_t m = q.size(0), n = r.size(0);
+  torch::Tensor out = torch::empty({m, k}, torch::kLong);
+  const float* qd = q.data_ptr<float>();
+  const float* rd = r.data_ptr<float>();
+  int64_t* od = out.data_ptr<int64_t>();
+  constexpr int64_t kBlock = 64;
+  ParallelFor(0, (m + kBlock - 1) / kBlock, [&](std::ptrdiff_t block) {
+    std::array<float, 64> best_d;
+    std::array<int64_t, 64> best_i;
+    for (int64_t i = block * kBlock; i < std::min(m, (block + 1) * kBlock); ++i) {
+      const float x = qd[3 * i], y = qd[3 * i + 1], z = qd[3 * i + 2];
+      int count = 0;
+      for (int64_t j = 0; j < n; ++j) {
+        const float dx = rd[3 * j] - x, dy = rd[3 * j + 1] - y, dz = rd[3 * j + 2] - z;
+        const float d = dx * dx + dy * dy + dz * dz;
+        if (count == k && !(d < best_d[k - 1])) continue;
+        // Later indices go after equal distances: ties resolve to the lower index.
+        int pos = count < k ? count++ : k - 1;
+        while (pos > 0 && best_d[pos - 1] > d) {
+          best_d[pos] = best_d[pos - 1];
+          best_i[pos] = best_i[pos - 1];
+          --pos;
+        }
+        best_d[pos] = d;
+        best_i[pos] = j;
+      }
+      for (int s = 0; s < k; ++s) od[i * k + s] = best_i[s < count ? s : 0];
+    }
+  });
+  return out.to(query.device());
+}
+
+WeightNetImpl::WeightNetImpl(int out) {
+  l1 = register_module("l1", torch::nn::Linear(3, 8));
+  l2 = register_module("l2", torch::nn::Linear(8, 8));
+  l3 = register_module("l3", torch::nn::Linear(8, out));
+}
+
+torch::Tensor WeightNetImpl::forward(const torch::Tensor& rel) {
+  return torch::relu(l3(torch::relu(l2(torch::relu(l1(rel))))));
+}
+
+PointConvImpl::PointConvImpl(int in, int out, int mid_channels) : mid(mid_channels) {
+  weight = register_module("weight", WeightNet(mid));
+  linear = register_module("linear", torch::nn::Linear(in * mid, out));
+}
+
+torch::Tensor PointConvImpl::forward(const torch::Tensor& feats, const torch::Tensor& rel) {
+  const int64_t m = feats.size(0);
+  const torch::Tensor w = weight(rel);                        // [M,K,mid]
+  const torch::Tensor x = feats.transpose(1, 2).matmul(w);    // [M,C,mid]
+  return linear(x.reshape({m, -1}) / static_cast<double>(feats.size(1)));
+}
+
+PcfBlockImpl::PcfBlockImpl(int in, int out, int mid, int num_heads, bool is_strided)
+    : heads(num_heads), strided(is_strided) {
+  const int c = out / 4;
+  reduce = register_module("reduce", torch::nn::Linear(in, c));
+  expand = register_module("expand", torch::nn::Linear(c, out));
+  guide = register_module("guide", torch::nn::Linear(c, heads));
+  pos = register_module("pos", torch::nn::Linear(3, heads));
+  conv = register_module("conv", PointConv(c, c, mid));
+  if (in != out) shortcut = register_module("shortcut", torch::nn::Linear(in, out));
+}
+
+torch::Tensor PcfBlockImpl::forward(const torch::Tensor& support, const torch::Tensor& nbr,
+                                    const torch::Tensor& rel) {
+  const int64_t m = nbr.size(0), k = nbr.size(1);
+  const torch::Tensor r = Leaky(reduce(support));
+  const int64_t c = r.size(1);
+  const torch::Tensor g = Gather(r, nbr);                     // [M,K,c]
+  const torch::Tensor self = strided ? std::get<0>(g.max(1)) : r;
+  const torch::Tensor score = torch::sigmoid(guide(self.unsqueeze(1) - g) + pos(rel));  // [M,K,H]
+  const torch::Tensor attended =
+      (g.view({m, k, heads, c / heads}) * score.unsqueeze(-1)).view({m, k, c});
+  const torch::Tensor y = expand(Leaky(conv(attended, rel)));
+  torch::Tensor skip = strided ? std::get<0>(Gather(support, nbr).max(1)) : support;
+  if (shortcut) skip = shortcut(skip);
+  return Leaky(y + skip);
+}
+
+BackboneImpl::BackboneImpl(const TrackerConfig& cfg) : config(cfg) {
+  const auto& ch = config.channels;
+  const int num_levels = config.NumLevels();
+  stem = register_module("stem", torch::nn::Linear(3, ch[0]));
+  for (int l = 0; l < num_levels; ++l) {
+    if (l > 0) {
+      down.push_back(register_module("down" + std::to_string(l),
+                                     PcfBlock(ch[l - 1], ch[l], config.weight_mid, config.pcf_heads, true)));
+    }
+    same.push_back(register_module("same" + std::to_string(l),
+                                   PcfBlock(ch[l], ch[l], config.weight_mid, config.pcf_heads, false)));
+    if (l + 1 < num_levels) {
+      up.push_back(register_module("up" + std::to_string(l), PointConv(ch[l + 1], ch[l], config.weight_mid)));
+      up_out.push_back(register_module("up_out" + std::to_string(l), torch::nn::Linear(ch[l], ch[l])));
+    }
+  }
+}
+
+FramePyramid BackboneImpl::Encode(const torch::Tensor& points, const torch::Tensor& colours,
+                                  bool selective) {
+  const int num_levels = config.NumLevels();
+  FramePyramid p;
+  p.points.push_back(points);
+  for (int l = 1; l < num_levels; ++l) p.points.push_back(GridSubsample(p.points[l - 1], config.Voxel(l + 1)).points);
+  p.enc.resize(num_levels);
+  p.dec.resize(num_levels);
+  p.touched.resize(num_levels);
+  for (int l = 0; l < num_levels; ++l) {
+    const double voxel = config.Voxel(l + 1);
+    torch::Tensor x;
+    if (l == 0) {
+      x = Leaky(stem(colours));
+    } else {
+      const torch::Tensor nbr = Knn(p.points[l], p.points[l - 1], config.k);
+      x = down[l - 1](p.enc[l - 1], nbr, Relative(p.points[l - 1], nbr, p.points[l], voxel));
+    }
+    const torch::Tensor nbr = Knn(p.points[l], p.points[l], config.k);
+    p.enc[l] = same[l](x, nbr, Relative(p.points[l], nbr, p.points[l], voxel));
+    if (l + 1 < num_levels) p.knn_up.push_back(Knn(p.points[l], p.points[l + 1], config.k));
+    p.touched[l].assign(p.points[l].size(0), 0);
+  }
+  p.dec[num_levels - 1] = p.enc[num_levels - 1];
+  std::fill(p.touched[num_levels - 1].begin(), p.touched[num_levels - 1].end(), 1);
+  for (int l = num_levels - 2; l >= 0; --l) {
+    if (selective && l < 2) continue;
+    const auto all = torch::arange(p.points[l].size(0), torch::TensorOptions().dtype(torch::kLong).device(points.device()));
+    p.dec[l] = Decode(p, l, all);
+  }
+  return p;
+}
+
+torch::Tensor BackboneImpl::Decode(FramePyramid& p, int level, const torch::Tensor& idx) {
+  if (p.dec[level].defined()) return p.dec[level].index_select(0, idx);
+  const torch::Tensor idx_cpu = idx.to(torch::kCPU).contiguous();
+  const int64_t* id = idx_cpu.data_ptr<int64_t>();
+  for (int64_t i = 0; i < idx_cpu.numel(); ++i) p.touched[level][id[i]] = 1;
+  const torch::Tensor nbr = p.knn_up[level].index_select(0, idx);
+  const auto [unique, inverse] = UniqueInverse(nbr);
+  const torch::Tensor coarse =
+      Decode(p, level + 1, unique).index_select(0, inverse).view({nbr.size(0), nbr.size(1), -1});
+  const torch::Tensor centre = p.points[level].index_select(0, idx);
+  const torch::Tensor rel = Relative(p.points[level + 1], nbr, centre, config.Voxel(level + 2));
+  return Leaky(up_out[level](up[level](coarse, rel)) + p.enc[level].index_select(0, idx));
+}
+
+QueryLevelImpl::QueryLevelImpl(const TrackerConfig& cfg, int channels, int lvl)
+    : config(cfg), level(lvl) {
+  const int d = config.query_dim, c = config.cost_dim, mid = config.weight_mid;
+  query_conv = register_module("query_conv", PointConv(channels, d, mid));
+  query_mlp = register_module("query_mlp", torch::nn::Linear(d, d));
+  cost_q = register_module("cost_q", torch::nn::Linear(d, c));
+  cost_p = register_module("cost_p", torch::nn::Linear(channels, c));
+  cost_r = register_module("cost_r", torch::nn::Linear(3, c));
+  cost_2 = register_module("cost_2", torch::nn::Linear(c, c));
+  cost_weight = register_module("cost_weight", WeightNet(c));
+  direct1 = register_module("direct1", torch::nn::Linear(c + d, d));
+  direct2 = register_module("direct2", torch::nn::Linear(d, d));
+  prior1 = register_module("fu_prior1", torch::nn::Linear(3 * config.motion_history, d));
+  prior2 = register_module("fu_prior2", torch::nn::Linear(d, d));
+  prior_norm = register_module("fu_prior_norm", torch::nn::GroupNorm(4, d));
+  token_proj = register_module("fu_token_proj", torch::nn::Linear(c + d, d));
+  query_proj = register_module("fu_query_proj", torch::nn::Linear(2 * d, d));
+  fuse1 = register_module("fu_fuse1", torch::nn::Linear(d, d));
+  fuse2 = register_module("fu_fuse2", torch::nn::Linear(d, d));
+  // The fusion output starts at zero, so stage 2 starts from the stage-1 solution.
+  {
+    torch::NoGradGuard no_grad;
+    fuse2->weight.zero_();
+    fuse2->bias.zero_();
+  }
+  token_e = register_parameter("fu_token_e", torch::randn({d}) * 0.02);
+  token_query = register_parameter("fu_token_query", torch::randn({d}) * 0.02);
+  for (int i = 0; i < config.fusion_layers; ++i) {
+    const std::string s = std::to_string(i);
+    ln_q.push_back(register_module("fu_ln_q" + s, torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}))));
+    ln_kv.push_back(register_module("fu_ln_kv" + s, torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}))));
+    ln_ff.push_back(register_module("fu_ln_ff" + s, torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}))));
+    att_q.push_back(register_module("fu_att_q" + s, torch::nn::Linear(d, d)));
+    att_kv.push_back(register_module("fu_att_kv" + s, torch::nn::Linear(d, 2 * d)));
+    att_out.push_back(register_module("fu_att_out" + s, torch::nn::Linear(d, d)));
+    ff1.push_back(register_module("fu_ff1" + s, torch::nn::Linear(d, 2 * d)));
+    ff2.push_back(register_module("fu_ff2" + s, torch::nn::Linear(2 * d, d)));
+  }
+  flow1 = register_module("flow1", torch::nn::Linear(3 * d, d));
+  flow2 = register_module("flow2", torch::nn::Linear(d, d));
+  flow_out = register_module("flow_out", torch::nn::Linear(d, 3));
+  occ1 = register_module("occ1", torch::nn::Linear(d, d / 2));
+  occ2 = register_module("occ2", torch::nn::Linear(d / 2, 1));
+  {
+    torch::NoGradGuard no_grad;
+    flow_out->weight.mul_(0.1);
+    flow_out->bias.zero_();
+  }
+}
+
+TrackerNetImpl::TrackerNetImpl(const TrackerConfig& cfg) : config(cfg) {
+  config.Validate();
+  backbone = register_module("backbone", Backbone(config));
+  for (int l = 0; l < config.NumLevels(); ++l) {
+    levels.push_back(register_module("level" + std::to_string(l), QueryLevel(config, config.channels[l], l)));
+  }
+  ring_size = 1;
+  for (int o : config.memory_offsets) ring_size = std::max(ring_size, o + 1);
+}
+
+FramePyramid TrackerNetImpl::Encode(const torch::Tensor& points, const torch::Tensor& colours) {
+  return backbone->Encode(points, colours, config.selective_decoding);
+}
+
+QueryState TrackerNetImpl::NewState(const torch::Tensor& positions) const {
+  const int64_t m = positions.size(0);
+  const auto options = positions.options();
+  QueryState s;
+  s.position = positions;
+  s.motions = torch::zeros({m, config.motion_history, 3}, options);
+  s.appearance0 = torch::zeros({m, config.NumLevels(), config.query_dim}, options);
+  s.ring = torch::zeros({m, ring_size, config.NumLevels(), config.query_dim}, options);
+  s.age = torch::zeros({m}, options.dtype(torch::kLong));
+  return s;
+}
+
+StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryState& s,
+                                bool fusion, QueryState* next) {
+  const int num_levels = config.NumLevels();
+  const int64_t m = s.position.size(0);
+  const int d = config.query_dim, k = config.k;
+  const auto options = s.position.options();
+  const torch::Tensor q = s.position;
+  const torch::Tensor rows = torch::arange(m, options.dtype(torch::kLong));
+  torch::Tensor motion_up = torch::zeros({m, 3}, options);
+  torch::Tensor head_up = torch::zeros({m, d}, options);
+  std::vector<torch::Tensor> current(num_levels);
+  StepOutput out;
+  out.motion.resize(num_levels);
+  out.occlusion.resize(num_levels);
+  const torch::Tensor history = s.motions.reshape({m, -1}) / config.voxel_base;
+  const torch::Tensor first = (s.age == 0).unsqueeze(1);
+  for (int l = num_levels - 1; l >= 0; --l) {
+    QueryLevelImpl& lev = *levels[l];
+    const double voxel = config.Voxel(l + 1);
+    const int64_t channels = config.channels[l];
+    // Query appearance at T: PointConv over its neighbours in p_T(l), then an MLP.
+    const torch::Tensor nbr0 = Knn(q, f0.points[l], k);
+    const auto [u0, inv0] = UniqueInverse(nbr0);
+    const torch::Tensor feats0 = backbone->Decode(f0, l, u0).index_select(0, inv0).view({m, k, channels});
+    const torch::Tensor fq = Leaky(lev.query_mlp(Leaky(lev.query_conv(feats0, Relative(f0.points[l], nbr0, q, voxel)))));
+    current[l] = fq;
+    // Appearances: {t0, T-6, T-2, T}, clipped to t0 and deduplicated through the mask.
+    torch::Tensor slots = fq.unsqueeze(1);
+    torch::Tensor valid = torch::ones({m, 1}, options.dtype(torch::kBool));
+    if (fusion && config.multi_appearance) {
+      std::vector<torch::Tensor> list = {torch::where(first, fq, s.appearance0.select(1, l))};
+      std::vector<torch::Tensor> masks = {torch::ones({m}, options.dtype(torch::kBool))};
+      for (int o : config.memory_offsets) {
+        const torch::Tensor slot = torch::remainder(s.age - o, ring_size);
+        list.push_back(s.ring.index({rows, slot, l}));
+        masks.push_back(s.age > o);
+      }
+      list.push_back(fq);
+      masks.push_back(s.age > 0);
+      slots = torch::stack(list, 1);
+      valid = torch::stack(masks, 1);
+    }
+    // Cost volume per appearance around the warped query in p_{T+1}(l).
+    const torch::Tensor warped = q + motion_up;
+    const torch::Tensor nbr1 = Knn(warped, f1.points[l], k);
+    const auto [u1, inv1] = UniqueInverse(nbr1);
+    const torch::Tensor feats1 = backbone->Decode(f1, l, u1).index_select(0, inv1).view({m, k, channels});
+    const torch::Tensor rel1 = Relative(f1.points[l], nbr1, warped, voxel);
+    const torch::Tensor h = Leaky(lev.cost_q(slots).unsqueeze(2) + (lev.cost_p(feats1) + lev.cost_r(rel1)).unsqueeze(1));
+    const torch::Tensor cost = (Leaky(lev.cost_2(h)) * lev.cost_weight(rel1).unsqueeze(1)).sum(2) / static_cast<double>(k);
+    const int64_t a = slots.size(1);
+    torch::Tensor chat = Leaky(lev.direct2(Leaky(lev.direct1(torch::cat({cost.select(1, a - 1), fq}, 1)))));
+    if (fusion) {
+      const torch::Tensor phi = config.use_motion_prior
+                                    ? lev.prior_norm(lev.prior2(Leaky(lev.prior1(history))))
+                                    : torch::zeros({m, d}, options);
+      torch::Tensor tokens = lev.token_proj(torch::cat({cost, slots}, 2));
+      tokens = torch::cat({tokens, lev.token_e.view({1, 1, d}).expand({m, 1, d})}, 1);
+      const torch::Tensor mask = torch::cat({valid, torch::ones({m, 1}, options.dtype(torch::kBool))}, 1);
+      const int heads = config.fusion_heads, dh = d / heads;
+      torch::Tensor x = lev.query_proj(torch::cat({phi, lev.token_query.view({1, d}).expand({m, d})}, 1));
+      for (int i = 0; i < config.fusion_layers; ++i) {
+        const torch::Tensor qh = lev.att_q[i](lev.ln_q[i](x)).view({m, heads, dh});
+        const torch::Tensor kv = lev.att_kv[i](lev.ln_kv[i](tokens)).view({m, a + 1, 2, heads, dh});
+        torch::Tensor scores = torch::einsum("mhd,mahd->mha", {qh, kv.select(2, 0)}) / std::sqrt(static_cast<double>(dh));
+        scores = scores.masked_fill(mask.logical_not().unsqueeze(1), -1e9);
+        const torch::Tensor att = torch::softmax(scores, -1);
+        x = x + lev.att_out[i](torch::einsum("mha,mahd->mhd", {att, kv.select(2, 1)}).reshape({m, d}));
+        x = x + lev.ff2[i](Leaky(lev.ff1[i](lev.ln_ff[i](x))));
+      }
+      chat = chat + lev.fuse2(Leaky(lev.fuse1(x + phi)));
+    }
+    // Flow head: residual on the level l+1 motion; occlusion logit.
+    const torch::Tensor head = Leaky(lev.flow2(Leaky(lev.flow1(torch::cat({chat, head_up, fq}, 1)))));
+    const torch::Tensor motion = motion_up + lev.flow_out(head) * voxel;
+    out.motion[l] = motion;
+    out.occlusion[l] = lev.occ2(Leaky(lev.occ1(chat))).squeeze(-1);
+    motion_up = motion;
+    head_up = head;
+  }
+  if (next) {
+    const torch::Tensor appearance = torch::stack(current, 1);  // [M,L,D]
+    next->position = (q + out.motion[0]).detach();
+    next->motions = torch::cat({s.motions.slice(1, 1), out.motion[0].detach().unsqueeze(1)}, 1);
+    next->appearance0 = torch::where(first.unsqueeze(2), appearance, s.appearance0);
+    next->ring = s.ring.index_put({rows, torch::remainder(s.age, ring_size)}, appearance);
+    next->age = s.age + 1;
+  }
+  return out;
+}
+
+std::vector<torch::Tensor> TrackerNetImpl::BackboneParameters() {
+  std::vector<torch::Tensor> params;
+  for (const auto& item : named_parameters()) {
+    if (item.key().rfind("backbone.", 0) == 0) params.push_back(item.value());
+  }
+  return params;
+}
+
+std::vector<torch::Tensor> TrackerNetImpl::FusionParameters() {
+  std::vector<torch::Tensor> params;
+  for (const auto& item : named_parameters()) {
+    if (item.key().find(".fu_") != std::string::npos) params.push_back(item.value());
+  }
+  return params;
+}
+
+std::vector<torch::Tensor> TrackerNetImpl::HeadParameters() {
+  std::vector<torch::Tensor> params;
+  for (const auto& item : named_parameters()) {
+    if (item.key().rfind("backbone.", 0) != 0 && item.key().find(".fu_") == std::string::npos) {
+      params.push_back(item.value());
+    }
+  }
+  return params;
+}
+
+std::vector<double> CompressionRatios(const FramePyramid& pyramid) {
+  std::vector<double> ratios;
+  for (const auto& touched : pyramid.touched) {
+    const double count = static_cast<double>(std::count(touched.begin(), touched.end(), 1));
+    ratios.push_back(count > 0 ? static_cast<double>(touched.size()) / count : 0.0);
+  }
+  return ratios;
+}
+
+}  // namespace lt3d::tracker

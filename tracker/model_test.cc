@@ -1,0 +1,199 @@
+// Tests of the tracker network: deterministic geometry against brute-force references, output
+// shapes, gradient flow to every parameter group, permutation invariance of the point input,
+// selective vs full decoding.
+#include <algorithm>
+#include <map>
+#include <numeric>
+
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "tracker/config.h"
+#include "tracker/model.h"
+
+namespace lt3d::tracker {
+namespace {
+
+TrackerConfig SmallConfig() {
+  TrackerConfig config;
+  config.num_points = 300;
+  config.voxel_base = 0.15;
+  config.channels = {8, 16, 32};
+  config.k = 8;
+  config.query_dim = 16;
+  config.cost_dim = 8;
+  config.pcf_heads = 2;
+  return config;
+}
+
+torch::Tensor Cloud(int n, uint64_t seed) {
+  torch::manual_seed(seed);
+  return torch::rand({n, 3}) * 2.0 - 1.0;
+}
+
+// Runs three frames: a step from frame 0 and a second step with memory.
+std::vector<torch::Tensor> RunQueries(TrackerNet& net, const std::vector<torch::Tensor>& clouds,
+                                      const std::vector<torch::Tensor>& colours,
+                                      const torch::Tensor& queries, bool fusion) {
+  std::vector<FramePyramid> frames;
+  for (size_t t = 0; t < clouds.size(); ++t) frames.push_back(net->Encode(clouds[t], colours[t]));
+  QueryState state = net->NewState(queries), next;
+  std::vector<torch::Tensor> outputs;
+  for (size_t t = 0; t + 1 < clouds.size(); ++t) {
+    StepOutput out = net->Step(frames[t], frames[t + 1], state, fusion, &next);
+    for (size_t l = 0; l < out.motion.size(); ++l) {
+      outputs.push_back(out.motion[l]);
+      outputs.push_back(out.occlusion[l]);
+    }
+    state = next;
+  }
+  return outputs;
+}
+
+}  // namespace
+
+TEST_CASE("knn_matches_brute_force_reference", "[tracker]") {
+  const torch::Tensor ref = Cloud(500, 1), query = Cloud(70, 2);
+  const torch::Tensor knn = Knn(query, ref, 10);
+  REQUIRE(knn.sizes() == torch::IntArrayRef({70, 10}));
+  auto r = ref.accessor<float, 2>();
+  auto q = query.accessor<float, 2>();
+  auto kn = knn.accessor<int64_t, 2>();
+  for (int i = 0; i < 70; ++i) {
+    std::vector<std::pair<float, int64_t>> all;
+    for (int j = 0; j < 500; ++j) {
+      const float dx = r[j][0] - q[i][0], dy = r[j][1] - q[i][1], dz = r[j][2] - q[i][2];
+      all.push_back({dx * dx + dy * dy + dz * dz, j});
+    }
+    std::sort(all.begin(), all.end());
+    for (int s = 0; s < 10; ++s) REQUIRE(kn[i][s] == all[s].second);
+  }
+  // Duplicated points: ties resolve to the lower index; fewer points than k repeat the nearest.
+  const torch::Tensor dup = torch::cat({ref.slice(0, 0, 3), ref.slice(0, 0, 3)});
+  const torch::Tensor small = Knn(ref.slice(0, 0, 1), dup, 8);
+  REQUIRE(small[0][0].item<int64_t>() == 0);
+  REQUIRE(small[0][1].item<int64_t>() == 3);
+  REQUIRE(small[0][7].item<int64_t>() == 0);
+}
+
+TEST_CASE("grid_subsample_is_sorted_barycentres", "[tracker]") {
+  const torch::Tensor points = Cloud(400, 3);
+  const double voxel = 0.3;
+  const GridSubsampleResult grid = GridSubsample(points, voxel);
+  const torch::Tensor perm = torch::randperm(400, torch::kLong);
+  const GridSubsampleResult grid_perm = GridSubsample(points.index_select(0, perm), voxel);
+  REQUIRE(grid.points.size(0) == grid_perm.points.size(0));
+  REQUIRE(torch::allclose(grid.points, grid_perm.points, 1e-6, 1e-6));
+  // Reference: barycentre of each voxel's points, voxels in lexicographic key order.
+  std::map<std::array<int64_t, 3>, std::array<double, 4>> voxels;
+  auto p = points.accessor<float, 2>();
+  for (int i = 0; i < 400; ++i) {
+    std::array<int64_t, 3> key;
+    for (int c = 0; c < 3; ++c) key[c] = static_cast<int64_t>(std::floor(p[i][c] / voxel));
+    auto& s = voxels[key];
+    for (int c = 0; c < 3; ++c) s[c] += p[i][c];
+    s[3] += 1;
+  }
+  REQUIRE(static_cast<int64_t>(voxels.size()) == grid.points.size(0));
+  int v = 0;
+  for (const auto& [key, s] : voxels) {
+    for (int c = 0; c < 3; ++c) REQUIRE(grid.points[v][c].item<float>() == Approx(s[c] / s[3]).margin(1e-6));
+    ++v;
+  }
+  auto assign = grid.assign.accessor<int64_t, 1>();
+  for (int i = 0; i < 400; ++i) {
+    for (int c = 0; c < 3; ++c) {
+      REQUIRE(std::floor(grid.points[assign[i]][c].item<float>() / voxel) == std::floor(p[i][c] / voxel));
+    }
+  }
+}
+
+TEST_CASE("config_json_round_trip_and_validation", "[tracker]") {
+  const TrackerConfig paper = TrackerConfig::Preset("paper");
+  const TrackerConfig back = TrackerConfig::FromJson(paper.ToJson());
+  REQUIRE(back.ToJson() == paper.ToJson());
+  REQUIRE(back.num_points == 60000);
+  nlohmann::json bad = paper.ToJson();
+  bad["k"] = 0;
+  REQUIRE_THROWS_WITH(TrackerConfig::FromJson(bad), Catch::Contains("'k'"));
+  bad = paper.ToJson();
+  bad["no_such_field"] = 1;
+  REQUIRE_THROWS_WITH(TrackerConfig::FromJson(bad), Catch::Contains("no_such_field"));
+  REQUIRE_THROWS(TrackerConfig::Preset("gpu"));
+}
+
+TEST_CASE("step_output_shapes_and_gradients_reach_every_group", "[tracker]") {
+  const TrackerConfig config = SmallConfig();
+  torch::manual_seed(0);
+  TrackerNet net(config);
+  {
+    // The fusion output layer starts at zero (stage 2 starts at the stage-1 solution), which
+    // stops gradients into the fusion module at initialisation; give it weights here.
+    torch::NoGradGuard no_grad;
+    for (auto& level : net->levels) level->fuse2->weight.normal_(0, 0.1);
+  }
+  const std::vector<torch::Tensor> clouds = {Cloud(300, 4), Cloud(280, 5) + 0.05, Cloud(290, 6)};
+  const std::vector<torch::Tensor> colours = {torch::rand({300, 3}), torch::rand({280, 3}), torch::rand({290, 3})};
+  const torch::Tensor queries = clouds[0].slice(0, 0, 20) + 0.01;
+  const auto outputs = RunQueries(net, clouds, colours, queries, true);
+  REQUIRE(outputs.size() == 2u * 2 * config.NumLevels());
+  for (size_t i = 0; i < outputs.size(); i += 2) {
+    REQUIRE(outputs[i].sizes() == torch::IntArrayRef({20, 3}));
+    REQUIRE(outputs[i + 1].sizes() == torch::IntArrayRef({20}));
+  }
+  torch::Tensor loss = torch::zeros({});
+  for (const auto& o : outputs) loss = loss + o.abs().sum();
+  loss.backward();
+  for (const auto& item : net->named_parameters()) {
+    INFO(item.key());
+    REQUIRE(item.value().grad().defined());
+    REQUIRE(item.value().grad().abs().sum().item<double>() > 0);
+  }
+  REQUIRE(!net->BackboneParameters().empty());
+  REQUIRE(!net->FusionParameters().empty());
+  REQUIRE(!net->HeadParameters().empty());
+  REQUIRE(net->BackboneParameters().size() + net->FusionParameters().size() + net->HeadParameters().size() ==
+          net->parameters().size());
+}
+
+TEST_CASE("outputs_are_invariant_to_point_order", "[tracker]") {
+  const TrackerConfig config = SmallConfig();
+  torch::manual_seed(0);
+  TrackerNet net(config);
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> clouds = {Cloud(300, 7), Cloud(300, 8), Cloud(300, 9)};
+  std::vector<torch::Tensor> colours = {torch::rand({300, 3}), torch::rand({300, 3}), torch::rand({300, 3})};
+  const torch::Tensor queries = Cloud(25, 10) * 0.8;
+  const auto reference = RunQueries(net, clouds, colours, queries, true);
+  for (size_t t = 0; t < clouds.size(); ++t) {
+    const torch::Tensor perm = torch::randperm(300, torch::kLong);
+    clouds[t] = clouds[t].index_select(0, perm);
+    colours[t] = colours[t].index_select(0, perm);
+  }
+  const auto permuted = RunQueries(net, clouds, colours, queries, true);
+  for (size_t i = 0; i < reference.size(); ++i) REQUIRE(torch::allclose(reference[i], permuted[i], 1e-4, 1e-5));
+}
+
+TEST_CASE("selective_decoding_matches_full_decoding", "[tracker]") {
+  TrackerConfig config = SmallConfig();
+  config.channels = {8, 16, 32, 32};
+  torch::manual_seed(0);
+  TrackerNet net(config);
+  torch::NoGradGuard no_grad;
+  const std::vector<torch::Tensor> clouds = {Cloud(300, 11), Cloud(300, 12), Cloud(300, 13)};
+  const std::vector<torch::Tensor> colours = {torch::rand({300, 3}), torch::rand({300, 3}), torch::rand({300, 3})};
+  const torch::Tensor queries = Cloud(10, 14) * 0.5;
+  net->config.selective_decoding = true;
+  const auto selective = RunQueries(net, clouds, colours, queries, true);
+  FramePyramid pyramid = net->Encode(clouds[0], colours[0]);
+  QueryState state = net->NewState(queries);
+  net->Step(pyramid, pyramid, state, false, nullptr);
+  const std::vector<double> ratios = CompressionRatios(pyramid);
+  REQUIRE(ratios[0] > 1.0);  // only the queries' neighbourhoods were decoded
+  REQUIRE(ratios[2] == 1.0);
+  net->config.selective_decoding = false;
+  const auto full = RunQueries(net, clouds, colours, queries, true);
+  for (size_t i = 0; i < full.size(); ++i) REQUIRE(torch::allclose(selective[i], full[i], 1e-5, 1e-6));
+}
+
+}  // namespace lt3d::tracker

@@ -1,0 +1,213 @@
+// Online inference (tracker.md "Inference") and the helpers shared with training.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "synth/random.h"
+#include "tracker/internal.h"
+
+#ifndef LT3D_MODELS_DIR
+#define LT3D_MODELS_DIR "models"
+#endif
+
+namespace lt3d::tracker {
+
+torch::Tensor ToTensor(const PointMatrix& points) {
+  return torch::from_blob(const_cast<float*>(points.data()), {points.rows(), 3}, torch::kFloat).clone();
+}
+
+torch::Device PickDevice() { return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU); }
+
+TrackerConfig ReadFolderConfig(const std::filesystem::path& dir) {
+  return TrackerConfig::Load((dir / "config.json").string());
+}
+
+void SaveModule(const TrackerNet& net, const std::filesystem::path& path) {
+  AtomicFile file(path);
+  try {
+    torch::save(net, file.TempPath().string());
+  } catch (const c10::Error& e) {
+    throw IoError(fmt::format("{}: cannot write the checkpoint ({})", path.string(), e.what_without_backtrace()));
+  }
+  file.Commit();
+}
+
+void LoadModule(TrackerNet& net, const std::filesystem::path& path) {
+  LT3D_CHECK_INPUT(std::filesystem::is_regular_file(path), IoError, "checkpoint {}: no such file", path.string());
+  try {
+    torch::load(net, path.string());
+  } catch (const c10::Error& e) {
+    throw FormatError(fmt::format("checkpoint {}: not a checkpoint of this model and config ({})", path.string(),
+                                  e.what_without_backtrace()));
+  }
+}
+
+FrameCloud MakeFrameCloud(const FrameData& frame, const Camera& camera, int num_points, uint64_t seed) {
+  LT3D_CHECK_INPUT(frame.depth.type() == CV_32FC1 && frame.rgb.type() == CV_8UC3 && frame.depth.size() == frame.rgb.size(),
+                   InvalidArgument, "frame cloud: expected CV_32FC1 depth and CV_8UC3 rgb of the same size");
+  std::vector<int> pixels;
+  const int width = frame.depth.cols;
+  for (int v = 0; v < frame.depth.rows; ++v) {
+    const float* row = frame.depth.ptr<float>(v);
+    for (int u = 0; u < width; ++u) {
+      if (std::isfinite(row[u]) && row[u] > 0) pixels.push_back(v * width + u);
+    }
+  }
+  if (num_points > 0 && static_cast<int>(pixels.size()) > num_points) {
+    std::mt19937_64 rng(seed);
+    for (int i = 0; i < num_points; ++i) {
+      std::swap(pixels[i], pixels[std::uniform_int_distribution<size_t>(i, pixels.size() - 1)(rng)]);
+    }
+    pixels.resize(num_points);
+    std::sort(pixels.begin(), pixels.end());
+  }
+  const Rigid3 world_from_cam = camera.cam_from_world.Inverse();
+  FrameCloud cloud;
+  cloud.xyz.resize(pixels.size(), 3);
+  cloud.rgb.resize(pixels.size(), 3);
+  for (size_t i = 0; i < pixels.size(); ++i) {
+    const int u = pixels[i] % width, v = pixels[i] / width;
+    const Eigen::Vector3d x_in_cam = camera.intrinsics.Unproject(u, v, frame.depth.at<float>(v, u));
+    cloud.xyz.row(i) = (world_from_cam * x_in_cam).cast<float>().transpose();
+    const cv::Vec3b c = frame.rgb.at<cv::Vec3b>(v, u);
+    cloud.rgb.row(i) << c[0] / 255.f, c[1] / 255.f, c[2] / 255.f;
+  }
+  return cloud;
+}
+
+std::filesystem::path DefaultCheckpoint() { return std::filesystem::path(LT3D_MODELS_DIR) / "cpu" / "track.pt"; }
+
+struct Tracker::Impl {
+  TrackOptions options;
+  TrackerConfig config;
+  TrackerNet net{nullptr};
+  torch::Device device{torch::kCPU};
+};
+
+Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  const auto checkpoint = options.checkpoint.empty() ? DefaultCheckpoint() : options.checkpoint;
+  impl_->config = ReadFolderConfig(checkpoint.parent_path());
+  if (options.num_points > 0) impl_->config.num_points = options.num_points;
+  torch::set_num_threads(NumThreads());
+  impl_->device = PickDevice();
+  impl_->net = TrackerNet(impl_->config);
+  LoadModule(impl_->net, checkpoint);
+  impl_->net->to(impl_->device);
+  impl_->net->eval();
+}
+
+Tracker::~Tracker() = default;
+
+const TrackerConfig& Tracker::Config() const { return impl_->config; }
+
+Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
+  LT3D_CHECK_INPUT(sequence.gt.has_value(), InvalidArgument, "track {}: the sequence has no queries (GT tracks)", sequence.name);
+  torch::NoGradGuard no_grad;
+  const auto start = std::chrono::steady_clock::now();
+  const TrackSet& gt = *sequence.gt;
+  const int n = gt.num_tracks, num_frames = sequence.NumFrames();
+  TrackerNet& net = impl_->net;
+  const bool fusion = !impl_->options.chain;
+  Prediction prediction;
+  prediction.method = fusion ? "tracker3d" : "tracker3d_chain";
+  prediction.tracks = TrackSet(n, num_frames);
+  prediction.tracks.query_frame = gt.query_frame;
+  prediction.tracks.query_xyz = gt.query_xyz;
+  prediction.tracks.query_uv = gt.query_uv;
+  std::fill(prediction.tracks.valid.begin(), prediction.tracks.valid.end(), 1);
+  prediction.occlusion_score.assign(static_cast<size_t>(n) * num_frames, 0.f);
+  std::vector<double> ratio_sum(impl_->config.NumLevels(), 0.0);
+  int ratio_frames = 0, processed = 0;
+  for (int i = 0; i < n; ++i) {
+    const int t0 = std::clamp(gt.query_frame[i], 0, num_frames - 1);
+    prediction.tracks.Xyz(i, t0) = Eigen::Map<const Eigen::Vector3f>(&gt.query_xyz[3 * i]);
+  }
+  std::unique_ptr<Progress> progress;
+  if (impl_->options.progress && !IsQuiet()) progress = std::make_unique<Progress>("track " + sequence.name, 2L * num_frames);
+  // direction +1: frames t0..end; -1: frames t0..0 (the time-reversed pass).
+  for (int direction : {1, -1}) {
+    std::vector<int> time_of(num_frames);  // step index -> frame
+    for (int s = 0; s < num_frames; ++s) time_of[s] = direction > 0 ? s : num_frames - 1 - s;
+    std::vector<int> start_step(n);
+    int first_step = num_frames;
+    for (int i = 0; i < n; ++i) {
+      const int t0 = std::clamp(gt.query_frame[i], 0, num_frames - 1);
+      start_step[i] = direction > 0 ? t0 : num_frames - 1 - t0;
+      first_step = std::min(first_step, start_step[i]);
+    }
+    torch::Tensor query = ToTensor(PointMatrix(Eigen::Map<const PointMatrix>(gt.query_xyz.data(), n, 3))).to(impl_->device);
+    QueryState state = net->NewState(query);
+    auto load = [&](int step) {
+      const int t = time_of[step];
+      const FrameCloud cloud = MakeFrameCloud(sequence.Frame(t), sequence.cameras[t], impl_->config.num_points, synth::DeriveSeed(t, 0x636c6f7564));
+      return net->Encode(ToTensor(cloud.xyz).to(impl_->device), ToTensor(cloud.rgb).to(impl_->device));
+    };
+    if (first_step >= num_frames - 1) continue;
+    FramePyramid current = load(first_step);
+    for (int s = first_step; s + 1 < num_frames; ++s) {
+      FramePyramid next_frame = load(s + 1);
+      ++processed;
+      if (progress) progress->Tick();
+      std::vector<int64_t> active;
+      for (int i = 0; i < n; ++i) {
+        if (start_step[i] <= s) active.push_back(i);
+      }
+      if (!active.empty()) {
+        const torch::Tensor idx = torch::tensor(active, torch::kLong).to(impl_->device);
+        QueryState sub{state.position.index_select(0, idx), state.motions.index_select(0, idx),
+                       state.appearance0.index_select(0, idx), state.ring.index_select(0, idx),
+                       state.age.index_select(0, idx)};
+        QueryState moved;
+        const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved);
+        state.position.index_copy_(0, idx, moved.position);
+        state.motions.index_copy_(0, idx, moved.motions);
+        state.appearance0.index_copy_(0, idx, moved.appearance0);
+        state.ring.index_copy_(0, idx, moved.ring);
+        state.age.index_copy_(0, idx, moved.age);
+        const torch::Tensor pos = moved.position.to(torch::kCPU).contiguous();
+        const torch::Tensor occ = torch::sigmoid(out.occlusion[0]).to(torch::kCPU).contiguous();
+        const float* p = pos.data_ptr<float>();
+        const float* o = occ.data_ptr<float>();
+        const int t = time_of[s + 1];
+        for (size_t a = 0; a < active.size(); ++a) {
+          prediction.tracks.Xyz(static_cast<int>(active[a]), t) = Eigen::Map<const Eigen::Vector3f>(p + 3 * a);
+          prediction.occlusion_score[prediction.tracks.Index(static_cast<int>(active[a]), t)] = fusion ? o[a] : 0.f;
+        }
+        const std::vector<double> ratios = CompressionRatios(current);
+        for (size_t l = 0; l < ratios.size(); ++l) ratio_sum[l] += ratios[l];
+        ++ratio_frames;
+      }
+      current = std::move(next_frame);
+    }
+  }
+  if (progress) progress->Finish();
+  for (int i = 0; i < n; ++i) {
+    for (int t = 0; t < num_frames; ++t) {
+      const size_t k = prediction.tracks.Index(i, t);
+      prediction.tracks.occluded[k] = prediction.occlusion_score[k] > 0.5f ? 1 : 0;
+      const Eigen::Vector3d x_in_cam = sequence.cameras[t].cam_from_world * prediction.tracks.Xyz(i, t).cast<double>();
+      const Eigen::Vector2d uv = sequence.cameras[t].intrinsics.Project(x_in_cam);
+      prediction.tracks.Uv(i, t) = uv.cast<float>();
+    }
+  }
+  if (!fusion) prediction.occlusion_score.clear();
+  if (stats) {
+    stats->frames = processed;
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats->compression_ratio.assign(ratio_sum.size(), 0.0);
+    for (size_t l = 0; l < ratio_sum.size(); ++l) stats->compression_ratio[l] = ratio_frames ? ratio_sum[l] / ratio_frames : 0.0;
+  }
+  return prediction;
+}
+
+}  // namespace lt3d::tracker

@@ -1,0 +1,103 @@
+// The 3D tracker's public entry points (no LibTorch types, so any module may include this):
+// point clouds from frames, training (`lt3d train`) and online inference (`lt3d track`).
+//
+// Checkpoint folder layout (what `lt3d train --out DIR` writes; models/cpu is one):
+//   DIR/config.json                    the TrackerConfig
+//   DIR/<stage>.pt                     model weights (torch::save), stage = sceneflow | track
+//   DIR/<stage>_optimizer.pt           Adam state, for --resume (not shipped)
+//   DIR/<stage>.json                   sidecar: stage, config, data seed, step, losses, validation
+//   DIR/train_log.json                 per stage, the logged steps (loss terms, throughput)
+// The `track` stage starts from DIR/sceneflow.pt. Inference takes a <stage>.pt path and reads
+// DIR/config.json next to it.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/sequence.h"
+#include "core/tracks.h"
+#include "tracker/config.h"
+
+namespace lt3d::tracker {
+
+using PointMatrix = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// A frame's points in the world frame with their colours in [0, 1]: the pixels with depth,
+// back-projected with K and cam_from_world; at most num_points of them, a random subset drawn
+// with `seed` (deterministic).
+struct FrameCloud {
+  PointMatrix xyz;
+  PointMatrix rgb;
+};
+FrameCloud MakeFrameCloud(const FrameData& frame, const Camera& camera, int num_points, uint64_t seed);
+
+struct TrainOptions {
+  std::string stage = "sceneflow";  // "sceneflow" (stage 1) or "track" (stage 2)
+  TrackerConfig config;
+  std::filesystem::path out_dir;
+  bool resume = false;
+  int steps = -1;         // -1: the config's sceneflow_steps / track_steps
+  uint64_t seed = 0;      // model initialisation and data sampling
+  int val_scenes = 2;     // validation scenes (val seed range) at the end of training
+  int log_every = 10;
+  int checkpoint_every = 100;
+
+  void Validate() const;  // throws InvalidArgument
+};
+
+struct TrainSummary {
+  int steps = 0;
+  double last_loss = 0;
+  double val_error_m = 0;  // stage 1: mean flow end-point error; stage 2: mean track error
+  double seconds = 0;
+  std::filesystem::path checkpoint;
+};
+
+// Trains one stage, writing the checkpoint folder (see the top comment). Scenes come from the
+// synthetic kubric-like generator, seeds reports::kTrainSeedBase + i; validation uses
+// kValSeedBase + i. Test seeds are never used.
+TrainSummary Train(const TrainOptions& options);
+
+struct TrackOptions {
+  std::filesystem::path checkpoint;  // a <stage>.pt; empty: DefaultCheckpoint()
+  // Chain the network frame to frame without memory or motion prior (the stage-1 "scene flow
+  // chaining" baseline); occlusion is not predicted then.
+  bool chain = false;
+  int num_points = 0;  // 0: the config's
+  bool progress = false;
+};
+
+// The shipped model: <source>/models/cpu/track.pt.
+std::filesystem::path DefaultCheckpoint();
+
+struct TrackStats {
+  int frames = 0;          // frames processed (forward + backward passes)
+  double seconds = 0;
+  std::vector<double> compression_ratio;  // per level, mean over frames
+};
+
+// Online tracker: streams the frames (two point clouds and the queries' small memory live at a
+// time), runs forward from each query's frame and time-reversed for frames before it.
+class Tracker {
+ public:
+  explicit Tracker(const TrackOptions& options);
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  // Queries from sequence.gt (query_frame, query_xyz). Output in the world frame; occluded =
+  // occlusion probability > 0.5 (occlusion_score holds the probability).
+  Prediction Track(const Sequence& sequence, TrackStats* stats = nullptr);
+  const TrackerConfig& Config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lt3d::tracker
