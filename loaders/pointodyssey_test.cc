@@ -296,3 +296,35 @@ TEST_CASE("PointOdyssey writer leaves nothing behind when a frame fails or the i
 }
 
 }  // namespace lt3d
+
+namespace lt3d {
+
+TEST_CASE("PointOdyssey writer converts the real LSFOdyssey sequence losslessly up to the format") {
+  const Sequence real = OpenSequence(ParseDataSpec(
+      "lsfodyssey:" + (test::SharedDir() / "data/real/lsfodyssey_egobody_000005").string()));
+  const fs::path dir = test::ScratchDir("po_from_lsf") / "test" / "egobody_000005";
+  synth::WritePointOdyssey(real, dir);
+  const Sequence loaded = LoadPointOdysseySequence(dir);
+  REQUIRE(loaded.NumFrames() == 40);
+  CHECK(loaded.width == 960);
+  const TrackSet& a = *real.gt;
+  const TrackSet& b = *loaded.gt;
+  REQUIRE(b.num_tracks == 256);
+  for (int i = 0; i < a.num_tracks; ++i) {
+    for (int t = 0; t < a.num_frames; ++t) {
+      CHECK(b.Valid(i, t) == a.Valid(i, t));
+      if (!a.Valid(i, t)) continue;
+      for (int k = 0; k < 3; ++k) CHECK(WithinHalf(a.Xyz(i, t)[k], b.Xyz(i, t)[k]));
+    }
+  }
+  const FrameData original = real.Frame(20);
+  const FrameData frame = loaded.Frame(20);
+  cv::Mat valid = original.depth > 0;
+  cv::Mat err;
+  cv::absdiff(original.depth, frame.depth, err);
+  double max_err = 0;
+  cv::minMaxLoc(err, nullptr, &max_err, nullptr, nullptr, valid);
+  CHECK(max_err < 0.016);
+}
+
+}  // namespace lt3d

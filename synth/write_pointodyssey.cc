@@ -1,5 +1,6 @@
 #include "synth/write_pointodyssey.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <system_error>
@@ -189,9 +190,17 @@ void WritePointOdyssey(const Sequence& seq,
   try {
     for (const char* sub : {"rgbs", "depths", "masks", "normals"})
       fs::create_directories(temp / sub);
-    ParallelFor(0, seq.NumFrames(), [&](std::ptrdiff_t t) {
-      WriteFrame(seq, seq.Frame(static_cast<int>(t)), temp, static_cast<int>(t), options);
-    });
+    // Frames are read in order (a video-backed source decodes sequentially) and encoded in
+    // parallel, a batch of a few frames per thread at a time.
+    const int batch = 4 * NumThreads();
+    for (int t0 = 0; t0 < seq.NumFrames(); t0 += batch) {
+      const int t1 = std::min(seq.NumFrames(), t0 + batch);
+      std::vector<FrameData> frames;
+      for (int t = t0; t < t1; ++t) frames.push_back(seq.Frame(t));
+      ParallelFor(t0, t1, [&](std::ptrdiff_t t) {
+        WriteFrame(seq, frames[t - t0], temp, static_cast<int>(t), options);
+      });
+    }
     for (const char* sub : {"depths", "masks", "normals"}) {
       if (fs::is_empty(temp / sub)) fs::remove(temp / sub);
     }
