@@ -44,33 +44,44 @@ void RunEvalCommand(const EvalArgs& args) {
   options.seed = args.seed;
   options.out = args.out;
   const reports::EvalResult result = reports::Evaluate(options);
-  std::printf("%s%zu videos; wrote %s\n", result.Table().c_str(), result.videos.size(), args.out.c_str());
+  std::printf(
+      "%s%zu videos; wrote %s\n", result.Table().c_str(), result.videos.size(), args.out.c_str());
 }
 
 void SetupEval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   app.add_option("--gt", args->gt, "Data spec of the GT (one video or a whole split)")->required();
   app.add_option("--root", args->root, "Data root for relative specs");
-  app.add_option("--pred", args->pred, "Prediction file, or a folder holding <video>.h5 per video")->required();
-  app.add_option("--metrics", args->metrics, "seed3d,tapvid2d,tapvid3d,pointodyssey,sceneflow,novelview")
+  app.add_option("--pred", args->pred, "Prediction file, or a folder holding <video>.h5 per video")
+      ->required();
+  app.add_option(
+         "--metrics", args->metrics, "seed3d,tapvid2d,tapvid3d,pointodyssey,sceneflow,novelview")
       ->capture_default_str();
-  app.add_option("--out", args->out, "results.json (results_per_video.csv is written beside it)")->required();
+  app.add_option("--out", args->out, "results.json (results_per_video.csv is written beside it)")
+      ->required();
   app.add_option("--query-mode", args->query_mode, "first|strided (default: the dataset's own)")
       ->check(CLI::IsMember({"first", "strided"}));
   app.add_option("--coords", args->coords, "Pixel convention of TAP-Vid npz predictions")
       ->check(CLI::IsMember({"pixel", "normalized", "raster"}))
       ->capture_default_str();
-  app.add_option("--tapvid3d-scaling", args->tapvid3d_scaling, "TAPVid-3D scaling of the prediction")
+  app.add_option(
+         "--tapvid3d-scaling", args->tapvid3d_scaling, "TAPVid-3D scaling of the prediction")
       ->capture_default_str();
-  app.add_flag("--tapvid3d-fixed-threshold", args->tapvid3d_fixed, "TAPVid-3D fixed metric thresholds");
-  app.add_option("--survival-threshold", args->survival_m, "seed3d survival threshold (metres)")->capture_default_str();
-  app.add_option("--bootstrap", args->bootstrap, "Bootstrap resamples over videos")->capture_default_str();
+  app.add_flag(
+      "--tapvid3d-fixed-threshold", args->tapvid3d_fixed, "TAPVid-3D fixed metric thresholds");
+  app.add_option("--survival-threshold", args->survival_m, "seed3d survival threshold (metres)")
+      ->capture_default_str();
+  app.add_option("--bootstrap", args->bootstrap, "Bootstrap resamples over videos")
+      ->capture_default_str();
   app.add_option("--seed", args->seed, "Bootstrap seed")->capture_default_str();
   app.callback([args] { RunEvalCommand(*args); });
 }
 
 }  // namespace
 
-LT3D_REGISTER_COMMAND("eval", "Score predictions against GT (metrics of spec/metrics.md) into results.json", 70, SetupEval);
+LT3D_REGISTER_COMMAND("eval",
+                      "Score predictions against GT (metrics of spec/metrics.md) into results.json",
+                      70,
+                      SetupEval);
 
 }  // namespace lt3d::cli

@@ -38,10 +38,12 @@ void RunLiftCommand(const LiftArgs& args) {
 
 void SetupLift(CLI::App& app) {
   auto args = std::make_shared<LiftArgs>();
-  app.add_option("--data", args->data, "Data spec of the video, e.g. synth:kubric:3 or DIR/x.h5")->required();
+  app.add_option("--data", args->data, "Data spec of the video, e.g. synth:kubric:3 or DIR/x.h5")
+      ->required();
   app.add_option("--root", args->root, "Data root for relative specs");
   app.add_option("--video", args->video, "Which video of the spec (default: its only one)");
-  app.add_option("--pred2d", args->pred2d, "2D prediction file to lift instead of the GT 2D tracks");
+  app.add_option(
+      "--pred2d", args->pred2d, "2D prediction file to lift instead of the GT 2D tracks");
   app.add_option("--coords", args->coords, "Pixel convention of a --pred2d npz")
       ->check(CLI::IsMember({"pixel", "normalized", "raster"}))
       ->capture_default_str();
@@ -54,6 +56,9 @@ void SetupLift(CLI::App& app) {
 
 }  // namespace
 
-LT3D_REGISTER_COMMAND("lift", "Lift a video's 2D tracks (GT or a prediction file) to 3D with its depth", 60, SetupLift);
+LT3D_REGISTER_COMMAND("lift",
+                      "Lift a video's 2D tracks (GT or a prediction file) to 3D with its depth",
+                      60,
+                      SetupLift);
 
 }  // namespace lt3d::cli

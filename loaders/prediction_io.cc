@@ -32,21 +32,24 @@ void ExpectExactShape(const NpyArray& array,
                       const TrackSet& gt) {
   ExpectNumeric(array, fmt::format("prediction {}: key '{}'", path.string(), key));
   bool same = array.shape.size() == expected.size();
-  for (size_t k = 0; same && k < expected.size(); ++k) same = static_cast<int64_t>(array.shape[k]) == expected[k];
-  LT3D_CHECK_INPUT(same,
-                   FormatError,
-                   "prediction {}: key '{}': shape {} (expected {}: the GT has {} tracks x {} frames)",
-                   path.string(),
-                   key,
-                   array.DescribeShape(),
-                   Describe(expected),
-                   gt.num_tracks,
-                   gt.num_frames);
+  for (size_t k = 0; same && k < expected.size(); ++k)
+    same = static_cast<int64_t>(array.shape[k]) == expected[k];
+  LT3D_CHECK_INPUT(
+      same,
+      FormatError,
+      "prediction {}: key '{}': shape {} (expected {}: the GT has {} tracks x {} frames)",
+      path.string(),
+      key,
+      array.DescribeShape(),
+      Describe(expected),
+      gt.num_tracks,
+      gt.num_frames);
 }
 
 // Flags as 0/1: float probabilities count as true above 0.5, other dtypes when non-zero.
 std::vector<uint8_t> ReadFlags(const NpyArray& array) {
-  if (array.dtype == DType::kFloat16 || array.dtype == DType::kFloat32 || array.dtype == DType::kFloat64) {
+  if (array.dtype == DType::kFloat16 || array.dtype == DType::kFloat32 ||
+      array.dtype == DType::kFloat64) {
     const std::vector<double> values = array.ToDouble();
     std::vector<uint8_t> flags(values.size());
     for (size_t k = 0; k < values.size(); ++k) flags[k] = values[k] > 0.5;
@@ -68,7 +71,10 @@ TrackSet EmptyLike(const TrackSet& gt) {
   return tracks;
 }
 
-void CheckCounts(const TrackSet& pred, const TrackSet& gt, const std::filesystem::path& path, const char* what) {
+void CheckCounts(const TrackSet& pred,
+                 const TrackSet& gt,
+                 const std::filesystem::path& path,
+                 const char* what) {
   LT3D_CHECK_INPUT(pred.num_tracks == gt.num_tracks && pred.num_frames == gt.num_frames,
                    FormatError,
                    "prediction {}: {} has {} tracks x {} frames (expected {} x {}, as the GT)",
@@ -116,7 +122,9 @@ float ToOpenCv(double x, PredictionCoords coords, int size) {
   return kNaN;
 }
 
-Prediction ReadTapVid2d(const NpzReader& npz, const TrackSet& gt, const PredictionReadOptions& options) {
+Prediction ReadTapVid2d(const NpzReader& npz,
+                        const TrackSet& gt,
+                        const PredictionReadOptions& options) {
   const auto& path = npz.Path();
   const int n = gt.num_tracks, t_count = gt.num_frames;
   const NpyArray tracks = npz.Read("tracks");
@@ -125,7 +133,8 @@ Prediction ReadTapVid2d(const NpzReader& npz, const TrackSet& gt, const Predicti
   const std::string flag_key = has_occluded ? "occluded" : "visibles";
   LT3D_CHECK_INPUT(has_occluded || npz.Has("visibles"),
                    FormatError,
-                   "prediction {}: lacks key 'occluded' or 'visibles' (expected (N,T) = ({}, {}) next to 'tracks')",
+                   "prediction {}: lacks key 'occluded' or 'visibles' (expected (N,T) = ({}, {}) "
+                   "next to 'tracks')",
                    path.string(),
                    n,
                    t_count);
@@ -146,23 +155,27 @@ Prediction ReadTapVid2d(const NpzReader& npz, const TrackSet& gt, const Predicti
   return prediction;
 }
 
-Prediction ReadTapVid3d(const NpzReader& npz, const TrackSet& gt, const PredictionReadOptions& options) {
+Prediction ReadTapVid3d(const NpzReader& npz,
+                        const TrackSet& gt,
+                        const PredictionReadOptions& options) {
   const auto& path = npz.Path();
   const int n = gt.num_tracks, t_count = gt.num_frames;
   LT3D_CHECK_INPUT(static_cast<int>(options.cameras.size()) == t_count,
                    InvalidArgument,
-                   "prediction {}: the TAPVid-3D layout needs the GT's {} cameras to reach the world frame (got {})",
+                   "prediction {}: the TAPVid-3D layout needs the GT's {} cameras to reach the "
+                   "world frame (got {})",
                    path.string(),
                    t_count,
                    options.cameras.size());
   const NpyArray xyz_array = npz.Read("tracks_XYZ");
   ExpectExactShape(xyz_array, {t_count, n, 3}, path, "tracks_XYZ", gt);
-  LT3D_CHECK_INPUT(npz.Has("visibility"),
-                   FormatError,
-                   "prediction {}: lacks key 'visibility' (expected (T,N) = ({}, {}) next to 'tracks_XYZ')",
-                   path.string(),
-                   t_count,
-                   n);
+  LT3D_CHECK_INPUT(
+      npz.Has("visibility"),
+      FormatError,
+      "prediction {}: lacks key 'visibility' (expected (T,N) = ({}, {}) next to 'tracks_XYZ')",
+      path.string(),
+      t_count,
+      n);
   const NpyArray visibility_array = npz.Read("visibility");
   ExpectExactShape(visibility_array, {t_count, n}, path, "visibility", gt);
   const std::vector<double> xyz_in_cam = xyz_array.ToDouble();
@@ -178,7 +191,8 @@ Prediction ReadTapVid3d(const NpzReader& npz, const TrackSet& gt, const Predicti
     for (int i = 0; i < n; ++i) {
       const size_t src = static_cast<size_t>(t) * n + i;
       const size_t dst = out.Index(i, t);
-      const Eigen::Vector3d x_in_cam(xyz_in_cam[3 * src], xyz_in_cam[3 * src + 1], xyz_in_cam[3 * src + 2]);
+      const Eigen::Vector3d x_in_cam(
+          xyz_in_cam[3 * src], xyz_in_cam[3 * src + 1], xyz_in_cam[3 * src + 2]);
       out.occluded[dst] = !visible[src];
       if (!x_in_cam.allFinite()) continue;
       const Eigen::Vector3d x_in_world = world_from_cam * x_in_cam;
@@ -211,7 +225,8 @@ PredictionCoords ParsePredictionCoords(const std::string& name) {
   if (name == "pixel") return PredictionCoords::kPixel;
   if (name == "raster") return PredictionCoords::kRaster;
   if (name == "normalized") return PredictionCoords::kNormalized;
-  throw InvalidArgument(fmt::format("unknown coordinate convention '{}' (expected pixel, raster or normalized)", name));
+  throw InvalidArgument(fmt::format(
+      "unknown coordinate convention '{}' (expected pixel, raster or normalized)", name));
 }
 
 std::string PredictionCoordsName(PredictionCoords coords) {
@@ -250,10 +265,11 @@ PredictionLayout DetectPredictionLayout(const std::filesystem::path& path) {
   if (npz.Has("tracks")) return PredictionLayout::kTapVid2dNpz;
   std::string keys;
   for (const std::string& key : npz.Keys()) keys += (keys.empty() ? "" : ", ") + key;
-  throw FormatError(fmt::format(
-      "prediction {}: lacks key 'tracks' (TAP-Vid, (N,T,2)) or 'tracks_XYZ' (TAPVid-3D, (T,N,3)); keys: [{}]",
-      path.string(),
-      keys));
+  throw FormatError(
+      fmt::format("prediction {}: lacks key 'tracks' (TAP-Vid, (N,T,2)) or 'tracks_XYZ' "
+                  "(TAPVid-3D, (T,N,3)); keys: [{}]",
+                  path.string(),
+                  keys));
 }
 
 Prediction ReadPredictionFile(const std::filesystem::path& path,
@@ -263,12 +279,14 @@ Prediction ReadPredictionFile(const std::filesystem::path& path,
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "prediction {}: {}", path.string(), why);
   const std::string gt_why = gt_for_shape_checks.Validate();
-  LT3D_CHECK_INPUT(gt_why.empty(), InvalidArgument, "prediction {}: GT tracks: {}", path.string(), gt_why);
+  LT3D_CHECK_INPUT(
+      gt_why.empty(), InvalidArgument, "prediction {}: GT tracks: {}", path.string(), gt_why);
   const PredictionLayout detected = DetectPredictionLayout(path);
   if (layout != nullptr) *layout = detected;
   if (detected == PredictionLayout::kHdf5) return ReadHdf5(path, gt_for_shape_checks);
   const NpzReader npz(path);
-  if (detected == PredictionLayout::kTapVid3dNpz) return ReadTapVid3d(npz, gt_for_shape_checks, options);
+  if (detected == PredictionLayout::kTapVid3dNpz)
+    return ReadTapVid3d(npz, gt_for_shape_checks, options);
   return ReadTapVid2d(npz, gt_for_shape_checks, options);
 }
 

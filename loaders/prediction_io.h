@@ -34,7 +34,9 @@ enum class PredictionLayout { kHdf5, kTapVid2dNpz, kTapVid3dNpz };
 // "hdf5", "tapvid2d-npz", "tapvid3d-npz".
 std::string PredictionLayoutName(PredictionLayout layout);
 // Whether predictions of this layout carry 3D positions.
-inline bool LayoutHasXyz(PredictionLayout layout) { return layout != PredictionLayout::kTapVid2dNpz; }
+inline bool LayoutHasXyz(PredictionLayout layout) {
+  return layout != PredictionLayout::kTapVid2dNpz;
+}
 
 // Pixel conventions of a 2D npz (the same as baselines/external2d.h's CoordConvention):
 // pixel = OpenCV pixels; raster = pixel centres at 0.5 (u = x - 0.5); normalized = [0, 1] over the
@@ -46,7 +48,7 @@ std::string PredictionCoordsName(PredictionCoords coords);
 
 struct PredictionReadOptions {
   PredictionCoords coords = PredictionCoords::kPixel;  // TAP-Vid npz only
-  int width = 0;   // image size, for normalized coordinates
+  int width = 0;                                       // image size, for normalized coordinates
   int height = 0;
   // The GT video's cameras (one per frame), for the TAPVid-3D layout.
   std::vector<Camera> cameras;

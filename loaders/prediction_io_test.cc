@@ -23,8 +23,10 @@ std::vector<Camera> TestCameras() {
   std::vector<Camera> cams(kFrames);
   for (int t = 0; t < kFrames; ++t) {
     cams[t].intrinsics = {50, 55, 31.5, 23.5, kWidth, kHeight};
-    cams[t].cam_from_world = LookAtCamFromWorld(Eigen::Vector3d(3 * std::cos(0.2 * t), 3 * std::sin(0.2 * t), 1.0),
-                                                Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ());
+    cams[t].cam_from_world =
+        LookAtCamFromWorld(Eigen::Vector3d(3 * std::cos(0.2 * t), 3 * std::sin(0.2 * t), 1.0),
+                           Eigen::Vector3d::Zero(),
+                           Eigen::Vector3d::UnitZ());
   }
   return cams;
 }
@@ -35,7 +37,8 @@ TrackSet TestGt(const std::vector<Camera>& cams) {
   for (int i = 0; i < kTracks; ++i) {
     for (int t = 0; t < kFrames; ++t) {
       const Eigen::Vector3d x_in_world(0.1 * i, -0.05 * t, 0.02 * i * t);
-      for (int k = 0; k < 3; ++k) gt.xyz[3 * gt.Index(i, t) + k] = static_cast<float>(x_in_world[k]);
+      for (int k = 0; k < 3; ++k)
+        gt.xyz[3 * gt.Index(i, t) + k] = static_cast<float>(x_in_world[k]);
       const Eigen::Vector2d uv = cams[t].intrinsics.Project(cams[t].cam_from_world * x_in_world);
       gt.uv[2 * gt.Index(i, t)] = static_cast<float>(uv.x());
       gt.uv[2 * gt.Index(i, t) + 1] = static_cast<float>(uv.y());
@@ -56,8 +59,11 @@ PredictionReadOptions OptionsFor(const std::vector<Camera>& cams, PredictionCoor
 }
 
 // tracks (N,T,2) in the given convention, and the flags as `flag_key`.
-void WriteTapVid2d(const std::filesystem::path& path, const TrackSet& gt, PredictionCoords coords,
-                   const std::string& flag_key, int num_tracks = kTracks) {
+void WriteTapVid2d(const std::filesystem::path& path,
+                   const TrackSet& gt,
+                   PredictionCoords coords,
+                   const std::string& flag_key,
+                   int num_tracks = kTracks) {
   std::vector<float> xy;
   std::vector<uint8_t> flags;
   for (int i = 0; i < num_tracks; ++i) {
@@ -87,7 +93,8 @@ TEST_CASE("TAP-Vid npz predictions convert raster and normalized coordinates to 
   const auto dir = test::ScratchDir("prediction_io_tapvid2d");
   const auto cams = TestCameras();
   const TrackSet gt = TestGt(cams);
-  for (PredictionCoords coords : {PredictionCoords::kPixel, PredictionCoords::kRaster, PredictionCoords::kNormalized}) {
+  for (PredictionCoords coords :
+       {PredictionCoords::kPixel, PredictionCoords::kRaster, PredictionCoords::kNormalized}) {
     INFO(PredictionCoordsName(coords));
     const auto path = dir / (PredictionCoordsName(coords) + ".npz");
     WriteTapVid2d(path, gt, coords, coords == PredictionCoords::kRaster ? "visibles" : "occluded");
@@ -95,7 +102,8 @@ TEST_CASE("TAP-Vid npz predictions convert raster and normalized coordinates to 
     const Prediction pred = ReadPredictionFile(path, gt, OptionsFor(cams, coords), &layout);
     CHECK(layout == PredictionLayout::kTapVid2dNpz);
     CHECK_FALSE(LayoutHasXyz(layout));
-    for (size_t k = 0; k < gt.uv.size(); ++k) CHECK(pred.tracks.uv[k] == Approx(gt.uv[k]).margin(1e-4));
+    for (size_t k = 0; k < gt.uv.size(); ++k)
+      CHECK(pred.tracks.uv[k] == Approx(gt.uv[k]).margin(1e-4));
     CHECK(pred.tracks.occluded == gt.occluded);
     CHECK(std::isnan(pred.tracks.xyz[0]));
     CHECK(pred.tracks.query_frame == gt.query_frame);
@@ -121,10 +129,13 @@ TEST_CASE("TAPVid-3D npz predictions are moved from each camera frame into the w
             {"visibility", NpyArray::FromFloat({kFrames, kTracks}, visibility.data())}},
            false);
   PredictionLayout layout = PredictionLayout::kHdf5;
-  const Prediction pred = ReadPredictionFile(path, gt, OptionsFor(cams, PredictionCoords::kPixel), &layout);
+  const Prediction pred =
+      ReadPredictionFile(path, gt, OptionsFor(cams, PredictionCoords::kPixel), &layout);
   CHECK(layout == PredictionLayout::kTapVid3dNpz);
-  for (size_t k = 0; k < gt.xyz.size(); ++k) CHECK(pred.tracks.xyz[k] == Approx(gt.xyz[k]).margin(1e-5));
-  for (size_t k = 0; k < gt.uv.size(); ++k) CHECK(pred.tracks.uv[k] == Approx(gt.uv[k]).margin(1e-3));
+  for (size_t k = 0; k < gt.xyz.size(); ++k)
+    CHECK(pred.tracks.xyz[k] == Approx(gt.xyz[k]).margin(1e-5));
+  for (size_t k = 0; k < gt.uv.size(); ++k)
+    CHECK(pred.tracks.uv[k] == Approx(gt.uv[k]).margin(1e-3));
   CHECK(pred.tracks.occluded == gt.occluded);
 
   // Without the GT cameras the layout cannot be placed in the world.
@@ -143,7 +154,8 @@ TEST_CASE("canonical HDF5 predictions and sequence files are read and checked ag
   written.method = "test";
   WritePredictionHdf5(dir / "pred.h5", written, "video");
   PredictionLayout layout = PredictionLayout::kTapVid2dNpz;
-  const Prediction pred = ReadPredictionFile(dir / "pred.h5", gt, OptionsFor(cams, PredictionCoords::kPixel), &layout);
+  const Prediction pred =
+      ReadPredictionFile(dir / "pred.h5", gt, OptionsFor(cams, PredictionCoords::kPixel), &layout);
   CHECK(layout == PredictionLayout::kHdf5);
   CHECK(pred.method == "test");
   CHECK(pred.tracks.xyz == written.tracks.xyz);
@@ -183,7 +195,9 @@ TEST_CASE("prediction files with missing keys or shapes unlike the GT give one-l
   }
 
   std::vector<float> xy(kTracks * kFrames * 2, 1.f);
-  WriteNpz(dir / "no_flags.npz", {{"tracks", NpyArray::FromFloat({kTracks, kFrames, 2}, xy.data())}}, false);
+  WriteNpz(dir / "no_flags.npz",
+           {{"tracks", NpyArray::FromFloat({kTracks, kFrames, 2}, xy.data())}},
+           false);
   try {
     ReadPredictionFile(dir / "no_flags.npz", gt, options);
     FAIL("expected a missing-key error");
@@ -193,7 +207,9 @@ TEST_CASE("prediction files with missing keys or shapes unlike the GT give one-l
     CHECK(message.find("'occluded'") != std::string::npos);
   }
 
-  WriteNpz(dir / "other.npz", {{"points", NpyArray::FromFloat({kTracks, kFrames, 2}, xy.data())}}, false);
+  WriteNpz(dir / "other.npz",
+           {{"points", NpyArray::FromFloat({kTracks, kFrames, 2}, xy.data())}},
+           false);
   try {
     DetectPredictionLayout(dir / "other.npz");
     FAIL("expected an unknown-layout error");

@@ -28,7 +28,8 @@ using metrics::MetricMap;
 constexpr const char* kSchema = "lt3d-eval-1";
 
 bool NeedsXyz(MetricFamily family) {
-  return family == MetricFamily::kSeed3d || family == MetricFamily::kTapvid3d || family == MetricFamily::kNovelView;
+  return family == MetricFamily::kSeed3d || family == MetricFamily::kTapvid3d ||
+         family == MetricFamily::kNovelView;
 }
 
 bool AnyFinite(const std::vector<float>& values) {
@@ -43,11 +44,13 @@ struct PooledCounts {
   std::vector<metrics::NovelViewAngleResult> novel_view;  // per angle: visible and within summed
 
   void AddNovelView(const metrics::NovelViewResult& result) {
-    if (novel_view.empty()) novel_view = result.angles;
+    if (novel_view.empty())
+      novel_view = result.angles;
     else {
       for (size_t a = 0; a < result.angles.size(); ++a) {
         novel_view[a].visible += result.angles[a].visible;
-        for (int k = 0; k < metrics::kNumThresholds; ++k) novel_view[a].within[k] += result.angles[a].within[k];
+        for (int k = 0; k < metrics::kNumThresholds; ++k)
+          novel_view[a].within[k] += result.angles[a].within[k];
       }
     }
   }
@@ -58,7 +61,8 @@ struct PooledCounts {
     for (auto& angle : pooled.angles) {
       double sum = 0;
       for (int k = 0; k < metrics::kNumThresholds; ++k) {
-        angle.pts_within[k] = metrics::Ratio(static_cast<double>(angle.within[k]), static_cast<double>(angle.visible));
+        angle.pts_within[k] = metrics::Ratio(static_cast<double>(angle.within[k]),
+                                             static_cast<double>(angle.visible));
         sum += angle.pts_within[k];
       }
       angle.delta_avg = sum / metrics::kNumThresholds;
@@ -68,13 +72,19 @@ struct PooledCounts {
 };
 
 // Where video `name`'s prediction is (see the matching rule in evaluate.h).
-std::filesystem::path PredictionPathFor(const std::filesystem::path& pred, const std::string& name, size_t num_videos) {
+std::filesystem::path PredictionPathFor(const std::filesystem::path& pred,
+                                        const std::string& name,
+                                        size_t num_videos) {
   std::error_code error;
   if (!std::filesystem::is_directory(pred, error)) {
-    LT3D_CHECK_INPUT(std::filesystem::exists(pred, error), IoError, "prediction {}: no such file or folder", pred.string());
+    LT3D_CHECK_INPUT(std::filesystem::exists(pred, error),
+                     IoError,
+                     "prediction {}: no such file or folder",
+                     pred.string());
     LT3D_CHECK_INPUT(num_videos == 1,
                      InvalidArgument,
-                     "prediction {}: a single file, but the GT names {} videos (give a folder holding <video>.h5 per video)",
+                     "prediction {}: a single file, but the GT names {} videos (give a folder "
+                     "holding <video>.h5 per video)",
                      pred.string(),
                      num_videos);
     return pred;
@@ -83,8 +93,11 @@ std::filesystem::path PredictionPathFor(const std::filesystem::path& pred, const
   if (std::filesystem::is_regular_file(h5, error)) return h5;
   const std::filesystem::path npz = pred / (name + ".npz");
   if (std::filesystem::is_regular_file(npz, error)) return npz;
-  throw IoError(fmt::format("prediction folder {}: no {} (nor {}) for GT video '{}'", pred.string(), h5.string(),
-                            npz.string(), name));
+  throw IoError(fmt::format("prediction folder {}: no {} (nor {}) for GT video '{}'",
+                            pred.string(),
+                            h5.string(),
+                            npz.string(),
+                            name));
 }
 
 std::string SourceOf(const Sequence& seq) {
@@ -97,7 +110,8 @@ std::string SourceOf(const Sequence& seq) {
 
 Intrinsics EvalIntrinsics(const Sequence& seq, int min_side) {
   const Intrinsics& native = seq.cameras.front().intrinsics;
-  const int side = std::min(native.width > 0 ? native.width : seq.width, native.height > 0 ? native.height : seq.height);
+  const int side = std::min(native.width > 0 ? native.width : seq.width,
+                            native.height > 0 ? native.height : seq.height);
   if (min_side <= 0 || side <= 0) return native;
   const double scale = static_cast<double>(min_side) / side;
   return native.Scaled(scale, scale);
@@ -116,12 +130,17 @@ MetricMap RunPointOdyssey(const Sequence& seq, const TrackSet& gt, const TrackSe
   selection_options.height = seq.height;
   std::vector<uint8_t> visible(gt.occluded.size());
   for (size_t k = 0; k < visible.size(); ++k) visible[k] = !gt.occluded[k];
-  const metrics::Pips2Selection selection = metrics::SelectPips2Points(
-      gt.num_tracks, gt.num_frames, gt.uv.data(), visible.data(), gt.valid.data(), selection_options);
+  const metrics::Pips2Selection selection = metrics::SelectPips2Points(gt.num_tracks,
+                                                                       gt.num_frames,
+                                                                       gt.uv.data(),
+                                                                       visible.data(),
+                                                                       gt.valid.data(),
+                                                                       selection_options);
   TrackSet gt_selected = gt.Subset(selection.track_ids);
   gt_selected.uv = selection.uv;
   gt_selected.valid = selection.valid;
-  for (size_t k = 0; k < selection.visible.size(); ++k) gt_selected.occluded[k] = !selection.visible[k];
+  for (size_t k = 0; k < selection.visible.size(); ++k)
+    gt_selected.occluded[k] = !selection.visible[k];
   const TrackSet pred_selected = pred.Subset(selection.track_ids);
   metrics::Pips2Options options;
   options.width = seq.width;
@@ -133,7 +152,10 @@ MetricMap RunPointOdyssey(const Sequence& seq, const TrackSet& gt, const TrackSe
 std::vector<std::vector<float>> ReadFlowPredictions(const std::filesystem::path& pred,
                                                     const std::vector<SceneFlowPair>& pairs) {
   std::error_code error;
-  LT3D_CHECK_INPUT(std::filesystem::is_regular_file(pred, error), IoError, "prediction {}: no such file", pred.string());
+  LT3D_CHECK_INPUT(std::filesystem::is_regular_file(pred, error),
+                   IoError,
+                   "prediction {}: no such file",
+                   pred.string());
   std::vector<std::vector<float>> flows;
   if (IsLt3dHdf5(pred)) {
     const std::vector<SceneFlowPair> predicted = ReadSceneFlowPairsHdf5(pred);
@@ -152,14 +174,16 @@ std::vector<std::vector<float>> ReadFlowPredictions(const std::filesystem::path&
                        predicted[p].name,
                        predicted[p].flow.rows(),
                        pairs[p].pc1.rows());
-      flows.emplace_back(predicted[p].flow.data(), predicted[p].flow.data() + predicted[p].flow.size());
+      flows.emplace_back(predicted[p].flow.data(),
+                         predicted[p].flow.data() + predicted[p].flow.size());
     }
     return flows;
   }
-  LT3D_CHECK_INPUT(pred.extension() == ".npz",
-                   FormatError,
-                   "prediction {}: neither an lt3d scene-flow HDF5 file nor an .npz of flow_<k> arrays",
-                   pred.string());
+  LT3D_CHECK_INPUT(
+      pred.extension() == ".npz",
+      FormatError,
+      "prediction {}: neither an lt3d scene-flow HDF5 file nor an .npz of flow_<k> arrays",
+      pred.string());
   const NpzReader npz(pred);
   for (size_t p = 0; p < pairs.size(); ++p) {
     const std::string key = fmt::format("flow_{:06d}", p);
@@ -257,7 +281,9 @@ const std::vector<std::string>& HeadlineMetrics(const std::string& family) {
   return it == kHeadlines.end() ? kNone : it->second;
 }
 
-std::string Number(double value) { return std::isfinite(value) ? fmt::format("{:.4f}", value) : "-"; }
+std::string Number(double value) {
+  return std::isfinite(value) ? fmt::format("{:.4f}", value) : "-";
+}
 
 }  // namespace
 
@@ -280,9 +306,12 @@ std::string MetricFamilyName(MetricFamily family) {
 }
 
 const std::vector<MetricFamily>& AllMetricFamilies() {
-  static const std::vector<MetricFamily> kAll = {MetricFamily::kSeed3d,       MetricFamily::kTapvid2d,
-                                                 MetricFamily::kTapvid3d,     MetricFamily::kPointOdyssey,
-                                                 MetricFamily::kSceneFlow,    MetricFamily::kNovelView};
+  static const std::vector<MetricFamily> kAll = {MetricFamily::kSeed3d,
+                                                 MetricFamily::kTapvid2d,
+                                                 MetricFamily::kTapvid3d,
+                                                 MetricFamily::kPointOdyssey,
+                                                 MetricFamily::kSceneFlow,
+                                                 MetricFamily::kNovelView};
   return kAll;
 }
 
@@ -293,11 +322,13 @@ std::vector<MetricFamily> ParseMetricFamilies(const std::string& list) {
   while (std::getline(stream, name, ',')) {
     if (name.empty()) continue;
     const auto& all = AllMetricFamilies();
-    const auto it = std::find_if(all.begin(), all.end(), [&](MetricFamily f) { return MetricFamilyName(f) == name; });
+    const auto it = std::find_if(
+        all.begin(), all.end(), [&](MetricFamily f) { return MetricFamilyName(f) == name; });
     if (it == all.end()) {
       std::string known;
       for (MetricFamily f : all) known += (known.empty() ? "" : ", ") + MetricFamilyName(f);
-      throw InvalidArgument(fmt::format("unknown metric family '{}' (expected a comma-separated list of {})", name, known));
+      throw InvalidArgument(fmt::format(
+          "unknown metric family '{}' (expected a comma-separated list of {})", name, known));
     }
     if (std::find(families.begin(), families.end(), *it) == families.end()) families.push_back(*it);
   }
@@ -309,16 +340,20 @@ std::string EvalOptions::Validate() const {
   if (gt_spec.empty()) return "no GT spec";
   if (pred.empty()) return "no prediction file or folder";
   if (families.empty()) return "no metric family";
-  const bool sceneflow = std::find(families.begin(), families.end(), MetricFamily::kSceneFlow) != families.end();
+  const bool sceneflow =
+      std::find(families.begin(), families.end(), MetricFamily::kSceneFlow) != families.end();
   if (sceneflow && families.size() > 1) {
     return "sceneflow scores scene-flow pairs and cannot be combined with track metrics in one run";
   }
-  if (!(survival_threshold_m > 0)) return fmt::format("survival threshold {} m is not positive", survival_threshold_m);
+  if (!(survival_threshold_m > 0))
+    return fmt::format("survival threshold {} m is not positive", survival_threshold_m);
   if (tapvid3d_scaling == metrics::Tapvid3dScaling::kLocalNeighborhood) {
     return "tapvid3d scaling local_neighborhood is trackwise only; pick a per-video scaling";
   }
-  if (tapvid3d_min_side < 0) return fmt::format("tapvid3d_min_side {} is negative", tapvid3d_min_side);
-  if (bootstrap_resamples < 0) return fmt::format("bootstrap resamples {} is negative", bootstrap_resamples);
+  if (tapvid3d_min_side < 0)
+    return fmt::format("tapvid3d_min_side {} is negative", tapvid3d_min_side);
+  if (bootstrap_resamples < 0)
+    return fmt::format("bootstrap resamples {} is negative", bootstrap_resamples);
   return "";
 }
 
@@ -334,19 +369,28 @@ EvalResult Evaluate(const EvalOptions& options) {
     const std::vector<std::string> names = ListSequences(spec);
     LT3D_CHECK_INPUT(!names.empty(), FormatError, "GT {}: names no video", spec.text);
     std::vector<std::filesystem::path> pred_files;
-    for (const std::string& name : names) pred_files.push_back(PredictionPathFor(options.pred, name, names.size()));
+    for (const std::string& name : names)
+      pred_files.push_back(PredictionPathFor(options.pred, name, names.size()));
 
     std::map<std::string, std::vector<MetricMap>> per_video;  // family -> values per video
     std::vector<std::string> sources;
     PooledCounts pooled;
     for (size_t v = 0; v < names.size(); ++v) {
       const Sequence seq = OpenSequence(spec, names[v]);
-      LT3D_CHECK_INPUT(seq.gt.has_value(), FormatError, "GT {}: video '{}' has no GT tracks", spec.text, seq.name);
-      LT3D_CHECK_INPUT(!seq.cameras.empty(), FormatError, "GT {}: video '{}' has no cameras", spec.text, seq.name);
+      LT3D_CHECK_INPUT(seq.gt.has_value(),
+                       FormatError,
+                       "GT {}: video '{}' has no GT tracks",
+                       spec.text,
+                       seq.name);
+      LT3D_CHECK_INPUT(!seq.cameras.empty(),
+                       FormatError,
+                       "GT {}: video '{}' has no cameras",
+                       spec.text,
+                       seq.name);
       TrackSet gt = *seq.gt;
       QueryMode mode = seq.query_mode;
-      const bool has_queries =
-          std::any_of(gt.query_frame.begin(), gt.query_frame.end(), [](int32_t q) { return q >= 0; });
+      const bool has_queries = std::any_of(
+          gt.query_frame.begin(), gt.query_frame.end(), [](int32_t q) { return q >= 0; });
       if (options.query_mode.has_value()) mode = *options.query_mode;
       if ((options.query_mode.has_value() && mode == QueryMode::kFirst) || !has_queries) {
         gt.SetQueriesToFirstVisible();
@@ -364,12 +408,14 @@ EvalResult Evaluate(const EvalOptions& options) {
       for (MetricFamily family : options.families) {
         LT3D_CHECK_INPUT(!NeedsXyz(family) || LayoutHasXyz(layout),
                          InvalidArgument,
-                         "prediction {}: {} layout is 2D only, {} needs 3D positions (lift it with `lt3d lift --pred2d`)",
+                         "prediction {}: {} layout is 2D only, {} needs 3D positions (lift it with "
+                         "`lt3d lift --pred2d`)",
                          pred_files[v].string(),
                          PredictionLayoutName(layout),
                          MetricFamilyName(family));
       }
-      if (LayoutHasXyz(layout) && !AnyFinite(pred.uv)) pred.uv = ProjectTracks(pred, seq.cameras).uv;
+      if (LayoutHasXyz(layout) && !AnyFinite(pred.uv))
+        pred.uv = ProjectTracks(pred, seq.cameras).uv;
 
       VideoResult video;
       video.video = seq.name;
@@ -419,7 +465,8 @@ EvalResult Evaluate(const EvalOptions& options) {
             metrics::NovelViewOptions novel;
             novel.angles_deg = options.novel_view_angles_deg;
             novel.query_mode = mode;
-            const metrics::NovelViewResult r = metrics::ComputeNovelView(gt, pred, seq.cameras, novel);
+            const metrics::NovelViewResult r =
+                metrics::ComputeNovelView(gt, pred, seq.cameras, novel);
             pooled.AddNovelView(r);
             values = r.Values();
             break;
@@ -438,14 +485,19 @@ EvalResult Evaluate(const EvalOptions& options) {
       FamilyResult out;
       out.family = MetricFamilyName(family);
       MetricMap pooled_values;
-      if (family == MetricFamily::kSeed3d) pooled_values = metrics::Seed3dResult::FromCounts(pooled.seed3d).Values();
-      if (family == MetricFamily::kTapvid2d) pooled_values = metrics::TapvidResult::FromCounts(pooled.tapvid2d).Values();
-      if (family == MetricFamily::kTapvid3d) pooled_values = metrics::TapvidResult::FromCounts(pooled.tapvid3d).Values();
+      if (family == MetricFamily::kSeed3d)
+        pooled_values = metrics::Seed3dResult::FromCounts(pooled.seed3d).Values();
+      if (family == MetricFamily::kTapvid2d)
+        pooled_values = metrics::TapvidResult::FromCounts(pooled.tapvid2d).Values();
+      if (family == MetricFamily::kTapvid3d)
+        pooled_values = metrics::TapvidResult::FromCounts(pooled.tapvid3d).Values();
       if (family == MetricFamily::kNovelView) pooled_values = pooled.NovelViewValues();
-      out.aggregate = metrics::AggregateVideos(per_video[out.family], pooled_values, AggregateOptionsOf(options));
+      out.aggregate = metrics::AggregateVideos(
+          per_video[out.family], pooled_values, AggregateOptionsOf(options));
       out.overall = out.aggregate.Means();
       if (family == MetricFamily::kTapvid3d) {
-        const metrics::SourceMeans means = metrics::MeanOfSourceMeans(per_video[out.family], sources);
+        const metrics::SourceMeans means =
+            metrics::MeanOfSourceMeans(per_video[out.family], sources);
         out.overall = means.overall;
         out.source_means = means.per_source;
       }
@@ -477,7 +529,8 @@ nlohmann::json EvalResult::ToJson() const {
     summary[family.family] = family.aggregate.ToJson();
     if (!family.source_means.empty()) {
       nlohmann::json per_source = nlohmann::json::object();
-      for (const auto& [source, values] : family.source_means) per_source[source] = metrics::MetricMapToJson(values);
+      for (const auto& [source, values] : family.source_means)
+        per_source[source] = metrics::MetricMapToJson(values);
       source_means[family.family] = per_source;
     }
   }
@@ -489,7 +542,8 @@ nlohmann::json EvalResult::ToJson() const {
     entry["source"] = video.source;
     entry["query_mode"] = metrics::QueryModeName(video.query_mode);
     entry["pred_file"] = video.pred_file.string();
-    for (const auto& [family, values] : video.families) entry[family] = metrics::MetricMapToJson(values);
+    for (const auto& [family, values] : video.families)
+      entry[family] = metrics::MetricMapToJson(values);
     per_video[video.video] = entry;
   }
   out["per_video"] = per_video;
@@ -523,8 +577,13 @@ std::string EvalResult::PerVideoCsv() const {
 }
 
 std::string EvalResult::Table() const {
-  std::string table = fmt::format("{:<13} {:<28} {:>9} {:>21} {:>9} {:>6}\n", "family", "metric", "mean", "95% interval",
-                                  "pooled", "videos");
+  std::string table = fmt::format("{:<13} {:<28} {:>9} {:>21} {:>9} {:>6}\n",
+                                  "family",
+                                  "metric",
+                                  "mean",
+                                  "95% interval",
+                                  "pooled",
+                                  "videos");
   for (const FamilyResult& family : families) {
     std::vector<std::string> names = HeadlineMetrics(family.family);
     if (names.empty()) {
@@ -538,8 +597,12 @@ std::string EvalResult::Table() const {
       const metrics::MetricSummary& s = it->second;
       const auto overall = family.overall.find(name);
       const double headline = overall == family.overall.end() ? s.mean : overall->second;
-      table += fmt::format("{:<13} {:<28} {:>9} {:>21} {:>9} {:>6}\n", family.family, name, Number(headline),
-                           fmt::format("[{}, {}]", Number(s.ci_low), Number(s.ci_high)), Number(s.pooled),
+      table += fmt::format("{:<13} {:<28} {:>9} {:>21} {:>9} {:>6}\n",
+                           family.family,
+                           name,
+                           Number(headline),
+                           fmt::format("[{}, {}]", Number(s.ci_low), Number(s.ci_high)),
+                           Number(s.pooled),
                            s.num_videos);
     }
   }
@@ -551,7 +614,8 @@ void WriteEvalResults(const EvalResult& result, const std::filesystem::path& jso
   const std::filesystem::path folder = json_path.parent_path();
   if (!folder.empty()) {
     std::filesystem::create_directories(folder, error);
-    LT3D_CHECK_INPUT(!error, IoError, "cannot create output folder '{}': {}", folder.string(), error.message());
+    LT3D_CHECK_INPUT(
+        !error, IoError, "cannot create output folder '{}': {}", folder.string(), error.message());
   }
   WriteFileAtomic(json_path.parent_path() / "results_per_video.csv", result.PerVideoCsv());
   WriteFileAtomic(json_path, result.ToJson().dump(2) + "\n");

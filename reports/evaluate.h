@@ -74,7 +74,7 @@ struct EvalOptions {
   std::string data_root;  // for relative specs; empty = DataRoot()'s default
   std::filesystem::path pred;
   std::vector<MetricFamily> families = {MetricFamily::kSeed3d};
-  std::optional<QueryMode> query_mode;  // empty: each dataset's own (see above)
+  std::optional<QueryMode> query_mode;                 // empty: each dataset's own (see above)
   PredictionCoords coords = PredictionCoords::kPixel;  // of TAP-Vid npz predictions
   double survival_threshold_m = 0.5;                   // seed3d survival rate
   metrics::Tapvid3dScaling tapvid3d_scaling = metrics::Tapvid3dScaling::kMedian;
@@ -120,9 +120,9 @@ struct EvalResult {
   std::string Table() const;
 };
 
-// Scores the predictions and, when options.out is set, writes the bundle. Throws InvalidArgument for
-// bad options, IoError / FormatError naming the file for missing or malformed GT or predictions;
-// nothing is written then.
+// Scores the predictions and, when options.out is set, writes the bundle. Throws InvalidArgument
+// for bad options, IoError / FormatError naming the file for missing or malformed GT or
+// predictions; nothing is written then.
 EvalResult Evaluate(const EvalOptions& options);
 
 // Writes results.json at `json_path` and results_per_video.csv beside it, atomically.

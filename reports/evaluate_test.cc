@@ -5,6 +5,7 @@
 #include <sstream>
 #include <string>
 
+#include <fmt/format.h>
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -39,7 +40,9 @@ Video WriteVideo(const std::filesystem::path& dir, uint64_t seed) {
   return video;
 }
 
-std::filesystem::path WritePrediction(const std::filesystem::path& path, const Sequence& seq, const TrackSet& tracks) {
+std::filesystem::path WritePrediction(const std::filesystem::path& path,
+                                      const Sequence& seq,
+                                      const TrackSet& tracks) {
   Prediction prediction;
   prediction.tracks = tracks;
   prediction.method = "test";
@@ -47,7 +50,9 @@ std::filesystem::path WritePrediction(const std::filesystem::path& path, const S
   return path;
 }
 
-EvalOptions OptionsFor(const Video& video, const std::filesystem::path& pred, std::vector<MetricFamily> families) {
+EvalOptions OptionsFor(const Video& video,
+                       const std::filesystem::path& pred,
+                       std::vector<MetricFamily> families) {
   EvalOptions options;
   options.gt_spec = "hdf5:" + video.path.string();
   options.pred = pred;
@@ -94,8 +99,12 @@ TEST_CASE("Evaluate scores the GT itself perfectly and a 3 cm shift at delta_avg
   REQUIRE(counts.visible > 0);
 
   const auto perfect = WritePrediction(dir / "perfect.h5", video.seq, gt);
-  const EvalResult exact = Evaluate(OptionsFor(video, perfect,
-                                               {MetricFamily::kSeed3d, MetricFamily::kTapvid2d, MetricFamily::kTapvid3d,
+  const EvalResult exact = Evaluate(OptionsFor(video,
+                                               perfect,
+                                               {MetricFamily::kSeed3d,
+                                                MetricFamily::kTapvid2d,
+                                                MetricFamily::kTapvid3d,
+                                                MetricFamily::kPointOdyssey,
                                                 MetricFamily::kNovelView}));
   REQUIRE(exact.videos.size() == 1);
   CHECK(exact.videos[0].query_mode == QueryMode::kStrided);  // Kubric's own protocol
@@ -105,18 +114,24 @@ TEST_CASE("Evaluate scores the GT itself perfectly and a 3 cm shift at delta_avg
   CHECK(Overall(exact, "tapvid2d", "average_jaccard") == 1.0);
   CHECK(Overall(exact, "tapvid2d", "average_pts_within_thresh") == 1.0);
   CHECK(Overall(exact, "tapvid3d", "average_pts_within_thresh") == 1.0);
+  // pips2 keeps 1e-6 in its denominator.
+  CHECK(Overall(exact, "pointodyssey", "d_avg") == Approx(100.0).margin(1e-4));
+  CHECK(Overall(exact, "pointodyssey", "median_l2") == 0.0);
   CHECK(Overall(exact, "novelview", "delta_avg_0deg") == 1.0);
   CHECK(Overall(exact, "novelview", "delta_avg_90deg") == 1.0);
 
   TrackSet shifted = gt;
   for (size_t k = 0; k < shifted.xyz.size(); k += 3) shifted.xyz[k] += 0.03f;
   const auto shifted_path = WritePrediction(dir / "shifted.h5", video.seq, shifted);
-  const EvalResult off = Evaluate(OptionsFor(video, shifted_path, {MetricFamily::kSeed3d, MetricFamily::kTapvid2d}));
+  const EvalResult off =
+      Evaluate(OptionsFor(video, shifted_path, {MetricFamily::kSeed3d, MetricFamily::kTapvid2d}));
   CHECK(Overall(off, "seed3d", "delta_1cm") == 0.0);
   CHECK(Overall(off, "seed3d", "delta_2cm") == 0.0);
-  for (const char* name : {"delta_4cm", "delta_8cm", "delta_16cm"}) CHECK(Overall(off, "seed3d", name) == 1.0);
+  for (const char* name : {"delta_4cm", "delta_8cm", "delta_16cm"})
+    CHECK(Overall(off, "seed3d", name) == 1.0);
   CHECK(Overall(off, "seed3d", "delta_avg") == Approx(0.6).margin(1e-12));
-  if (counts.occluded > 0) CHECK(Overall(off, "seed3d", "delta_avg_occluded") == Approx(0.6).margin(1e-12));
+  if (counts.occluded > 0)
+    CHECK(Overall(off, "seed3d", "delta_avg_occluded") == Approx(0.6).margin(1e-12));
   CHECK(Overall(off, "seed3d", "occlusion_accuracy") == 1.0);
   // The uv are the GT's: the 2D metrics do not see a 3D shift.
   CHECK(Overall(off, "tapvid2d", "average_jaccard") == 1.0);
@@ -166,7 +181,8 @@ TEST_CASE("a TAPVid-3D layout prediction scores like the same prediction in cano
   const TrackSet& gt = *video.seq.gt;
   TrackSet shifted = gt;
   for (int i = 0; i < shifted.num_tracks; ++i) {
-    for (int t = 0; t < shifted.num_frames; ++t) shifted.Xyz(i, t) += Eigen::Vector3f(0.03f, -0.02f, 0.01f) * (i % 3);
+    for (int t = 0; t < shifted.num_frames; ++t)
+      shifted.Xyz(i, t) += Eigen::Vector3f(0.03f, -0.02f, 0.01f) * (i % 3);
   }
   const auto canonical = WritePrediction(dir / "canonical.h5", video.seq, shifted);
 
@@ -175,7 +191,8 @@ TEST_CASE("a TAPVid-3D layout prediction scores like the same prediction in cano
   std::vector<uint8_t> visibility;
   for (int t = 0; t < frames; ++t) {
     for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d x = video.seq.cameras[t].cam_from_world * shifted.Xyz(i, t).cast<double>();
+      const Eigen::Vector3d x =
+          video.seq.cameras[t].cam_from_world * shifted.Xyz(i, t).cast<double>();
       for (int k = 0; k < 3; ++k) xyz_in_cam.push_back(x[k]);
       visibility.push_back(!shifted.Occluded(i, t));
     }
@@ -258,8 +275,9 @@ TEST_CASE("NaN predictions count as misses and a track-count mismatch is a clear
   }
   const auto path = WritePrediction(dir / "nan.h5", video.seq, pred);
   const EvalResult result = Evaluate(OptionsFor(video, path, {MetricFamily::kSeed3d}));
-  const double expected = static_cast<double>(CountMask(gt, QueryMode::kStrided, kept).visible) /
-                          static_cast<double>(CountMask(gt, QueryMode::kStrided, AllTracks(gt)).visible);
+  const double expected =
+      static_cast<double>(CountMask(gt, QueryMode::kStrided, kept).visible) /
+      static_cast<double>(CountMask(gt, QueryMode::kStrided, AllTracks(gt)).visible);
   CHECK(Overall(result, "seed3d", "delta_avg") == Approx(expected).margin(1e-12));
   CHECK(Overall(result, "seed3d", "delta_avg") < 1.0);
   CHECK(Overall(result, "seed3d", "occlusion_accuracy") == 1.0);
@@ -311,7 +329,8 @@ TEST_CASE("a folder of predictions is matched by video name and aggregated into 
   CHECK(json["seed3d"]["delta_avg"].get<double>() == Approx(0.8).margin(1e-12));
   CHECK(json["summary"]["seed3d"]["delta_avg"]["num_videos"] == 2);
   CHECK(json["per_video"][a.seq.name]["seed3d"]["delta_avg"].get<double>() == 1.0);
-  CHECK(json["per_video"][b.seq.name]["seed3d"]["delta_avg"].get<double>() == Approx(0.6).margin(1e-12));
+  CHECK(json["per_video"][b.seq.name]["seed3d"]["delta_avg"].get<double>() ==
+        Approx(0.6).margin(1e-12));
   CHECK(json["tapvid2d"].contains("average_jaccard"));
   CHECK(json["videos"].size() == 2);
 
@@ -324,7 +343,8 @@ TEST_CASE("a folder of predictions is matched by video name and aggregated into 
   int rows = 0;
   while (std::getline(lines, line)) {
     ++rows;
-    CHECK(std::count(line.begin(), line.end(), ',') == std::count(header.begin(), header.end(), ','));
+    CHECK(std::count(line.begin(), line.end(), ',') ==
+          std::count(header.begin(), header.end(), ','));
   }
   CHECK(rows == 4);  // 2 videos x 2 families
 
@@ -355,6 +375,57 @@ TEST_CASE("NaN results are null in results.json and empty cells in the CSV") {
   CHECK(json["per_video"]["v"]["seed3d"]["delta_avg_occluded"].is_null());
   CHECK(json["seed3d"]["delta_avg"].get<double>() == 0.5);
   CHECK(result.PerVideoCsv() == "video,family,delta_avg,delta_avg_occluded\nv,seed3d,0.5,\n");
+}
+
+TEST_CASE("scene-flow predictions are read from an npz of flow_<k> arrays and scored per pair") {
+  const auto dir = test::ScratchDir("evaluate_sceneflow");
+  synth::SynthOptions options = synth::ParsePreset("flyingthings");
+  options.seed = 2;
+  options.num_frames = 3;
+  options.width = 64;
+  options.height = 48;
+  options.flow_points = 500;
+  const std::vector<SceneFlowPair> pairs = synth::GenerateSceneFlowPairs(options);
+  REQUIRE(pairs.size() == 2);
+  const auto gt_path = dir / "pairs.h5";
+  WriteSceneFlowPairsHdf5(gt_path, pairs);
+
+  // Every flow off by 3 cm along x: EPE3D = 0.03 and every point within the strict 5 cm.
+  std::vector<std::pair<std::string, NpyArray>> flows;
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    std::vector<float> flow(pairs[p].flow.data(), pairs[p].flow.data() + pairs[p].flow.size());
+    for (size_t k = 0; k < flow.size(); k += 3) flow[k] += 0.03f;
+    flows.emplace_back(fmt::format("flow_{:06d}", p),
+                       NpyArray::FromFloat({flow.size() / 3, 3}, flow.data()));
+  }
+  WriteNpz(dir / "flows.npz", flows, true);
+  EvalOptions eval;
+  eval.gt_spec = "hdf5:" + gt_path.string();
+  eval.pred = dir / "flows.npz";
+  eval.families = {MetricFamily::kSceneFlow};
+  eval.bootstrap_resamples = 10;
+  const EvalResult result = Evaluate(eval);
+  REQUIRE(result.videos.size() == 2);
+  CHECK(result.videos[1].video == pairs[1].name);
+  CHECK(Overall(result, "sceneflow", "EPE3D") == Approx(0.03).margin(1e-6));
+  CHECK(Overall(result, "sceneflow", "Acc3DS") == 1.0);
+
+  // The GT's own file is a perfect prediction; a pair of the wrong size is named in the error.
+  eval.pred = gt_path;
+  CHECK(Overall(Evaluate(eval), "sceneflow", "EPE3D") == 0.0);
+  flows.pop_back();
+  std::vector<float> short_flow(3 * 7, 0.f);
+  flows.emplace_back("flow_000001", NpyArray::FromFloat({7, 3}, short_flow.data()));
+  WriteNpz(dir / "short.npz", flows, true);
+  eval.pred = dir / "short.npz";
+  try {
+    Evaluate(eval);
+    FAIL("expected a shape error");
+  } catch (const FormatError& e) {
+    const std::string message = e.what();
+    CHECK(message.find("short.npz") != std::string::npos);
+    CHECK(message.find("flow_000001") != std::string::npos);
+  }
 }
 
 TEST_CASE("metric family lists and options are validated") {

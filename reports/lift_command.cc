@@ -30,12 +30,17 @@ LiftCommandResult RunLift(const LiftCommandOptions& options) {
   TrackSet tracks_2d;
   std::string source = "gt2d";
   if (options.pred2d.empty()) {
-    LT3D_CHECK_INPUT(seq.gt.has_value(), InvalidArgument, "lift: video '{}' of {} has no GT tracks to lift (give --pred2d)",
-                     seq.name, spec.text);
+    LT3D_CHECK_INPUT(seq.gt.has_value(),
+                     InvalidArgument,
+                     "lift: video '{}' of {} has no GT tracks to lift (give --pred2d)",
+                     seq.name,
+                     spec.text);
     tracks_2d = *seq.gt;
   } else {
     std::error_code error;
-    LT3D_CHECK_INPUT(std::filesystem::is_regular_file(options.pred2d, error), IoError, "2D prediction {}: no such file",
+    LT3D_CHECK_INPUT(std::filesystem::is_regular_file(options.pred2d, error),
+                     IoError,
+                     "2D prediction {}: no such file",
                      options.pred2d.string());
     source = options.pred2d.stem().string();
     if (seq.gt.has_value()) {
@@ -59,7 +64,8 @@ LiftCommandResult RunLift(const LiftCommandOptions& options) {
   const std::filesystem::path folder = options.out.parent_path();
   if (!folder.empty()) {
     std::filesystem::create_directories(folder, error);
-    LT3D_CHECK_INPUT(!error, IoError, "cannot create output folder '{}': {}", folder.string(), error.message());
+    LT3D_CHECK_INPUT(
+        !error, IoError, "cannot create output folder '{}': {}", folder.string(), error.message());
   }
   Hdf5WriteOptions write_options;
   write_options.query_mode = seq.query_mode;

@@ -21,7 +21,7 @@ namespace lt3d::reports {
 struct LiftCommandOptions {
   std::string data_spec;  // loaders/data_spec.h; must name one video unless `video` is set
   std::string data_root;
-  std::string video;      // which video of the spec; empty = its only one
+  std::string video;             // which video of the spec; empty = its only one
   std::filesystem::path pred2d;  // empty = lift the GT 2D tracks
   CoordConvention coords = CoordConvention::kPixel;
   Interp interp = Interp::kBilinear;

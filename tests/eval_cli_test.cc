@@ -34,8 +34,10 @@ std::string LastLine(const std::string& output) {
 
 // Writes DIR/kubric_seed3.h5 once per test run.
 std::filesystem::path SynthVideo(const std::filesystem::path& dir) {
-  const auto run = RunLt3d("--quiet synth --preset kubric --seed 3 --frames 10 --width 64 --height 64 --tracks 48 --out " +
-                           dir.string());
+  const auto run = RunLt3d(
+      "--quiet synth --preset kubric --seed 3 --frames 10 --width 64 --height 64 --tracks 48 "
+      "--out " +
+      dir.string());
   INFO(run.output);
   REQUIRE(run.exit_code == 0);
   const auto path = dir / "kubric_seed3.h5";
@@ -47,7 +49,8 @@ TEST_CASE("lt3d lift then lt3d eval score the lifted GT tracks end to end") {
   const auto dir = test::ScratchDir("cli_eval_end_to_end");
   const auto video = SynthVideo(dir);
   const auto pred = dir / "pred" / "kubric_seed3.h5";
-  const auto lift = RunLt3d("lift --data " + video.string() + " --interp bilinear --out " + pred.string());
+  const auto lift =
+      RunLt3d("lift --data " + video.string() + " --interp bilinear --out " + pred.string());
   INFO(lift.output);
   REQUIRE(lift.exit_code == 0);
   CHECK(lift.output.find("gt2d+bilinear") != std::string::npos);
@@ -55,9 +58,10 @@ TEST_CASE("lt3d lift then lt3d eval score the lifted GT tracks end to end") {
   REQUIRE(std::filesystem::exists(pred));
 
   const auto out = dir / "results" / "results.json";
-  const auto eval = RunLt3d("eval --gt " + video.string() + " --pred " + pred.string() +
-                            " --metrics seed3d,tapvid2d,tapvid3d,novelview --bootstrap 100 --seed 1 --out " +
-                            out.string());
+  const auto eval =
+      RunLt3d("eval --gt " + video.string() + " --pred " + pred.string() +
+              " --metrics seed3d,tapvid2d,tapvid3d,novelview --bootstrap 100 --seed 1 --out " +
+              out.string());
   INFO(eval.output);
   REQUIRE(eval.exit_code == 0);
   CHECK(eval.output.find("delta_avg") != std::string::npos);
@@ -97,8 +101,9 @@ TEST_CASE("lt3d eval with a missing or malformed prediction exits 1 naming the f
   const auto video = SynthVideo(dir);
   const auto out = dir / "results" / "results.json";
 
-  const auto missing = RunLt3d("eval --gt " + video.string() + " --pred " + (dir / "absent.h5").string() +
-                               " --metrics seed3d --out " + out.string());
+  const auto missing =
+      RunLt3d("eval --gt " + video.string() + " --pred " + (dir / "absent.h5").string() +
+              " --metrics seed3d --out " + out.string());
   CHECK(missing.exit_code == 1);
   CHECK(LastLine(missing.output).find("absent.h5") != std::string::npos);
   CHECK(missing.output.find("lt3d: error:") == 0);
@@ -106,11 +111,14 @@ TEST_CASE("lt3d eval with a missing or malformed prediction exits 1 naming the f
 
   // A prediction of the wrong shape: the same scene rendered with 5 tracks where the GT has 48.
   const auto small_dir = dir / "small";
-  const auto small = RunLt3d("--quiet synth --preset kubric --seed 3 --frames 10 --width 64 --height 64 --tracks 5 --out " +
-                             small_dir.string());
+  const auto small = RunLt3d(
+      "--quiet synth --preset kubric --seed 3 --frames 10 --width 64 --height 64 --tracks 5 "
+      "--out " +
+      small_dir.string());
   REQUIRE(small.exit_code == 0);
-  const auto wrong = RunLt3d("eval --gt " + video.string() + " --pred " + (small_dir / "kubric_seed3.h5").string() +
-                             " --metrics seed3d --out " + out.string());
+  const auto wrong =
+      RunLt3d("eval --gt " + video.string() + " --pred " +
+              (small_dir / "kubric_seed3.h5").string() + " --metrics seed3d --out " + out.string());
   CHECK(wrong.exit_code == 1);
   const std::string line = LastLine(wrong.output);
   CHECK(line.find("kubric_seed3.h5") != std::string::npos);
@@ -124,8 +132,9 @@ TEST_CASE("lt3d eval with a missing or malformed prediction exits 1 naming the f
   CHECK(bad_metric.output.find("ate") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(out));
 
-  const auto lift_missing = RunLt3d("lift --data " + video.string() + " --pred2d " + (dir / "none.npz").string() +
-                                    " --out " + (dir / "lifted.h5").string());
+  const auto lift_missing =
+      RunLt3d("lift --data " + video.string() + " --pred2d " + (dir / "none.npz").string() +
+              " --out " + (dir / "lifted.h5").string());
   CHECK(lift_missing.exit_code == 1);
   CHECK(lift_missing.output.find("none.npz") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(dir / "lifted.h5"));
