@@ -1,7 +1,9 @@
 lt3d_add_library(NAME reports
   SRCS
+    compare.cc
     paper_tables.cc
     report_html.cc
+    renders.cc
     reproduce.cc
     suite.cc
     tables.cc
@@ -11,4 +13,4 @@ lt3d_add_library(NAME reports
     nlohmann_json::nlohmann_json)
 target_sources(lt3d_reports PRIVATE evaluate.cc lift_command.cc)
 target_link_libraries(lt3d_reports PUBLIC lt3d_loaders lt3d_lifting lt3d_metrics lt3d_baselines)
-lt3d_add_test(MODULE reports SRCS evaluate_test.cc DEPS lt3d_reports)
+lt3d_add_test(MODULE reports SRCS compare_test.cc evaluate_test.cc DEPS lt3d_reports)

@@ -18,6 +18,7 @@
 #include "metrics/seed3d.h"
 #include "reports/evaluate.h"
 #include "reports/paper_tables.h"
+#include "reports/renders.h"
 #include "reports/report_html.h"
 #include "synth/synth.h"
 
@@ -391,7 +392,28 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   WriteFileAtomic(out / "tables.md", all_md);
   result.stages.push_back({"tables", true, fmt::format("{} tables in {} (Markdown and LaTeX)", result.tables.size(), (out / "tables").string())});
 
-  // 5. Report.
+  // 5. Trajectory renders of the first kubric video, one per method family.
+  if (!by_role["kubric"].empty()) {
+    const DataEntry& d = by_role["kubric"].front();
+    const Sequence seq = ReadSequenceHdf5(d.path);
+    std::vector<std::string> render_methods;
+    for (const auto& t : options.trackers_2d) render_methods.push_back(t + "+" + options.interps.front());
+    for (const auto& m : options.methods_3d) render_methods.push_back(m);
+    for (const auto& m : render_methods) {
+      const std::string stem = d.name + "_" + m;
+      const fs::path png = out / "renders" / (stem + ".png");
+      const fs::path mp4 = out / "renders" / (stem + ".mp4");
+      if (options.force || !fs::exists(png) || !fs::exists(mp4)) {
+        RenderTrajectories(seq, ReadPredictionHdf5(PredictionPath(out, m, d)), out / "renders", stem);
+      }
+      result.renders.push_back(fs::path("renders") / (stem + ".png"));
+      result.renders.push_back(fs::path("renders") / (stem + ".mp4"));
+    }
+    result.stages.push_back({"renders", true, fmt::format("{} methods on {} (PNG + MP4) in {}", render_methods.size(),
+                                                          d.name, (out / "renders").string())});
+  }
+
+  // 6. Report.
   WriteReportHtml(out / "report.html", result);
   result.stages.push_back({"report", true, (out / "report.html").string()});
 
