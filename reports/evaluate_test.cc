@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/hdf5_io.h"
 #include "core/npz.h"
+#include "reports/lift_command.h"
 #include "synth/options.h"
 #include "synth/synth.h"
 #include "tests/test_util.h"
@@ -426,6 +427,53 @@ TEST_CASE("scene-flow predictions are read from an npz of flow_<k> arrays and sc
     CHECK(message.find("short.npz") != std::string::npos);
     CHECK(message.find("flow_000001") != std::string::npos);
   }
+}
+
+TEST_CASE("RunLift lifts a 2D prediction file exactly like the GT 2D tracks it holds") {
+  const auto dir = test::ScratchDir("evaluate_lift");
+  const Video video = WriteVideo(dir, 5);
+  const TrackSet& gt = *video.seq.gt;
+  std::vector<float> xy(gt.uv.begin(), gt.uv.end());
+  const size_t n = gt.num_tracks, frames = gt.num_frames;
+  WriteNpz(dir / "cotracker.npz",
+           {{"tracks", NpyArray::FromFloat({n, frames, 2}, xy.data())},
+            {"occluded", NpyArray::FromBool({n, frames}, gt.occluded.data())}},
+           true);
+  LiftCommandOptions options;
+  options.data_spec = "hdf5:" + video.path.string();
+  options.interp = Interp::kNearest;
+  options.out = dir / "gt_lift.h5";
+  const LiftCommandResult from_gt = RunLift(options);
+  CHECK(from_gt.method == "gt2d+nearest");
+  CHECK(from_gt.stats.num_points == static_cast<long>(n * frames));
+  options.pred2d = dir / "cotracker.npz";
+  options.out = dir / "file_lift.h5";
+  const LiftCommandResult from_file = RunLift(options);
+  CHECK(from_file.method == "cotracker+nearest");
+  const Prediction a = ReadPredictionHdf5(dir / "gt_lift.h5");
+  const Prediction b = ReadPredictionHdf5(dir / "file_lift.h5");
+  CHECK(a.tracks.occluded == gt.occluded);
+  CHECK(b.tracks.occluded == gt.occluded);
+  REQUIRE(a.tracks.xyz.size() == b.tracks.xyz.size());
+  for (size_t k = 0; k < a.tracks.xyz.size(); ++k) {
+    if (std::isnan(a.tracks.xyz[k])) {
+      CHECK(std::isnan(b.tracks.xyz[k]));
+    } else {
+      CHECK(a.tracks.xyz[k] == b.tracks.xyz[k]);
+    }
+  }
+
+  // A file with another track count is refused and leaves no output.
+  std::vector<float> few(2 * frames * 2, 1.f);
+  std::vector<uint8_t> few_flags(2 * frames, 0);
+  WriteNpz(dir / "few.npz",
+           {{"tracks", NpyArray::FromFloat({2, frames, 2}, few.data())},
+            {"occluded", NpyArray::FromBool({2, frames}, few_flags.data())}},
+           true);
+  options.pred2d = dir / "few.npz";
+  options.out = dir / "few_lift.h5";
+  CHECK_THROWS_AS(RunLift(options), FormatError);
+  CHECK_FALSE(std::filesystem::exists(options.out));
 }
 
 TEST_CASE("metric family lists and options are validated") {
