@@ -4,7 +4,7 @@ JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 OUT ?= results
 
-.PHONY: setup build test reproduce reproduce-quick clean
+.PHONY: setup build test reproduce reproduce-quick golden clean
 
 setup:
 	bash scripts/setup.sh
@@ -24,3 +24,9 @@ reproduce-quick: build
 
 clean:
 	rm -rf $(BUILD_DIR)
+
+# Regenerates the golden bundle CI compares `reproduce --quick` against (commit it with the reason).
+golden: build
+	rm -rf $(BUILD_DIR)/golden_run
+	$(BUILD_DIR)/apps/lt3d -q reproduce --quick --out $(BUILD_DIR)/golden_run
+	python3 -c "import json; r=json.load(open('$(BUILD_DIR)/golden_run/results.json')); json.dump({'schema': r['schema'], 'note': 'methods of lt3d reproduce --quick (make golden)', 'methods': r['methods']}, open('reports/golden/reproduce_quick.json', 'w'), indent=1, sort_keys=True)"

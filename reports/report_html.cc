@@ -79,8 +79,9 @@ std::string SvgLinePlot(const std::string& id, const std::string& title, const s
       out += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", f.X(x[i]),
                          f.Y(std::clamp(y, y_min, y_max)), Colour(s));
     }
-    out += fmt::format("<polyline class=\"series\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\" points=\"{}\"><title>{}</title></polyline>\n",
-                       Colour(s), points, Esc(series[s].name));
+    // Past the palette's 8 colours, lines are dashed so no two series look alike.
+    out += fmt::format("<polyline class=\"series\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{} points=\"{}\"><title>{}</title></polyline>\n",
+                       Colour(s), s >= 8 ? " stroke-dasharray=\"6 3\"" : "", points, Esc(series[s].name));
     out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{}\"/>", f.width - f.right + 12,
                        f.top + 18 * s, Colour(s));
     out += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"11\">{}</text>\n", f.width - f.right + 30, f.top + 18 * s + 10,

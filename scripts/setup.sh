@@ -18,6 +18,7 @@ PACKAGES=(
   libtorch-dev libgloo-dev
   libopenblas0-pthread
   libssl-dev
+  chromium
 )
 
 missing=()

@@ -7,3 +7,17 @@ lt3d_add_test(MODULE cli
     lt3d_core)
 add_dependencies(lt3d_cli_test lt3d)
 target_compile_definitions(lt3d_cli_test PRIVATE LT3D_BIN="$<TARGET_FILE:lt3d>")
+
+# The CI guard of `lt3d reproduce`: the quick suite end to end, its metrics against the golden
+# bundle in reports/golden/, and report.html opened in headless Chromium.
+set(LT3D_QUICK_DIR ${PROJECT_BINARY_DIR}/reproduce_quick)
+add_test(NAME cli/reproduce_quick
+         COMMAND $<TARGET_FILE:lt3d> -q reproduce --quick --force --out ${LT3D_QUICK_DIR})
+set_tests_properties(cli/reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick TIMEOUT 1500)
+add_test(NAME cli/reproduce_quick_matches_golden
+         COMMAND $<TARGET_FILE:lt3d> compare ${PROJECT_SOURCE_DIR}/reports/golden/reproduce_quick.json
+                 ${LT3D_QUICK_DIR}/results.json --tolerance ${PROJECT_SOURCE_DIR}/reports/golden/tolerance.json)
+set_tests_properties(cli/reproduce_quick_matches_golden PROPERTIES FIXTURES_REQUIRED reproduce_quick)
+add_test(NAME cli/report_in_chromium
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_report.sh ${LT3D_QUICK_DIR})
+set_tests_properties(cli/report_in_chromium PROPERTIES FIXTURES_REQUIRED reproduce_quick TIMEOUT 300)
