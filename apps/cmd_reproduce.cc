@@ -24,6 +24,9 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--trackers-2d", options->trackers_2d, "2D trackers lifted to 3D")->delimiter(',')->capture_default_str();
   app.add_option("--interps", options->interps, "Depth sampling of 2D tracks")->delimiter(',')->capture_default_str();
   app.add_option("--methods-3d", options->methods_3d, "3D methods")->delimiter(',')->capture_default_str();
+  app.add_option("--checkpoint", options->checkpoint, "Tracker checkpoint (default: the shipped models/cpu/track.pt)");
+  app.add_flag("--retrain", options->retrain, "Retrain the cpu tracker model into OUT/model and use it");
+  app.add_flag("!--no-tracker", options->run_tracker, "Skip the 3D tracker's methods");
   app.add_option("--bootstrap", options->bootstrap_resamples, "Bootstrap resamples for the 95% intervals")
       ->capture_default_str();
   app.add_option("--seed", options->seed, "Seed of the bootstrap")->capture_default_str();

@@ -21,6 +21,9 @@
 #include "reports/renders.h"
 #include "reports/report_html.h"
 #include "synth/synth.h"
+#ifdef LT3D_HAVE_TRACKER
+#include "tracker/tracker.h"
+#endif
 
 namespace lt3d::reports {
 namespace fs = std::filesystem;
@@ -124,6 +127,38 @@ int Run3dMethod(const std::string& method, const DataEntry& d, const ReproduceOp
   WritePredictionHdf5(path, r.prediction, d.name, wo);
   return 1;
 }
+
+#ifdef LT3D_HAVE_TRACKER
+// The tracker's checkpoint for this run: retrained into DIR/model, given, or the shipped one.
+fs::path TrackerCheckpoint(const ReproduceOptions& o) {
+  if (o.retrain) return o.out_dir / "model" / "track.pt";
+  return o.checkpoint.empty() ? tracker::DefaultCheckpoint() : o.checkpoint;
+}
+
+void Retrain(const ReproduceOptions& o) {
+  const fs::path dir = o.out_dir / "model";
+  if (!o.force && fs::exists(dir / "track.pt")) return;
+  for (const std::string stage : {"sceneflow", "track"}) {
+    tracker::TrainOptions to;
+    to.stage = stage;
+    to.config = tracker::TrackerConfig::Preset("cpu");
+    to.out_dir = dir;
+    tracker::Train(to);
+  }
+}
+
+int RunTrackerMethod(const std::string& method, tracker::Tracker& tr, const DataEntry& d, const ReproduceOptions& o) {
+  const fs::path path = PredictionPath(o.out_dir, method, d);
+  if (!o.force && fs::exists(path)) return 0;
+  const Sequence seq = ReadSequenceHdf5(d.path);
+  Prediction pred = tr.Track(seq);
+  pred.method = method;
+  Hdf5WriteOptions wo;
+  wo.query_mode = seq.query_mode;
+  WritePredictionHdf5(path, pred, d.name, wo);
+  return 1;
+}
+#endif
 
 std::map<std::string, SummaryValue> ToSummaries(const metrics::AggregateResult& agg) {
   std::map<std::string, SummaryValue> out;
@@ -293,13 +328,43 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) methods.push_back(t + "+" + in);
   }
   for (const auto& m : options.methods_3d) methods.push_back(m);
+  // The tracker's methods, or why they do not run.
+  std::vector<std::string> tracker_methods;
+  std::string tracker_absent, tracker_checkpoint;
+#ifdef LT3D_HAVE_TRACKER
+  if (!options.run_tracker) {
+    tracker_absent = "not requested (--no-tracker)";
+  } else {
+    if (options.retrain) Retrain(options);
+    const fs::path checkpoint = TrackerCheckpoint(options);
+    if (fs::exists(checkpoint)) {
+      tracker_methods = {"chain-model", "tracker"};
+      tracker_checkpoint = checkpoint.string();
+    } else {
+      tracker_absent = fmt::format("no checkpoint at {} (train one: lt3d reproduce --retrain)", checkpoint.string());
+    }
+  }
+#else
+  tracker_absent = "this build has no LibTorch (configured with -DLT3D_WITH_TORCH=OFF)";
+#endif
+  for (const auto& m : tracker_methods) methods.push_back(m);
   {
     long jobs = 0;
     for (const auto& role : track_roles) {
-      jobs += static_cast<long>(by_role[role].size() * (options.trackers_2d.size() + options.methods_3d.size()));
+      jobs += static_cast<long>(by_role[role].size() *
+                                (options.trackers_2d.size() + options.methods_3d.size() + tracker_methods.size()));
     }
     Progress progress("methods", jobs);
     int written = 0;
+#ifdef LT3D_HAVE_TRACKER
+    std::map<std::string, std::unique_ptr<tracker::Tracker>> trackers;
+    for (const auto& m : tracker_methods) {
+      tracker::TrackOptions to;
+      to.checkpoint = TrackerCheckpoint(options);
+      to.chain = m == "chain-model";
+      trackers[m] = std::make_unique<tracker::Tracker>(to);
+    }
+#endif
     for (const auto& role : track_roles) {
       for (const auto& d : by_role[role]) {
         for (const auto& t : options.trackers_2d) {
@@ -310,6 +375,12 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
           written += Run3dMethod(m, d, options);
           progress.Tick();
         }
+#ifdef LT3D_HAVE_TRACKER
+        for (const auto& m : tracker_methods) {
+          written += RunTrackerMethod(m, *trackers[m], d, options);
+          progress.Tick();
+        }
+#endif
       }
     }
     progress.Finish();
@@ -363,7 +434,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   result.stages.push_back({"scene flow", false,
                            "no scene-flow estimator is built yet (NSFP/FastNSF and the tracker's stage 1 need LibTorch: issues 5 and 6); the flyingthings pairs are generated for them"});
-  result.stages.push_back({"3D tracker", false, "the paper's tracker is not built yet (issue 6); its rows show as missing"});
+  result.stages.push_back({"3D tracker", !tracker_methods.empty(),
+                           tracker_methods.empty() ? tracker_absent : "tracker and chain-model, checkpoint " + tracker_checkpoint});
 
   // 4. Tables.
   TableContext ctx;
@@ -376,9 +448,12 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   ctx.trackers_2d = options.trackers_2d;
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
-  for (const std::string m : {"tracker", "tracker-no-motion-prior", "tracker-single-appearance", "tracker-no-smoothness",
-                              "chain-model"}) {
-    ctx.absent[m] = "the 3D tracker is not built yet (issue 6)";
+  for (const std::string m : {"tracker-no-motion-prior", "tracker-single-appearance", "tracker-no-smoothness"}) {
+    ctx.absent[m] = "ablation checkpoints are trained with lt3d train (see models/README.md), not by reproduce";
+  }
+  if (tracker_methods.empty()) {
+    ctx.absent["tracker"] = tracker_absent;
+    ctx.absent["chain-model"] = tracker_absent;
   }
   ctx.absent["nsfp"] = "NSFP is not built yet (issue 5, LibTorch part)";
   ctx.absent["fastnsf"] = "FastNSF is not built yet (issue 5, LibTorch part)";
@@ -399,6 +474,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     std::vector<std::string> render_methods;
     for (const auto& t : options.trackers_2d) render_methods.push_back(t + "+" + options.interps.front());
     for (const auto& m : options.methods_3d) render_methods.push_back(m);
+    for (const auto& m : tracker_methods) render_methods.push_back(m);
     for (const auto& m : render_methods) {
       const std::string stem = d.name + "_" + m;
       const fs::path png = out / "renders" / (stem + ".png");

@@ -35,6 +35,12 @@ struct ReproduceOptions {
   std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
   std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
   std::vector<std::string> methods_3d = {"chain-gt"};
+  // The paper's tracker ("tracker") and its stage-1 network chained ("chain-model"), run when the
+  // build has the tracker (LibTorch) and the checkpoint exists. Empty: the shipped models/cpu.
+  bool run_tracker = true;
+  std::filesystem::path checkpoint;
+  // Retrain the cpu model (stage 1, then stage 2) into DIR/model and use it.
+  bool retrain = false;
   int bootstrap_resamples = 1000;
   uint64_t seed = 0;
 
