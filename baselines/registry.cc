@@ -27,6 +27,16 @@ const std::vector<BaselineInfo>& Baselines() {
        "scene-flow chaining of GT-derived flow (+ noise), kNN-interpolated",
        false,
        false},
+#ifdef LT3D_HAVE_TORCH
+      {"chain-nsfp",
+       "scene-flow chaining of Neural Scene Flow Prior (per-pair MLP fit, LibTorch CPU)",
+       false,
+       false},
+      {"chain-fastnsf",
+       "scene-flow chaining of Fast Neural Scene Flow (distance-transform loss, LibTorch CPU)",
+       false,
+       false},
+#endif
   };
   return kBaselines;
 }
@@ -46,6 +56,7 @@ std::string BaselineOptions::Validate() const {
                                  dis.Validate(),
                                  oracle2d.Validate(),
                                  oracle_flow.Validate(),
+                                 neural_flow.Validate(),
                                  chain.Validate()}) {
     if (!why.empty()) return why;
   }
@@ -87,8 +98,13 @@ BaselineResult RunBaseline(const std::string& name,
   if (!info.lifts_2d) {
     ChainOptions chain = options.chain;
     chain.progress_label = label;
-    const OracleSceneFlow estimator(queries, options.oracle_flow);
-    result.prediction.tracks = ChainSceneFlow(seq, queries, estimator, chain);
+    std::unique_ptr<SceneFlowEstimator> estimator;
+    if (name == "chain-gt") {
+      estimator = std::make_unique<OracleSceneFlow>(queries, options.oracle_flow);
+    } else {
+      estimator = MakeNeuralSceneFlow(name.substr(6), options.neural_flow);  // after "chain-"
+    }
+    result.prediction.tracks = ChainSceneFlow(seq, queries, *estimator, chain);
     result.prediction.method = name;
     return result;
   }

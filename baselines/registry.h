@@ -6,6 +6,8 @@
 //   oracle2d  GT 2D tracks + noise (baselines/oracle2d.h)          -> "oracle2d+<interp>"
 //   external  another tracker's 2D output (baselines/external2d.h) -> "external+<interp>"
 //   chain-gt  chaining of GT-derived scene flow + noise (baselines/scene_flow.h) -> "chain-gt"
+//   chain-nsfp, chain-fastnsf  chaining of NSFP / FastNSF flow (baselines/neural_flow.h; only in
+//             builds with LibTorch)
 //
 // Queries are the sequence's GT queries (Sequence::gt query_frame, query_uv, query_xyz), so a
 // prediction lines up track by track with the GT it is scored against.
@@ -18,6 +20,7 @@
 #include "baselines/dense_flow.h"
 #include "baselines/external2d.h"
 #include "baselines/klt.h"
+#include "baselines/neural_flow.h"
 #include "baselines/oracle2d.h"
 #include "baselines/scene_flow.h"
 #include "core/sequence.h"
@@ -48,6 +51,7 @@ struct BaselineOptions {
   CoordConvention coords = CoordConvention::kPixel;
   // chain-*: the estimator's noise and the chaining itself.
   OracleFlowOptions oracle_flow;
+  NeuralFlowOptions neural_flow;  // chain-nsfp, chain-fastnsf
   ChainOptions chain;
   bool show_progress = false;  // progress bars for the frame sweeps
 

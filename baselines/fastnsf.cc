@@ -1,0 +1,187 @@
+#include "baselines/fastnsf.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "baselines/neural_flow_torch.h"
+#include "core/error.h"
+
+namespace lt3d {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// One 1D pass of Felzenszwalb-Huttenlocher: d[q] = min_p (q - p)^2 + f[p] over the finite f[p],
+// +inf when none is finite. v, z: scratch of n and n + 1 entries.
+void DistanceTransform1D(const double* f,
+                         int n,
+                         double* d,
+                         std::vector<int>* v_scratch,
+                         std::vector<double>* z_scratch) {
+  std::vector<int>& v = *v_scratch;
+  std::vector<double>& z = *z_scratch;
+  int k = -1;  // index of the rightmost parabola of the lower envelope
+  for (int q = 0; q < n; ++q) {
+    if (f[q] == kInf) continue;
+    if (k < 0) {
+      k = 0;
+      v[0] = q;
+      z[0] = -kInf;
+      z[1] = kInf;
+      continue;
+    }
+    double s = 0;
+    while (true) {
+      const int p = v[k];
+      s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * q - 2.0 * p);
+      if (s > z[k]) break;
+      --k;  // z[0] = -inf, so k stays >= 0
+    }
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = kInf;
+  }
+  if (k < 0) {
+    std::fill(d, d + n, kInf);
+    return;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < q) ++k;
+    const double dq = q - v[k];
+    d[q] = dq * dq + f[v[k]];
+  }
+}
+
+// The distance field of pc2 on its voxel grid, in metres, and the grid's placement.
+struct DistanceField {
+  torch::Tensor distance;  // (nz * ny * nx) float, x fastest
+  Eigen::Vector3f origin;  // corner of cell (0, 0, 0)
+  float cell = 0;
+  int nx = 0, ny = 0, nz = 0;
+};
+
+DistanceField BuildDistanceField(const PointMatrix& pc1,
+                                 const PointMatrix& pc2,
+                                 const NeuralFlowOptions& options) {
+  Eigen::Vector3f lo = pc2.colwise().minCoeff().transpose();
+  Eigen::Vector3f hi = pc2.colwise().maxCoeff().transpose();
+  lo = lo.cwiseMin(pc1.colwise().minCoeff().transpose());
+  hi = hi.cwiseMax(pc1.colwise().maxCoeff().transpose());
+  DistanceField field;
+  field.cell = options.grid_cell_m;
+  Eigen::Vector3i dims;
+  while (true) {
+    // One cell of padding on every side, so the grid holds at least 3 cells per axis.
+    for (int a = 0; a < 3; ++a)
+      dims[a] = static_cast<int>(std::floor((hi[a] - lo[a]) / field.cell)) + 3;
+    if (static_cast<double>(dims[0]) * dims[1] * dims[2] <= options.max_grid_cells) break;
+    field.cell *= 2;
+  }
+  field.nx = dims[0];
+  field.ny = dims[1];
+  field.nz = dims[2];
+  field.origin = lo - Eigen::Vector3f::Constant(field.cell);
+  std::vector<uint8_t> occupied(static_cast<size_t>(field.nx) * field.ny * field.nz, 0);
+  for (Eigen::Index i = 0; i < pc2.rows(); ++i) {
+    int c[3];
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(
+          static_cast<int>(std::floor((pc2(i, a) - field.origin[a]) / field.cell)), 0, dims[a] - 1);
+    occupied[(static_cast<size_t>(c[2]) * field.ny + c[1]) * field.nx + c[0]] = 1;
+  }
+  const std::vector<float> sq = SquaredDistanceTransform3D(occupied, field.nx, field.ny, field.nz);
+  field.distance = torch::empty({static_cast<int64_t>(sq.size())}, torch::kFloat32);
+  float* d = field.distance.data_ptr<float>();
+  for (size_t i = 0; i < sq.size(); ++i) d[i] = std::sqrt(sq[i]) * field.cell;
+  return field;
+}
+
+// Trilinear sample of the field between cell centres at `points` (n, 3), clamped to the grid.
+torch::Tensor SampleField(const DistanceField& field, const torch::Tensor& points) {
+  const torch::Tensor origin =
+      torch::tensor({field.origin.x(), field.origin.y(), field.origin.z()}, torch::kFloat32);
+  const torch::Tensor upper = torch::tensor(
+      {float(field.nx - 1), float(field.ny - 1), float(field.nz - 1)}, torch::kFloat32);
+  // Continuous cell coordinates: cell i's centre is at i.
+  const torch::Tensor c = torch::minimum(
+      torch::maximum((points - origin) / field.cell - 0.5f, torch::zeros({3})), upper);
+  const torch::Tensor base =
+      torch::minimum(c.detach().floor(), upper - 1).to(torch::kInt64);  // (n, 3), corner cell
+  const torch::Tensor t = c - base.to(torch::kFloat32);                 // in [0, 1], carries grad
+  const torch::Tensor bx = base.select(1, 0), by = base.select(1, 1), bz = base.select(1, 2);
+  const torch::Tensor tx = t.select(1, 0), ty = t.select(1, 1), tz = t.select(1, 2);
+  torch::Tensor value = torch::zeros({points.size(0)}, torch::kFloat32);
+  for (int corner = 0; corner < 8; ++corner) {
+    const int dx = corner & 1, dy = (corner >> 1) & 1, dz = (corner >> 2) & 1;
+    const torch::Tensor index = ((bz + dz) * field.ny + (by + dy)) * field.nx + (bx + dx);
+    const torch::Tensor w = (dx ? tx : 1 - tx) * (dy ? ty : 1 - ty) * (dz ? tz : 1 - tz);
+    value = value + w * field.distance.index_select(0, index);
+  }
+  return value;
+}
+
+}  // namespace
+
+std::vector<float> SquaredDistanceTransform3D(const std::vector<uint8_t>& occupied,
+                                              int nx,
+                                              int ny,
+                                              int nz) {
+  LT3D_CHECK_INPUT(
+      nx > 0 && ny > 0 && nz > 0 && occupied.size() == static_cast<size_t>(nx) * ny * nz,
+      InvalidArgument,
+      "distance transform: {} occupancy cells for a {}x{}x{} grid",
+      occupied.size(),
+      nx,
+      ny,
+      nz);
+  std::vector<double> grid(occupied.size());
+  for (size_t i = 0; i < occupied.size(); ++i) grid[i] = occupied[i] ? 0.0 : kInf;
+  const int longest = std::max({nx, ny, nz});
+  std::vector<double> line(longest), out(longest);
+  std::vector<int> v(longest);
+  std::vector<double> z(longest + 1);
+  const int dims[3] = {nx, ny, nz};
+  const size_t strides[3] = {1, static_cast<size_t>(nx), static_cast<size_t>(nx) * ny};
+  for (int axis = 0; axis < 3; ++axis) {
+    const int n = dims[axis];
+    const size_t stride = strides[axis];
+    // Every line along `axis`: iterate the cells whose coordinate on `axis` is 0.
+    for (size_t start = 0; start < grid.size(); ++start) {
+      if ((start / stride) % n != 0) continue;
+      for (int q = 0; q < n; ++q) line[q] = grid[start + q * stride];
+      DistanceTransform1D(line.data(), n, out.data(), &v, &z);
+      for (int q = 0; q < n; ++q) grid[start + q * stride] = out[q];
+    }
+  }
+  return std::vector<float>(grid.begin(), grid.end());
+}
+
+FastNsfSceneFlow::FastNsfSceneFlow(NeuralFlowOptions options) : options_(std::move(options)) {
+  const std::string why = options_.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "fastnsf: {}", why);
+}
+
+PointMatrix FastNsfSceneFlow::Fit(const PointMatrix& pc1,
+                                  const PointMatrix& pc2,
+                                  uint64_t pair_key,
+                                  NeuralFlowStats* stats) const {
+  if (stats) *stats = {};
+  if (pc1.rows() == 0 || pc2.rows() == 0) return PointMatrix::Zero(pc1.rows(), 3);
+  SplitMix64 rng = SplitMix64::Keyed({options_.seed, pair_key, 0x66736e66});  // "fsnf"
+  const PointMatrix sub1 = neural::SubsetRows(pc1, options_.max_points, &rng);
+  const PointMatrix sub2 = neural::SubsetRows(pc2, options_.max_points, &rng);
+  const neural::FlowMlp mlp(options_, neural::MlpInit::kXavier, &rng);
+  const DistanceField field = BuildDistanceField(sub1, sub2, options_);
+  const torch::Tensor x1 = neural::ToTensor(sub1);
+  const NeuralFlowStats fit = neural::FitByAdam(
+      mlp.Parameters(), options_, [&] { return SampleField(field, x1 + mlp.Forward(x1)).mean(); });
+  if (stats) *stats = fit;
+  torch::NoGradGuard no_grad;
+  return neural::FromTensor(mlp.Forward(neural::ToTensor(pc1)));
+}
+
+}  // namespace lt3d
