@@ -39,7 +39,7 @@ struct TrackerConfig {
   // Training data: synthetic kubric-like videos rendered at this size.
   int train_width = 256;
   int train_height = 256;
-  int clip_frames = 8;           // stage 2 clip length
+  int clip_frames = 6;           // stage 2 clip length
   int batch = 1;                 // samples per optimiser step
   int train_queries = 128;       // GT track queries per sample
   int sceneflow_points = 256;    // scene points supervised with GT flow per pair
@@ -48,10 +48,11 @@ struct TrackerConfig {
   // Optimiser: Adam, lr decayed by lr_decay every lr_decay_steps.
   double lr = 1e-3;
   double weight_decay = 1e-4;
-  int lr_decay_steps = 400;
+  int lr_decay_steps = 150;
   double lr_decay = 0.5;
-  int sceneflow_steps = 1200;  // stage 1 default length
-  int track_steps = 300;       // stage 2 default length
+  // Default lengths: the cpu preset's fit ~25 minutes on a shared 2-core machine (models/cpu).
+  int sceneflow_steps = 300;  // stage 1
+  int track_steps = 60;       // stage 2
 
   // Loss weights. level_gamma weights level l by level_gamma^(l-1).
   double w_sceneflow = 2.0;

@@ -347,10 +347,13 @@ TrainSummary Train(const TrainOptions& options) {
   const auto sidecar_path = dir / (options.stage + ".json");
   const auto log_path = dir / "train_log.json";
   int step = 0;
+  double last_loss = 0;
   nlohmann::json log = ReadJsonOr(log_path, nlohmann::json::object());
   if (options.resume && std::filesystem::exists(model_path)) {
     LoadModule(net, model_path);
-    step = ReadJsonOr(sidecar_path, {}).value("step", 0);
+    const nlohmann::json sidecar = ReadJsonOr(sidecar_path, nlohmann::json::object());
+    step = sidecar.value("step", 0);
+    last_loss = sidecar.value("last_loss", 0.0);
   } else if (stage2) {
     const auto init = dir / "sceneflow.pt";
     LT3D_CHECK_INPUT(std::filesystem::exists(init), IoError, "train: stage 'track' needs {} (run stage 'sceneflow' first)", init.string());
@@ -368,7 +371,7 @@ TrainSummary Train(const TrainOptions& options) {
   torch::optim::Adam optimizer(params, torch::optim::AdamOptions(config.lr).weight_decay(config.weight_decay));
   if (options.resume && std::filesystem::exists(optim_path)) torch::load(optimizer, optim_path.string());
 
-  auto save = [&](double last_loss, const nlohmann::json& validation) {
+  auto save = [&](double loss, const nlohmann::json& validation) {
     SaveModule(net, model_path);
     {
       AtomicFile file(optim_path);
@@ -381,7 +384,7 @@ TrainSummary Train(const TrainOptions& options) {
     sidecar["data_seed"] = options.seed;
     sidecar["train_seed_base"] = reports::kTrainSeedBase;
     sidecar["step"] = step;
-    sidecar["last_loss"] = last_loss;
+    sidecar["last_loss"] = loss;
     if (!validation.is_null()) sidecar["validation"] = validation;
     WriteFileAtomic(sidecar_path, sidecar.dump(2) + "\n");
     WriteFileAtomic(log_path, log.dump(1) + "\n");
@@ -392,7 +395,6 @@ TrainSummary Train(const TrainOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   auto window_start = start;
   int window_samples = 0;
-  double last_loss = 0;
   std::map<std::string, double> window_terms;
   net->train();
   while (step < total_steps) {
