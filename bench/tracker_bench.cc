@@ -1,6 +1,6 @@
 // The 3D tracker's measurements (closing-note numbers):
-//   lt3d_bench_tracker eval [VIDEOS] [DIR]    3D delta_avg / delta_avg_occluded (metrics/seed3d.h,
-//        strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase + i), the
+//   lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST]   3D delta_avg / delta_avg_occluded (metrics/seed3d.h,
+//        strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase + FIRST + i), the
 //        tracker (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt); inference
 //        frames/s with the videos' 256 queries; compression ratio per level.
 //   lt3d_bench_tracker memory selective|full [STEPS] [DIR]   peak RSS (VmHWM) of STEPS stage-1
@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -29,7 +31,20 @@ long PeakRssKib() {
   return -1;
 }
 
-int Eval(int videos, const std::filesystem::path& dir) {
+std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
+  nlohmann::json j;
+  j["mask"] = c.mask;
+  j["occlusion_correct"] = c.occlusion_correct;
+  j["visible"] = c.visible;
+  j["occluded"] = c.occluded;
+  j["visible_within"] = c.visible_within;
+  j["occluded_within"] = c.occluded_within;
+  j["survival_sum"] = c.survival_sum;
+  j["survival_tracks"] = c.survival_tracks;
+  return j.dump();
+}
+
+int Eval(int videos, const std::filesystem::path& dir, int first) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
   track_options.checkpoint = dir / "track.pt";
@@ -39,13 +54,13 @@ int Eval(int videos, const std::filesystem::path& dir) {
   tracker::Tracker model(track_options), chain(chain_options);
   metrics::Seed3dOptions seed3d;
   seed3d.query_mode = QueryMode::kStrided;
-  metrics::Seed3dCounts counts_model, counts_chain;
+  metrics::Seed3dCounts counts_model, counts_chain, counts_static;
   double seconds = 0;
   long frames = 0;
   std::vector<double> ratio(model.Config().NumLevels(), 0.0);
   for (int i = 0; i < videos; ++i) {
     synth::SynthOptions options = synth::ParsePreset("kubric");
-    options.seed = reports::kTestSeedBase + i;
+    options.seed = reports::kTestSeedBase + first + i;
     const Sequence sequence = synth::GenerateSequence(options);
     tracker::TrackStats stats;
     const Prediction pred = model.Track(sequence, &stats);
@@ -55,6 +70,12 @@ int Eval(int videos, const std::filesystem::path& dir) {
     for (size_t l = 0; l < ratio.size(); ++l) ratio[l] += stats.compression_ratio[l] / videos;
     const auto r = metrics::ComputeSeed3d(*sequence.gt, pred.tracks, seed3d);
     const auto rc = metrics::ComputeSeed3d(*sequence.gt, pred_chain.tracks, seed3d);
+    // Reference: every query held at its query position, never occluded.
+    TrackSet held = pred_chain.tracks;
+    for (int q = 0; q < held.num_tracks; ++q) {
+      for (int t = 0; t < held.num_frames; ++t) held.Xyz(q, t) = Eigen::Map<const Eigen::Vector3f>(&held.query_xyz[3 * q]);
+    }
+    counts_static += metrics::ComputeSeed3d(*sequence.gt, held, seed3d).counts;
     counts_model += r.counts;
     counts_chain += rc.counts;
     std::printf("  %s: tracker delta_avg %.4f occ %.4f | chain delta_avg %.4f occ %.4f\n", sequence.name.c_str(),
@@ -63,12 +84,18 @@ int Eval(int videos, const std::filesystem::path& dir) {
   }
   const auto m = metrics::Seed3dResult::FromCounts(counts_model);
   const auto c = metrics::Seed3dResult::FromCounts(counts_chain);
+  const auto h = metrics::Seed3dResult::FromCounts(counts_static);
   std::printf("tracker eval: %d kubric test videos (seeds %lu..), %d threads, %d points/frame, 256 queries\n", videos,
-              static_cast<unsigned long>(reports::kTestSeedBase), NumThreads(), model.Config().num_points);
+              static_cast<unsigned long>(reports::kTestSeedBase + first), NumThreads(), model.Config().num_points);
+  // Pooled counts, so runs over disjoint seed ranges can be merged.
+  std::printf("  counts tracker %s\n  counts chain %s\n", CountsJson(counts_model).c_str(), CountsJson(counts_chain).c_str());
+  std::printf("  counts static %s\n", CountsJson(counts_static).c_str());
   std::printf("  tracker : delta_avg %.4f  delta_avg_occluded %.4f  occlusion_accuracy %.4f  survival %.4f\n", m.delta_avg,
               m.delta_avg_occluded, m.occlusion_accuracy, m.survival_rate);
   std::printf("  chaining: delta_avg %.4f  delta_avg_occluded %.4f  survival %.4f\n", c.delta_avg, c.delta_avg_occluded,
               c.survival_rate);
+  std::printf("  static  : delta_avg %.4f  delta_avg_occluded %.4f (queries held in place, for reference)\n", h.delta_avg,
+              h.delta_avg_occluded);
   std::printf("  inference: %.2f frames/s (forward + backward passes, %ld frame steps)\n", frames / seconds, frames);
   std::printf("  compression ratio per level (inference, points before / decoded):");
   for (double r : ratio) std::printf(" %.2f", r);
@@ -100,15 +127,20 @@ int Memory(bool selective, int steps, const std::filesystem::path& dir) {
 int main(int argc, char** argv) {
   try {
     lt3d::SetQuiet(true);
+    // One worker thread: LibTorch's OpenMP pool spin-waits, which costs more than it gives on a
+    // shared 2-core machine; run several processes (disjoint FIRST ranges) instead.
+    lt3d::SetNumThreads(1);
     const std::string mode = argc > 1 ? argv[1] : "eval";
     if (mode == "eval") {
-      return Eval(argc > 2 ? std::stoi(argv[2]) : 20, argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path());
+      return Eval(argc > 2 ? std::stoi(argv[2]) : 20,
+                  argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
+                  argc > 4 ? std::stoi(argv[4]) : 0);
     }
     if (mode == "memory" && argc > 2) {
       return Memory(std::string(argv[2]) == "selective", argc > 3 ? std::stoi(argv[3]) : 10,
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory");
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] | memory selective|full [STEPS] [DIR]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());
