@@ -938,6 +938,10 @@ Sequence ReadSequenceHdf5(const fs::path& path) {
       const Eigen::Matrix4d m =
           Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(&cam_from_world[16 * t]);
       seq.cameras[t].intrinsics = Intrinsics::FromMatrix(k, seq.width, seq.height);
+      // A zero focal length or a NaN pose would otherwise surface as NaN metrics far from here.
+      const std::string why = seq.cameras[t].intrinsics.Validate();
+      if (!why.empty()) r.Fail(fmt::format("/camera/K of frame {}: {}", t, why));
+      if (!m.allFinite()) r.Fail(fmt::format("/camera/cam_from_world of frame {} is not finite", t));
       seq.cameras[t].cam_from_world = Rigid3::FromMatrix(m);
     }
   }

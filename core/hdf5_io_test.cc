@@ -669,5 +669,43 @@ TEST_CASE("hdf5_interrupted_write_leaves_no_output", "[hdf5]") {
   CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);
 }
 
+TEST_CASE("ReadSequenceHdf5 rejects a zero focal length and a non-finite pose naming the dataset") {
+  // Found with tests/bad_input_test.cc: the reader did not validate the cameras, so both loaded.
+  const auto dir = test::ScratchDir("hdf5_bad_camera");
+  Sequence seq;
+  seq.name = "bad_camera";
+  seq.source_format = "synth";
+  seq.width = 4;
+  seq.height = 3;
+  Camera camera;
+  camera.intrinsics.fx = camera.intrinsics.fy = 2;
+  camera.intrinsics.cx = 1.5;
+  camera.intrinsics.cy = 1;
+  camera.intrinsics.width = 4;
+  camera.intrinsics.height = 3;
+  seq.cameras = {camera};
+  FrameData frame;
+  frame.rgb = cv::Mat(3, 4, CV_8UC3, cv::Scalar(1, 2, 3));
+  seq.frames = std::make_shared<InMemoryFrames>(std::vector<FrameData>{frame});
+  const auto path = dir / "bad_camera.h5";
+  WriteSequenceHdf5(path, seq);
+  REQUIRE_NOTHROW(ReadSequenceHdf5(path));
+  auto edit = [&](const char* dataset, size_t size, size_t index, double value) {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const hid_t set = H5Dopen2(file, dataset, H5P_DEFAULT);
+    std::vector<double> values(size);
+    H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    values[index] = value;
+    H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+    H5Dclose(set);
+    H5Fclose(file);
+  };
+  edit("/camera/K", 9, 0, 0.0);  // fx = 0
+  CHECK_THROWS_WITH(ReadSequenceHdf5(path), Catch::Contains("/camera/K of frame 0: focal lengths"));
+  edit("/camera/K", 9, 0, 2.0);
+  edit("/camera/cam_from_world", 16, 3, std::nan(""));  // translation x
+  CHECK_THROWS_WITH(ReadSequenceHdf5(path), Catch::Contains("/camera/cam_from_world of frame 0 is not finite"));
+}
+
 }  // namespace
 }  // namespace lt3d
