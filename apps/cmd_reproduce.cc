@@ -27,6 +27,11 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--checkpoint", options->checkpoint, "Tracker checkpoint (default: the shipped models/cpu/track.pt)");
   app.add_flag("--retrain", options->retrain, "Retrain the cpu tracker model into OUT/model and use it");
   app.add_flag("!--no-tracker", options->run_tracker, "Skip the 3D tracker's methods");
+  app.add_option("--sceneflow-estimators", options->sceneflow_estimators, "Neural scene-flow estimators")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--sceneflow-iterations", options->sceneflow_iterations, "Iterations per pair (quick: at most 100)")
+      ->capture_default_str();
   app.add_option("--bootstrap", options->bootstrap_resamples, "Bootstrap resamples for the 95% intervals")
       ->capture_default_str();
   app.add_option("--seed", options->seed, "Seed of the bootstrap")->capture_default_str();

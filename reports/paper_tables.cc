@@ -196,10 +196,13 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       t.rows.push_back(MakeRow(name, name, {epe}, "", "flyingthings", cols, s, ctx));
       t.rows.back().harness.assign(cols.size(), Cell::Missing("the paper's number, not re-run by the harness"));
     }
-    for (const std::string m : {"chain-model", "nsfp", "fastnsf"}) {
-      t.rows.push_back(MakeRow(m == "chain-model" ? "lt3d tracker, stage 1 (scene flow)" : m, "", {}, m,
-                               "flyingthings", cols, s, ctx));
+    for (const std::string m : {"nsfp", "fastnsf"}) {
+      t.rows.push_back(MakeRow(m == "nsfp" ? "Neural Scene Flow Prior (lt3d)" : "Fast Neural Scene Flow (lt3d)", "", {},
+                               m, "flyingthings", cols, s, ctx));
     }
+    t.rows.push_back(MakeRow("lt3d tracker, stage 1 (scene flow)", "", {}, "", "flyingthings", cols, s, ctx));
+    t.rows.back().harness.assign(cols.size(), Cell::Missing("the stage-1 network's per-pair flow is not scored by reproduce yet"));
+    t.notes.push_back("The neural estimators are fitted per pair with the iteration budget named in reproduce.json.");
     tables.push_back(t);
   }
 

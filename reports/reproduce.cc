@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "baselines/neural_flow.h"
 #include "baselines/registry.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -45,6 +46,10 @@ std::string ReproduceOptions::Validate() const {
     if (info.lifts_2d) return fmt::format("'{}' is a 2D tracker, not a 3D method", m);
   }
   if (bootstrap_resamples < 0) return "bootstrap resamples must be >= 0";
+  for (const auto& e : sceneflow_estimators) {
+    if (e != "nsfp" && e != "fastnsf") return fmt::format("unknown scene-flow estimator '{}' (nsfp, fastnsf)", e);
+  }
+  if (sceneflow_iterations <= 0) return "scene-flow iterations must be positive";
   return EffectiveSuite().Validate();
 }
 
@@ -159,6 +164,21 @@ int RunTrackerMethod(const std::string& method, tracker::Tracker& tr, const Data
   return 1;
 }
 #endif
+
+// Fits a neural scene-flow estimator to every pair of one flyingthings file and writes the pairs
+// with the estimated flow (a scene-flow HDF5 that Evaluate scores against the GT pairs).
+int RunSceneFlowEstimator(const std::string& name, const DataEntry& d, const ReproduceOptions& o) {
+  const fs::path path = PredictionPath(o.out_dir, name, d);
+  if (!o.force && fs::exists(path)) return 0;
+  std::vector<SceneFlowPair> pairs = ReadSceneFlowPairsHdf5(d.path);
+  NeuralFlowOptions no;
+  no.max_iterations = o.EffectiveSceneFlowIterations();
+  no.seed = o.seed;
+  const auto flows = EstimateSceneFlow(name, pairs, no);
+  for (size_t i = 0; i < pairs.size(); ++i) pairs[i].flow = flows[i];
+  WriteSceneFlowPairsHdf5(path, pairs);
+  return 1;
+}
 
 std::map<std::string, SummaryValue> ToSummaries(const metrics::AggregateResult& agg) {
   std::map<std::string, SummaryValue> out;
@@ -432,8 +452,33 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     progress.Finish();
     result.stages.push_back({"metrics", true, fmt::format("seed3d, tapvid2d, tapvid3d, novel view on kubric; seed3d windows and pips2 on odyssey; per method under {}", (out / "metrics").string())});
   }
-  result.stages.push_back({"scene flow", false,
-                           "no scene-flow estimator is built yet (NSFP/FastNSF and the tracker's stage 1 need LibTorch: issues 5 and 6); the flyingthings pairs are generated for them"});
+  // 3b. Scene flow on the flyingthings pairs.
+  std::vector<std::string> sceneflow_run;
+  if (!HasNeuralSceneFlow()) {
+    result.stages.push_back({"scene flow", false, "this build has no LibTorch, so no neural scene-flow estimator"});
+  } else if (!by_role["flyingthings"].empty()) {
+    Progress progress("scene flow", static_cast<long>(options.sceneflow_estimators.size() * by_role["flyingthings"].size()));
+    for (const auto& est : options.sceneflow_estimators) {
+      for (const auto& d : by_role["flyingthings"]) {
+        RunSceneFlowEstimator(est, d, options);
+        progress.Tick();
+      }
+      EvalOptions eo;
+      eo.gt_spec = "hdf5:" + (out / "data" / "flyingthings").string();
+      eo.pred = out / "predictions" / est / "flyingthings";
+      eo.families = {MetricFamily::kSceneFlow};
+      eo.bootstrap_resamples = options.bootstrap_resamples;
+      eo.seed = options.seed;
+      eo.out = out / "metrics" / est / "flyingthings" / "results.json";
+      const EvalResult er = Evaluate(eo);
+      for (const auto& f : er.families) result.summaries[est]["flyingthings"][f.family] = ToSummaries(f.aggregate);
+      sceneflow_run.push_back(est);
+    }
+    progress.Finish();
+    result.stages.push_back({"scene flow", true,
+                             fmt::format("{} on {} flyingthings files, {} iterations per pair", fmt::join(sceneflow_run, ", "),
+                                         by_role["flyingthings"].size(), options.EffectiveSceneFlowIterations())});
+  }
   result.stages.push_back({"3D tracker", !tracker_methods.empty(),
                            tracker_methods.empty() ? tracker_absent : "tracker and chain-model, checkpoint " + tracker_checkpoint});
 
@@ -455,8 +500,11 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     ctx.absent["tracker"] = tracker_absent;
     ctx.absent["chain-model"] = tracker_absent;
   }
-  ctx.absent["nsfp"] = "NSFP is not built yet (issue 5, LibTorch part)";
-  ctx.absent["fastnsf"] = "FastNSF is not built yet (issue 5, LibTorch part)";
+  for (const std::string est : {"nsfp", "fastnsf"}) {
+    if (std::find(sceneflow_run.begin(), sceneflow_run.end(), est) == sceneflow_run.end()) {
+      ctx.absent[est] = HasNeuralSceneFlow() ? "not requested" : "this build has no LibTorch";
+    }
+  }
   result.tables = BuildPaperTables(result.summaries, ctx);
   std::string all_md = "# lt3d reproduction of the seed paper's tables\n\n";
   for (const auto& t : result.tables) {

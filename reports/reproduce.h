@@ -14,6 +14,7 @@
 //   DIR/reproduce.json                         what ran: data, stages and their status
 #pragma once
 
+#include <algorithm>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -38,6 +39,10 @@ struct ReproduceOptions {
   // The paper's tracker ("tracker") and its stage-1 network chained ("chain-model"), run when the
   // build has the tracker (LibTorch) and the checkpoint exists. Empty: the shipped models/cpu.
   bool run_tracker = true;
+  // Neural scene-flow estimators scored on the flyingthings pairs (builds with LibTorch), and
+  // their optimisation budget per pair (the paper's protocol allows 5000 iterations).
+  std::vector<std::string> sceneflow_estimators = {"nsfp", "fastnsf"};
+  int sceneflow_iterations = 500;
   std::filesystem::path checkpoint;
   // Retrain the cpu model (stage 1, then stage 2) into DIR/model and use it.
   bool retrain = false;
@@ -46,6 +51,8 @@ struct ReproduceOptions {
 
   std::string Validate() const;
   SuiteOptions EffectiveSuite() const { return quick ? SuiteOptions::Quick() : suite; }
+  // --quick bounds the neural scene-flow fits to 100 iterations per pair.
+  int EffectiveSceneFlowIterations() const { return quick ? std::min(100, sceneflow_iterations) : sceneflow_iterations; }
 };
 
 struct DataEntry {
