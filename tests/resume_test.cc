@@ -1,0 +1,201 @@
+// No lost results: `lt3d reproduce` and `lt3d eval` killed with SIGKILL at seeded random moments
+// leave no truncated output (every .h5 is a complete lt3d file, every .json parses, every .csv
+// ends with its last line; only AtomicFile temporaries "<target>.tmp.<pid>.<n>[.ext]" of the killed
+// processes may remain, and readers ignore them), and a rerun resumes from the per-video cache to
+// the same final numbers as an uninterrupted run.
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/hdf5_io.h"
+#include "tests/cli_runner.h"
+#include "tests/test_util.h"
+
+namespace lt3d {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
+struct Outcome {
+  pid_t pid = -1;
+  bool killed = false;  // false: the run ended by itself before the timer
+  int exit_code = -1;
+};
+
+// Runs `lt3d ARGS` (stdout and stderr to /dev/null) and SIGKILLs it after `after` unless it
+// ended before.
+Outcome RunAndKill(const std::vector<std::string>& args, std::chrono::milliseconds after) {
+  std::vector<std::string> argv_strings = {LT3D_BIN};
+  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& s : argv_strings) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  Outcome outcome;
+  outcome.pid = ::fork();
+  REQUIRE(outcome.pid >= 0);
+  if (outcome.pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + after;
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (::waitpid(outcome.pid, &status, WNOHANG) == outcome.pid) {
+      outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      return outcome;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(outcome.pid, SIGKILL);
+  ::waitpid(outcome.pid, &status, 0);
+  outcome.killed = WIFSIGNALED(status);
+  if (WIFEXITED(status)) outcome.exit_code = WEXITSTATUS(status);
+  return outcome;
+}
+
+int RunToEnd(const std::vector<std::string>& args) {
+  return RunAndKill(args, std::chrono::hours(1)).exit_code;
+}
+
+// Checks that every output under `dir` is complete. Returns the pids of the AtomicFile
+// temporaries left there.
+std::set<long> CheckNoTruncatedOutput(const fs::path& dir) {
+  // Video renders keep their extension after the suffix (the encoder picks the codec by it).
+  static const std::regex kTemp(R"(.*\.tmp\.(\d+)\.(\d+)(\.[A-Za-z0-9]+)?$)");
+  std::set<long> temp_pids;
+  if (!fs::exists(dir)) return temp_pids;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    const fs::path& path = entry.path();
+    const std::string name = path.filename().string();
+    INFO(path.string());
+    std::smatch match;
+    if (name.find(".tmp.") != std::string::npos) {
+      REQUIRE(std::regex_match(name, match, kTemp));
+      temp_pids.insert(std::stol(match[1].str()));
+      continue;
+    }
+    if (!entry.is_regular_file()) continue;
+    const std::string ext = path.extension().string();
+    if (ext == ".h5") {
+      CHECK(IsLt3dHdf5(path));
+      CHECK_NOTHROW(ReadHdf5Header(path));
+    } else if (ext == ".json") {
+      CHECK_NOTHROW(nlohmann::json::parse(Slurp(path)));
+    } else if (ext == ".csv" || ext == ".md" || ext == ".tex" || ext == ".html") {
+      const std::string text = Slurp(path);
+      CHECK_FALSE(text.empty());
+      CHECK((text.back() == '\n' || ext == ".html"));
+    } else {
+      CHECK(fs::file_size(path) > 0);
+    }
+  }
+  return temp_pids;
+}
+
+// A reduced suite: 2 Kubric-like videos and one 48-frame long video, so that a full run takes
+// seconds (a few tens under sanitizers) and the kills land in different stages.
+std::vector<std::string> ReproduceArgs(const fs::path& out) {
+  return {"--quiet",        "reproduce",      "--out",          out.string(), "--kubric-videos",
+          "2",              "--odyssey-videos", "1",            "--odyssey-frames", "48",
+          "--flyingthings-scenes", "1",       "--trackers-2d",  "oracle2d,klt", "--interps",
+          "bilinear",       "--bootstrap",    "50"};
+}
+
+TEST_CASE("lt3d reproduce killed at random moments resumes to the uninterrupted results") {
+  const fs::path dir = test::ScratchDir("resume_reproduce");
+  const fs::path reference = dir / "reference";
+  const auto start = std::chrono::steady_clock::now();
+  REQUIRE(RunToEnd(ReproduceArgs(reference)) == 0);
+  const auto full_ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count();
+  const nlohmann::json expected = nlohmann::json::parse(Slurp(reference / "results.json"));
+  REQUIRE(expected.contains("methods"));
+
+  // Seeded kill moments spread over the length of a full run; each killed run continues the
+  // cache of the previous ones.
+  const fs::path resumed = dir / "resumed";
+  std::mt19937 rng(8);
+  std::uniform_int_distribution<long> moment(std::max<long>(full_ms / 20, 50), std::max<long>(full_ms / 2, 100));
+  std::set<pid_t> killed_pids;
+  int kills = 0;
+  for (int attempt = 0; attempt < 6 && kills < 3; ++attempt) {
+    const Outcome outcome = RunAndKill(ReproduceArgs(resumed), std::chrono::milliseconds(moment(rng)));
+    if (outcome.killed) {
+      ++kills;
+      killed_pids.insert(outcome.pid);
+    }
+    for (long pid : CheckNoTruncatedOutput(resumed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
+    if (!outcome.killed) break;  // it finished: the cache covered everything
+  }
+  CHECK(kills >= 3);
+
+  REQUIRE(RunToEnd(ReproduceArgs(resumed)) == 0);
+  // The final run left none of its own temporaries; killed runs' ones are ignored.
+  for (long pid : CheckNoTruncatedOutput(resumed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
+  const nlohmann::json actual = nlohmann::json::parse(Slurp(resumed / "results.json"));
+  REQUIRE(actual.contains("methods"));
+  CHECK(actual["methods"] == expected["methods"]);
+}
+
+TEST_CASE("lt3d eval killed at random moments leaves no partial results and reruns the same") {
+  const fs::path dir = test::ScratchDir("resume_eval");
+  const auto synth = test::RunLt3d("--quiet synth --preset kubric --seed 3 --frames 24 --width 96 --height 96 "
+                                   "--tracks 128 --out " + (dir / "data").string());
+  REQUIRE(synth.exit_code == 0);
+  const fs::path video = dir / "data" / "kubric_seed3.h5";
+  const fs::path pred = dir / "pred" / "kubric_seed3.h5";
+  REQUIRE(test::RunLt3d("--quiet lift --data " + video.string() + " --out " + pred.string()).exit_code == 0);
+  auto eval_args = [&](const fs::path& out) {
+    return std::vector<std::string>{"--quiet", "eval", "--gt", video.string(), "--pred", pred.string(),
+                                    "--out", (out / "results.json").string(), "--bootstrap", "2000"};
+  };
+  const fs::path reference = dir / "reference";
+  const auto start = std::chrono::steady_clock::now();
+  REQUIRE(RunToEnd(eval_args(reference)) == 0);
+  const auto full_ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count();
+
+  const fs::path killed = dir / "killed";
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<long> moment(std::max<long>(full_ms / 10, 5), std::max<long>(full_ms, 10));
+  std::set<pid_t> killed_pids;
+  for (int i = 0; i < 3; ++i) {
+    const Outcome outcome = RunAndKill(eval_args(killed), std::chrono::milliseconds(moment(rng)));
+    if (outcome.killed) killed_pids.insert(outcome.pid);
+    for (long pid : CheckNoTruncatedOutput(killed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
+  }
+  REQUIRE(RunToEnd(eval_args(killed)) == 0);
+  for (long pid : CheckNoTruncatedOutput(killed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
+  const auto expected = nlohmann::json::parse(Slurp(reference / "results.json"));
+  const auto actual = nlohmann::json::parse(Slurp(killed / "results.json"));
+  // Same inputs, so the whole bundle (inputs, per-video values, bootstrap summaries) matches.
+  CHECK(actual == expected);
+  CHECK(Slurp(killed / "results_per_video.csv") == Slurp(reference / "results_per_video.csv"));
+}
+
+}  // namespace
+}  // namespace lt3d
