@@ -60,6 +60,7 @@ void Report(const std::string& name,
       outliers / n,
       seconds / n,
       mean_iterations);
+  std::fflush(stdout);
 }
 
 }  // namespace
