@@ -147,7 +147,8 @@ TEST_CASE(
   }
 }
 
-TEST_CASE("chain-nsfp and chain-fastnsf are registered 3D baselines, and bad options are rejected") {
+TEST_CASE(
+    "chain-nsfp and chain-fastnsf are registered 3D baselines, and bad options are rejected") {
   for (const std::string name : {"chain-nsfp", "chain-fastnsf"}) {
     const BaselineInfo& info = FindBaseline(name);
     CHECK_FALSE(info.lifts_2d);
