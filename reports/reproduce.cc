@@ -353,7 +353,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   std::string tracker_absent, tracker_checkpoint;
 #ifdef LT3D_HAVE_TRACKER
   if (!options.run_tracker) {
-    tracker_absent = "not requested (--no-tracker)";
+    tracker_absent = "not run by default (CPU inference at about 0.8 frames/s); run lt3d reproduce --tracker";
   } else {
     if (options.retrain) Retrain(options);
     const fs::path checkpoint = TrackerCheckpoint(options);
@@ -454,7 +454,9 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   // 3b. Scene flow on the flyingthings pairs.
   std::vector<std::string> sceneflow_run;
-  if (!HasNeuralSceneFlow()) {
+  if (!options.run_sceneflow) {
+    result.stages.push_back({"scene flow", false, "not run by default (about a CPU minute per 100-iteration fit); run lt3d reproduce --sceneflow"});
+  } else if (!HasNeuralSceneFlow()) {
     result.stages.push_back({"scene flow", false, "this build has no LibTorch, so no neural scene-flow estimator"});
   } else if (!by_role["flyingthings"].empty()) {
     Progress progress("scene flow", static_cast<long>(options.sceneflow_estimators.size() * by_role["flyingthings"].size()));
@@ -502,7 +504,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   for (const std::string est : {"nsfp", "fastnsf"}) {
     if (std::find(sceneflow_run.begin(), sceneflow_run.end(), est) == sceneflow_run.end()) {
-      ctx.absent[est] = HasNeuralSceneFlow() ? "not requested" : "this build has no LibTorch";
+      ctx.absent[est] = !HasNeuralSceneFlow() ? "this build has no LibTorch" : "not run by default; run lt3d reproduce --sceneflow";
     }
   }
   result.tables = BuildPaperTables(result.summaries, ctx);

@@ -36,11 +36,15 @@ struct ReproduceOptions {
   std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
   std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
   std::vector<std::string> methods_3d = {"chain-gt"};
-  // The paper's tracker ("tracker") and its stage-1 network chained ("chain-model"), run when the
-  // build has the tracker (LibTorch) and the checkpoint exists. Empty: the shipped models/cpu.
-  bool run_tracker = true;
+  // The paper's tracker ("tracker") and its stage-1 network chained ("chain-model"), run on request
+  // when the build has the tracker (LibTorch) and the checkpoint exists (empty: the shipped
+  // models/cpu). Off by default: CPU inference runs at about 0.8 frames/s on 2 cores, so the suite
+  // would take well over the main job's 30-minute budget.
+  bool run_tracker = false;
   // Neural scene-flow estimators scored on the flyingthings pairs (builds with LibTorch), and
-  // their optimisation budget per pair (the paper's protocol allows 5000 iterations).
+  // their optimisation budget per pair (the paper's protocol allows 5000 iterations). Off by
+  // default: one 100-iteration fit of 8,192 points takes about a CPU minute here.
+  bool run_sceneflow = false;
   std::vector<std::string> sceneflow_estimators = {"nsfp", "fastnsf"};
   int sceneflow_iterations = 500;
   std::filesystem::path checkpoint;

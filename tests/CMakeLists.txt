@@ -13,11 +13,8 @@ target_compile_definitions(lt3d_cli_test PRIVATE LT3D_BIN="$<TARGET_FILE:lt3d>")
 # The CI guard of `lt3d reproduce`: the quick suite end to end, its metrics against the golden
 # bundle in reports/golden/, and report.html opened in headless Chromium.
 set(LT3D_QUICK_DIR ${PROJECT_BINARY_DIR}/reproduce_quick)
-# The golden bundle covers the methods every build has; the LibTorch methods (tracker, NSFP,
-# FastNSF) are left out of this guard until their golden values are recorded (make golden).
-set(LT3D_QUICK_FLAGS --no-tracker --no-sceneflow)
 add_test(NAME cli/reproduce_quick
-         COMMAND $<TARGET_FILE:lt3d> -q reproduce --quick --force ${LT3D_QUICK_FLAGS} --out ${LT3D_QUICK_DIR})
+         COMMAND $<TARGET_FILE:lt3d> -q reproduce --quick --force --out ${LT3D_QUICK_DIR})
 set_tests_properties(cli/reproduce_quick PROPERTIES FIXTURES_SETUP reproduce_quick TIMEOUT 1500)
 add_test(NAME cli/reproduce_quick_matches_golden
          COMMAND $<TARGET_FILE:lt3d> compare ${PROJECT_SOURCE_DIR}/reports/golden/reproduce_quick.json
