@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include "core/npy.h"
@@ -104,7 +106,8 @@ struct Fixture {
  private:
   static Fixture Make() {
     Fixture f;
-    f.dir = test::ScratchDir("bad_input");
+    // One folder per process: CTest runs each case as its own process, in parallel with -j.
+    f.dir = test::ScratchDir("bad_input_" + std::to_string(::getpid()));
     const fs::path good = f.dir / "good";
     const std::string size = " --frames 6 --width 48 --height 48 --seed 3 --preset kubric";
     auto run = RunLt3d("--quiet synth" + size + " --tracks 16 --out " + good.string());
