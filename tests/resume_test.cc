@@ -139,7 +139,9 @@ TEST_CASE("lt3d reproduce killed at random moments resumes to the uninterrupted 
   // cache of the previous ones.
   const fs::path resumed = dir / "resumed";
   std::mt19937 rng(8);
-  std::uniform_int_distribution<long> moment(std::max<long>(full_ms / 20, 50), std::max<long>(full_ms / 2, 100));
+  // Each moment is at most a sixth of a full run, so three kills together stop the work before
+  // half of it is cached and every run is still busy when its kill comes, however fast the machine.
+  std::uniform_int_distribution<long> moment(std::max<long>(full_ms / 30, 20), std::max<long>(full_ms / 6, 40));
   std::set<pid_t> killed_pids;
   int kills = 0;
   for (int attempt = 0; attempt < 6 && kills < 3; ++attempt) {
