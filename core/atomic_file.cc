@@ -72,4 +72,35 @@ std::string ReadFileBytes(const fs::path& path) {
   return ss.str();
 }
 
+void WriteFolderAtomically(const fs::path& dir, const std::function<void(const fs::path&)>& write) {
+  fs::path target = fs::absolute(dir).lexically_normal();
+  if (target.filename().empty()) target = target.parent_path();
+  std::error_code ec;
+  fs::create_directories(target.parent_path(), ec);
+  const fs::path temp =
+      target.parent_path() / fmt::format(".{}.partial-{}", target.filename().string(), getpid());
+  fs::remove_all(temp, ec);
+  LT3D_CHECK_INPUT(fs::create_directories(temp, ec),
+                   IoError,
+                   "cannot create {} ({})",
+                   temp.string(),
+                   ec.message());
+  try {
+    write(temp);
+    const fs::path old =
+        target.parent_path() / fmt::format(".{}.old-{}", target.filename().string(), getpid());
+    const bool existed = fs::exists(target);
+    if (existed) fs::rename(target, old);
+    fs::rename(temp, target);
+    if (existed) fs::remove_all(old);
+  } catch (const fs::filesystem_error& e) {
+    fs::remove_all(temp, ec);
+    throw IoError(fmt::format("cannot write {}: {}", target.string(), e.what()));
+  } catch (...) {
+    fs::remove_all(temp, ec);
+    throw;
+  }
+}
+
+
 }  // namespace lt3d

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace lt3d {
@@ -29,6 +30,10 @@ class AtomicFile {
 
 // Writes `bytes` to `path` atomically.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& bytes);
+// Folder outputs: write(temp) fills a temporary folder beside `dir`, which then replaces `dir`;
+// on any failure the temporary folder is removed and `dir` is left as it was.
+void WriteFolderAtomically(const std::filesystem::path& dir,
+                           const std::function<void(const std::filesystem::path&)>& write);
 // Reads a whole file; throws IoError naming the file when it cannot be read.
 std::string ReadFileBytes(const std::filesystem::path& path);
 

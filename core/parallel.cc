@@ -1,6 +1,8 @@
 #include "core/parallel.h"
 
+#include <exception>
 #include <memory>
+#include <vector>
 #include <thread>
 
 #include <tbb/global_control.h>
@@ -32,6 +34,20 @@ void ParallelFor(std::ptrdiff_t begin, std::ptrdiff_t end, const std::function<v
                     [&](const tbb::blocked_range<std::ptrdiff_t>& r) {
                       for (std::ptrdiff_t i = r.begin(); i != r.end(); ++i) fn(i);
                     });
+}
+
+void ParallelForRethrow(int n, const std::function<void(int)>& fn) {
+  std::vector<std::exception_ptr> errors(n);
+  ParallelFor(0, n, [&](std::ptrdiff_t i) {
+    try {
+      fn(static_cast<int>(i));
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
 }
 
 }  // namespace lt3d

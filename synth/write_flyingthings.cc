@@ -29,51 +29,6 @@ constexpr double kCx = 479.5;
 constexpr double kCy = 269.5;
 constexpr double kBaseline = 1.0;
 
-// Writes into a temporary folder beside `dir`, then replaces `dir` with it.
-void WriteFolderAtomically(const fs::path& dir, const std::function<void(const fs::path&)>& write) {
-  fs::path target = fs::absolute(dir).lexically_normal();
-  if (target.filename().empty()) target = target.parent_path();
-  std::error_code ec;
-  fs::create_directories(target.parent_path(), ec);
-  const fs::path temp =
-      target.parent_path() / fmt::format(".{}.partial-{}", target.filename().string(), getpid());
-  fs::remove_all(temp, ec);
-  LT3D_CHECK_INPUT(fs::create_directories(temp, ec),
-                   IoError,
-                   "cannot create {} ({})",
-                   temp.string(),
-                   ec.message());
-  try {
-    write(temp);
-    const fs::path old =
-        target.parent_path() / fmt::format(".{}.old-{}", target.filename().string(), getpid());
-    const bool existed = fs::exists(target);
-    if (existed) fs::rename(target, old);
-    fs::rename(temp, target);
-    if (existed) fs::remove_all(old);
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(temp, ec);
-    throw IoError(fmt::format("cannot write {}: {}", target.string(), e.what()));
-  } catch (...) {
-    fs::remove_all(temp, ec);
-    throw;
-  }
-}
-
-void ParallelForRethrow(int n, const std::function<void(int)>& fn) {
-  std::vector<std::exception_ptr> errors(n);
-  ParallelFor(0, n, [&](std::ptrdiff_t i) {
-    try {
-      fn(static_cast<int>(i));
-    } catch (...) {
-      errors[i] = std::current_exception();
-    }
-  });
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-}
-
 fs::path MakeDir(const fs::path& path) {
   fs::create_directories(path);
   return path;
