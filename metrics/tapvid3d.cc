@@ -1,8 +1,14 @@
 #include "metrics/tapvid3d.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 #include <utility>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/error.h"
 
@@ -24,6 +30,10 @@ constexpr ScalingName kScalingNames[] = {
     {Tapvid3dScaling::kLocalNeighborhood, "local_neighborhood"},
 };
 
+// Points per chunk of the loops that first compute per-point values without branches
+// (vectorised) and then consume them: the chunk's values stay in L1.
+constexpr int kChunk = 256;
+
 double FlooredDepth(double z) { return std::isnan(z) ? NaN() : std::max(z, 1e-12); }
 
 // max(1e-12, ||x||^2): the reference floors squared norms before the square root. NaN stays NaN.
@@ -31,6 +41,58 @@ template <typename Real>
 Real FlooredSquaredNorm(const Real* x) {
   const Real s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
   return s < Real(1e-12) ? Real(1e-12) : s;
+}
+
+#if defined(__SSE2__)
+// GCC vectorises the xyz loops below only two points wide for SSE2 (it has no shuffle for a
+// stride of three), so the float kernels load four points at once and transpose them by hand.
+// Every lane does the scalar code's operations in the scalar code's order, so results are
+// bit-identical.
+
+// Four consecutive xyz points (12 floats) as x, y and z vectors.
+inline void LoadXyz4(const float* xyz, __m128& x, __m128& y, __m128& z) {
+  const __m128 a0 = _mm_loadu_ps(xyz);                                      // x0 y0 z0 x1
+  const __m128 a1 = _mm_loadu_ps(xyz + 4);                                  // y1 z1 x2 y2
+  const __m128 a2 = _mm_loadu_ps(xyz + 8);                                  // z2 x3 y3 z3
+  const __m128 x2y2x3y3 = _mm_shuffle_ps(a1, a2, _MM_SHUFFLE(2, 1, 3, 2));  // x2 y2 x3 y3
+  const __m128 y0z0y1z1 = _mm_shuffle_ps(a0, a1, _MM_SHUFFLE(1, 0, 2, 1));  // y0 z0 y1 z1
+  x = _mm_shuffle_ps(a0, x2y2x3y3, _MM_SHUFFLE(2, 0, 3, 0));
+  y = _mm_shuffle_ps(y0z0y1z1, x2y2x3y3, _MM_SHUFFLE(3, 1, 2, 0));
+  z = _mm_shuffle_ps(y0z0y1z1, a2, _MM_SHUFFLE(3, 0, 3, 1));
+}
+
+// Four int32 lanes of values 0..255 stored as bytes to out[0..4).
+inline void StoreBytes4(__m128i counts, uint8_t* out) {
+  const __m128i halves = _mm_packs_epi32(counts, counts);
+  const __m128i bytes = _mm_packus_epi16(halves, halves);
+  const int32_t low = _mm_cvtsi128_si32(bytes);
+  std::memcpy(out, &low, sizeof(low));
+}
+#endif
+
+// out[k] = FlooredSquaredNorm(xyz + 3 * k), k < n; not_nan[k] = whether it is not NaN.
+template <typename Real>
+void FlooredSquaredNorms(const Real* xyz, int n, Real* out, uint8_t* not_nan) {
+  int k = 0;
+#if defined(__SSE2__)
+  if constexpr (std::is_same_v<Real, float>) {
+    const __m128 floor = _mm_set1_ps(1e-12f);
+    for (; k + 4 <= n; k += 4) {
+      __m128 x, y, z;
+      LoadXyz4(xyz + 3 * k, x, y, z);
+      const __m128 s = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+      // max(a, b) is a > b ? a : b, so NaN stays NaN like the scalar `s < floor ? floor : s`.
+      const __m128 floored = _mm_max_ps(floor, s);
+      _mm_storeu_ps(out + k, floored);
+      const __m128i ordered = _mm_castps_si128(_mm_cmpord_ps(floored, floored));
+      StoreBytes4(_mm_srli_epi32(ordered, 31), not_nan + k);
+    }
+  }
+#endif
+  for (; k < n; ++k) {
+    out[k] = FlooredSquaredNorm(xyz + 3 * k);
+    not_nan[k] = out[k] == out[k];
+  }
 }
 
 template <typename Real>
@@ -124,28 +186,64 @@ double QueryDepthScale(const Tapvid3dInput<Real>& in, int i) {
   return FlooredDepth(in.gt_xyz[3 * index + 2]) / FlooredDepth(in.pred_xyz[3 * index + 2]);
 }
 
-// Calls fn(keep_gt, gt_norm2, keep_pred, pred_norm2) for every point the video-wide scalings
-// look at (every point, or each track's query frame): keep_* is false where the point is not
-// visible in both or its floored squared norm is NaN (nanmedian and nanmean skip those). Written
-// without branches on the flags, which are random per point.
+// The squared norms of a run of consecutive points that the video-wide scalings look at, with
+// keep_* false where the point is not visible in both or its floored squared norm is NaN
+// (nanmedian and nanmean skip those).
+template <typename Real>
+struct ScalingPoints {
+  int size = 0;
+  Real gt_norm2[kChunk];
+  Real pred_norm2[kChunk];
+  uint8_t keep_gt[kChunk];
+  uint8_t keep_pred[kChunk];
+};
+
+// Calls fn(const ScalingPoints&) on the points the video-wide scalings look at (every point, or
+// each track's query frame), in index order. Written without branches on the flags, which are
+// random per point.
 template <typename Real, typename Fn>
-void ForEachScalingPoint(const Tapvid3dInput<Real>& in, bool queries_only, const Fn& fn) {
+void ForEachScalingChunk(const Tapvid3dInput<Real>& in, bool queries_only, const Fn& fn) {
   const int N = in.num_tracks, T = in.num_frames;
-  auto visit = [&](size_t index) {
-    const bool both =
-        (!in.valid || in.valid[index]) & !in.gt_occluded[index] & !in.pred_occluded[index];
-    const Real g2 = FlooredSquaredNorm(in.gt_xyz + 3 * index);
-    const Real p2 = FlooredSquaredNorm(in.pred_xyz + 3 * index);
-    fn(both & (g2 == g2), g2, both & (p2 == p2), p2);
-  };
+  ScalingPoints<Real> chunk;
   if (queries_only) {
     for (int i = 0; i < N; ++i) {
       const int q = in.query_frame[i];
-      if (q >= 0 && q < T) visit(static_cast<size_t>(i) * T + q);
+      if (q < 0 || q >= T) continue;
+      const size_t index = static_cast<size_t>(i) * T + q;
+      const bool both =
+          (!in.valid || in.valid[index]) & !in.gt_occluded[index] & !in.pred_occluded[index];
+      const int k = chunk.size++;
+      chunk.gt_norm2[k] = FlooredSquaredNorm(in.gt_xyz + 3 * index);
+      chunk.pred_norm2[k] = FlooredSquaredNorm(in.pred_xyz + 3 * index);
+      chunk.keep_gt[k] = both & (chunk.gt_norm2[k] == chunk.gt_norm2[k]);
+      chunk.keep_pred[k] = both & (chunk.pred_norm2[k] == chunk.pred_norm2[k]);
+      if (chunk.size == kChunk) {
+        fn(chunk);
+        chunk.size = 0;
+      }
     }
-  } else {
-    const size_t NT = static_cast<size_t>(N) * T;
-    for (size_t index = 0; index < NT; ++index) visit(index);
+    if (chunk.size > 0) fn(chunk);
+    return;
+  }
+  uint8_t all_valid[kChunk];
+  std::memset(all_valid, 1, sizeof(all_valid));
+  const size_t NT = static_cast<size_t>(N) * T;
+  for (size_t begin = 0; begin < NT; begin += kChunk) {
+    const int len = static_cast<int>(std::min<size_t>(kChunk, NT - begin));
+    const Real* gc = in.gt_xyz + 3 * begin;
+    const Real* pc = in.pred_xyz + 3 * begin;
+    FlooredSquaredNorms(gc, len, chunk.gt_norm2, chunk.keep_gt);
+    FlooredSquaredNorms(pc, len, chunk.pred_norm2, chunk.keep_pred);
+    const uint8_t* vc = in.valid ? in.valid + begin : all_valid;
+    const uint8_t* goc = in.gt_occluded + begin;
+    const uint8_t* poc = in.pred_occluded + begin;
+    for (int k = 0; k < len; ++k) {
+      const uint8_t both = (vc[k] != 0) & (goc[k] == 0) & (poc[k] == 0);
+      chunk.keep_gt[k] &= both;
+      chunk.keep_pred[k] &= both;
+    }
+    chunk.size = len;
+    fn(chunk);
   }
 }
 
@@ -156,30 +254,39 @@ double NormRatio(const Tapvid3dInput<Real>& in, Tapvid3dScaling scaling) {
   if (scaling == Tapvid3dScaling::kMean) {
     double gt_sum = 0, pred_sum = 0;
     size_t gt_n = 0, pred_n = 0;
-    ForEachScalingPoint(in, queries_only, [&](bool keep_gt, Real g2, bool keep_pred, Real p2) {
-      gt_sum += keep_gt ? std::sqrt(static_cast<double>(g2)) : 0.0;
-      pred_sum += keep_pred ? std::sqrt(static_cast<double>(p2)) : 0.0;
-      gt_n += keep_gt;
-      pred_n += keep_pred;
+    ForEachScalingChunk(in, queries_only, [&](const ScalingPoints<Real>& c) {
+      for (int k = 0; k < c.size; ++k) {
+        gt_sum += c.keep_gt[k] ? std::sqrt(static_cast<double>(c.gt_norm2[k])) : 0.0;
+        pred_sum += c.keep_pred[k] ? std::sqrt(static_cast<double>(c.pred_norm2[k])) : 0.0;
+        gt_n += c.keep_gt[k];
+        pred_n += c.keep_pred[k];
+      }
     });
     return Ratio(gt_sum, static_cast<double>(gt_n)) / Ratio(pred_sum, static_cast<double>(pred_n));
   }
   // Gather the kept squared norms, compacted without branches.
   const size_t capacity = queries_only ? static_cast<size_t>(in.num_tracks)
                                        : static_cast<size_t>(in.num_tracks) * in.num_frames;
-  std::vector<Real>& gt_kept = ScratchBuffer<Real>(0);
-  std::vector<Real>& pred_kept = ScratchBuffer<Real>(1);
-  if (gt_kept.size() < capacity) gt_kept.resize(capacity);
-  if (pred_kept.size() < capacity) pred_kept.resize(capacity);
+  std::vector<Real>& gt_buffer = ScratchBuffer<Real>(0);
+  std::vector<Real>& pred_buffer = ScratchBuffer<Real>(1);
+  if (gt_buffer.size() < capacity) gt_buffer.resize(capacity);
+  if (pred_buffer.size() < capacity) pred_buffer.resize(capacity);
+  Real* gt_kept = gt_buffer.data();
+  Real* pred_kept = pred_buffer.data();
   size_t gt_n = 0, pred_n = 0;
-  ForEachScalingPoint(in, queries_only, [&](bool keep_gt, Real g2, bool keep_pred, Real p2) {
-    gt_kept[gt_n] = g2;
-    pred_kept[pred_n] = p2;
-    gt_n += keep_gt;
-    pred_n += keep_pred;
+  ForEachScalingChunk(in, queries_only, [&](const ScalingPoints<Real>& c) {
+    size_t g = gt_n, p = pred_n;
+    for (int k = 0; k < c.size; ++k) {
+      gt_kept[g] = c.gt_norm2[k];
+      pred_kept[p] = c.pred_norm2[k];
+      g += c.keep_gt[k];
+      p += c.keep_pred[k];
+    }
+    gt_n = g;
+    pred_n = p;
   });
   if (gt_n == 0 || pred_n == 0) return NaN();
-  return MedianOfRoots(gt_kept.data(), gt_n) / MedianOfRoots(pred_kept.data(), pred_n);
+  return MedianOfRoots(gt_kept, gt_n) / MedianOfRoots(pred_kept, pred_n);
 }
 
 }  // namespace
@@ -246,31 +353,51 @@ struct Thresholds {
   }
 };
 
+// What a kernel compares squared distances with: the fixed squared thresholds, or the factors
+// x^2 of m^2 = (z_gt / mean_focal)^2.
+template <typename Real>
+struct ThresholdBounds {
+  Real bound[kNumThresholds];
+  Real mean_focal;
+
+  template <bool kFixed>
+  static ThresholdBounds Make(const Thresholds& thr) {
+    ThresholdBounds b;
+    for (int k = 0; k < kNumThresholds; ++k) {
+      b.bound[k] = static_cast<Real>(kFixed ? thr.fixed2[k] : kThresholds[k] * kThresholds[k]);
+    }
+    b.mean_focal = static_cast<Real>(thr.mean_focal);
+    return b;
+  }
+};
+
+// The number of thresholds that GT g and prediction p scaled by `scale` pass.
+template <bool kFixed, typename Real>
+int PassedThresholds(const Real* g, const Real* p, Real scale, const ThresholdBounds<Real>& b) {
+  const Real dx = p[0] * scale - g[0];
+  const Real dy = p[1] * scale - g[1];
+  const Real dz = p[2] * scale - g[2];
+  const Real d2 = dx * dx + dy * dy + dz * dz;
+  // (x * m)^2 == x^2 * m^2 exactly for the power-of-two x, so one product per point suffices.
+  const Real m = g[2] / b.mean_focal;
+  const Real m2 = m * m;
+  int passed = 0;
+  for (int k = 0; k < kNumThresholds; ++k) passed += d2 < (kFixed ? b.bound[k] : b.bound[k] * m2);
+  return passed;
+}
+
 // Histograms points by (GT visible, predicted visible, thresholds passed), unweighted.
 template <typename Real, bool kFixed>
 struct PointCounter {
-  Real fixed2[kNumThresholds];
-  Real mean_focal;
+  ThresholdBounds<Real> bounds;
   TapvidLevels lanes[kHistogramLanes];
   int lane = 0;
 
-  explicit PointCounter(const Thresholds& thr) : mean_focal(static_cast<Real>(thr.mean_focal)) {
-    for (int k = 0; k < kNumThresholds; ++k) fixed2[k] = static_cast<Real>(thr.fixed2[k]);
-  }
+  explicit PointCounter(const Thresholds& thr)
+      : bounds(ThresholdBounds<Real>::template Make<kFixed>(thr)) {}
 
   void Add(const Real* g, const Real* p, Real scale, bool gt_vis, bool pred_vis) {
-    const Real dx = p[0] * scale - g[0];
-    const Real dy = p[1] * scale - g[1];
-    const Real dz = p[2] * scale - g[2];
-    const Real d2 = dx * dx + dy * dy + dz * dz;
-    // (x * m)^2 == x^2 * m^2 exactly for the power-of-two x, so one product per point suffices.
-    const Real m = g[2] / mean_focal;
-    const Real m2 = m * m;
-    int passed = 0;
-    for (int k = 0; k < kNumThresholds; ++k) {
-      passed += d2 < (kFixed ? fixed2[k] : static_cast<Real>(kThresholds[k] * kThresholds[k]) * m2);
-    }
-    lanes[lane].Add(gt_vis, pred_vis, passed);
+    lanes[lane].Add(gt_vis, pred_vis, PassedThresholds<kFixed>(g, p, scale, bounds));
     lane = (lane + 1) % kHistogramLanes;
   }
 
@@ -280,8 +407,58 @@ struct PointCounter {
   }
 };
 
+// Bin of a point: (2 * GT visible + predicted visible) * kLevels + thresholds passed, the
+// layout of TapvidLevels::bins; kInvalidBin collects the points outside the mask.
+constexpr int kLevels = kNumThresholds + 1;
+constexpr int kInvalidBin = 4 * kLevels;
+
+// passed[k] = PassedThresholds of point k of a run of n, with the prediction scaled by `scale`
+// or, kPerPointScale, by z_gt / z_pred.
 template <bool kFixed, bool kPerPointScale, typename Real>
-TapvidCounts AccumulateTrackImpl(const Tapvid3dInput<Real>& in,
+void ThresholdsPassed(const Real* g,
+                      const Real* p,
+                      int n,
+                      Real scale,
+                      const ThresholdBounds<Real>& b,
+                      uint8_t* passed) {
+  int k = 0;
+#if defined(__SSE2__)
+  if constexpr (std::is_same_v<Real, float>) {
+    const __m128 s = _mm_set1_ps(scale), focal = _mm_set1_ps(b.mean_focal);
+    __m128 bounds[kNumThresholds];
+    for (int j = 0; j < kNumThresholds; ++j) bounds[j] = _mm_set1_ps(b.bound[j]);
+    for (; k + 4 <= n; k += 4) {
+      __m128 gx, gy, gz, px, py, pz;
+      LoadXyz4(g + 3 * k, gx, gy, gz);
+      LoadXyz4(p + 3 * k, px, py, pz);
+      const __m128 point_scale = kPerPointScale ? _mm_div_ps(gz, pz) : s;
+      const __m128 dx = _mm_sub_ps(_mm_mul_ps(px, point_scale), gx);
+      const __m128 dy = _mm_sub_ps(_mm_mul_ps(py, point_scale), gy);
+      const __m128 dz = _mm_sub_ps(_mm_mul_ps(pz, point_scale), gz);
+      const __m128 d2 =
+          _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+      const __m128 m = _mm_div_ps(gz, focal);
+      const __m128 m2 = _mm_mul_ps(m, m);
+      __m128i count = _mm_setzero_si128();
+      for (int j = 0; j < kNumThresholds; ++j) {
+        const __m128 limit = kFixed ? bounds[j] : _mm_mul_ps(bounds[j], m2);
+        count = _mm_sub_epi32(count, _mm_castps_si128(_mm_cmplt_ps(d2, limit)));  // mask is -1
+      }
+      StoreBytes4(count, passed + k);
+    }
+  }
+#endif
+  for (; k < n; ++k) {
+    const Real point_scale = kPerPointScale ? g[3 * k + 2] / p[3 * k + 2] : scale;
+    passed[k] =
+        static_cast<uint8_t>(PassedThresholds<kFixed>(g + 3 * k, p + 3 * k, point_scale, b));
+  }
+}
+
+// One track in three steps per chunk: thresholds passed, the bin of each point (a byte loop the
+// compiler vectorises), then a histogram of the bins.
+template <bool kFixed, bool kPerPointScale, typename Real>
+TapvidLevels AccumulateTrackImpl(const Tapvid3dInput<Real>& in,
                                  const Thresholds& thr,
                                  double scale,
                                  int i) {
@@ -291,19 +468,41 @@ TapvidCounts AccumulateTrackImpl(const Tapvid3dInput<Real>& in,
   const Real* p = in.pred_xyz + 3 * row;
   const uint8_t* go = in.gt_occluded + row;
   const uint8_t* po = in.pred_occluded + row;
+  // A null mask reads as all ones, so that the loop has no branch on it.
+  uint8_t all_valid[kChunk];
+  std::memset(all_valid, 1, sizeof(all_valid));
   const uint8_t* v = in.valid ? in.valid + row : nullptr;
-  PointCounter<Real, kFixed> counter(thr);
-  const Real s = static_cast<Real>(scale);
-  for (int t = 0; t < T; ++t) {
-    if (v && !v[t]) continue;
-    const Real point_scale = kPerPointScale ? g[3 * t + 2] / p[3 * t + 2] : s;
-    counter.Add(g + 3 * t, p + 3 * t, point_scale, go[t] == 0, po[t] == 0);
+  const auto bounds = ThresholdBounds<Real>::template Make<kFixed>(thr);
+  uint32_t hist[kHistogramLanes][kInvalidBin + 1] = {};
+  uint8_t passed[kChunk], bins[kChunk];
+  for (int t0 = 0; t0 < T; t0 += kChunk) {
+    const int len = std::min(kChunk, T - t0);
+    ThresholdsPassed<kFixed, kPerPointScale>(
+        g + 3 * t0, p + 3 * t0, len, static_cast<Real>(scale), bounds, passed);
+    const uint8_t* goc = go + t0;
+    const uint8_t* poc = po + t0;
+    const uint8_t* vc = v ? v + t0 : all_valid;
+    for (int k = 0; k < len; ++k) {
+      const uint8_t visibility = 2 * (goc[k] == 0) + (poc[k] == 0);
+      bins[k] = vc[k] ? visibility * kLevels + passed[k] : kInvalidBin;
+    }
+    for (int k = 0; k < len; ++k) ++hist[k % kHistogramLanes][bins[k]];
   }
-  return counter.Counts(1.0);
+  TapvidLevels levels;
+  for (int gt_vis = 0; gt_vis < 2; ++gt_vis) {
+    for (int pred_vis = 0; pred_vis < 2; ++pred_vis) {
+      for (int level = 0; level < kLevels; ++level) {
+        for (const auto& lane : hist) {
+          levels.bins[gt_vis][pred_vis][level] += lane[(2 * gt_vis + pred_vis) * kLevels + level];
+        }
+      }
+    }
+  }
+  return levels;
 }
 
 template <typename Real>
-TapvidCounts AccumulateTrack(const Tapvid3dInput<Real>& in,
+TapvidLevels AccumulateTrack(const Tapvid3dInput<Real>& in,
                              const Thresholds& thr,
                              bool per_point_scale,
                              double scale,
@@ -361,7 +560,8 @@ TapvidCounts AccumulateTapvid3dTrack(const Tapvid3dInput<Real>& in,
     return thr.fixed ? AccumulateNeighborhood<true>(in, thr, radius, scale, track)
                      : AccumulateNeighborhood<false>(in, thr, radius, scale, track);
   }
-  return AccumulateTrack(in, thr, options.scaling == Tapvid3dScaling::kReproduce2d, scale, track);
+  return AccumulateTrack(in, thr, options.scaling == Tapvid3dScaling::kReproduce2d, scale, track)
+      .Counts(1.0);
 }
 
 namespace {
@@ -398,11 +598,13 @@ TapvidResult ComputeTapvid3d(const Tapvid3dInput<Real>& in, const Tapvid3dOption
   const bool per_point = options.scaling == Tapvid3dScaling::kReproduce2d;
   return TapvidResult::FromCounts(
       SumOverTrackBlocks<TapvidCounts>(in.num_tracks, [&](int begin, int end) {
-        TapvidCounts c;
+        // Unweighted counts are integers, so adding the levels before converting them gives
+        // the same doubles as adding each track's counts.
+        TapvidLevels levels;
         for (int i = begin; i < end; ++i) {
-          c += AccumulateTrack(in, thr, per_point, per_point ? 1.0 : scales[i], i);
+          levels += AccumulateTrack(in, thr, per_point, per_point ? 1.0 : scales[i], i);
         }
-        return c;
+        return levels.Counts(1.0);
       }));
 }
 
