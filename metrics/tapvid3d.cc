@@ -162,13 +162,13 @@ double MedianOfRoots(const Real* values, size_t n) {
     middle[m] = values[k];
     m += RadixBin(values[k]) - bin_lo <= width;
   }
-  auto nth = [&](size_t rank) {
-    auto it = middle.begin() + static_cast<std::ptrdiff_t>(rank - before_lo);
-    std::nth_element(middle.begin(), it, middle.begin() + static_cast<std::ptrdiff_t>(m));
-    return std::sqrt(static_cast<double>(*it));
-  };
-  const double hi = nth(rank_hi);
-  const double lo = rank_lo == rank_hi ? hi : nth(rank_lo);
+  const auto hi_it = middle.begin() + static_cast<std::ptrdiff_t>(rank_hi - before_lo);
+  std::nth_element(middle.begin(), hi_it, middle.begin() + static_cast<std::ptrdiff_t>(m));
+  const double hi = std::sqrt(static_cast<double>(*hi_it));
+  // For an even count the lower middle value is the largest of those nth_element put before.
+  const double lo = rank_lo == rank_hi
+                        ? hi
+                        : std::sqrt(static_cast<double>(*std::max_element(middle.begin(), hi_it)));
   return (lo + hi) / 2;
 }
 
