@@ -2,15 +2,20 @@
 // arrays, the TrackSet layout): the seed paper's 3D metrics (strided mode) and TAPVid-3D with
 // median scaling, fast kernels on 1 thread and on all threads, next to the straightforward
 // reference loops of metrics/reference.h, in track-frames per second. Also checks that fast and
-// reference agree. Usage: lt3d_bench_metrics [num_tracks] [num_frames]
+// reference agree, and prints a fingerprint of every fast result field (bit patterns), so that
+// two builds can be compared for bit-identical results on these inputs.
+// Usage: lt3d_bench_metrics [num_tracks] [num_frames]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <functional>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "core/parallel.h"
@@ -22,7 +27,10 @@ namespace {
 
 namespace m = lt3d::metrics;
 
-constexpr int kRepeats = 7;
+// Runs per kernel: the fast kernels take milliseconds, so enough runs that a burst of load on
+// the shared machine does not cover them all; the reference loops take tens of milliseconds.
+constexpr int kFastRepeats = 41;
+constexpr int kReferenceRepeats = 7;
 
 struct Video {
   int n = 0, T = 0;
@@ -83,19 +91,111 @@ double WallSeconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Best of several runs; single-thread runs use this thread's CPU time (descheduling on a shared
-// machine does not count), multi-thread runs wall time.
-double Best(const std::function<double()>& clock, const std::function<void()>& fn) {
-  double best = 1e30;
-  for (int r = 0; r < kRepeats; ++r) {
-    const double start = clock();
+double Median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : (values[n / 2 - 1] + values[n / 2]) / 2;
+}
+
+// Seconds per run, by this thread's CPU time (descheduling on a shared machine does not count;
+// meaningful for single-thread runs only) and by wall time.
+struct Timing {
+  double cpu_best = 0, cpu_median = 0, wall_best = 0, wall_median = 0;
+};
+
+Timing Time(int repeats, const std::function<void()>& fn) {
+  std::vector<double> cpu, wall;
+  for (int r = 0; r < repeats; ++r) {
+    const double cpu_start = ThreadCpuSeconds(), wall_start = WallSeconds();
     fn();
-    best = std::min(best, clock() - start);
+    cpu.push_back(ThreadCpuSeconds() - cpu_start);
+    wall.push_back(WallSeconds() - wall_start);
   }
-  return best;
+  return {*std::min_element(cpu.begin(), cpu.end()),
+          Median(cpu),
+          *std::min_element(wall.begin(), wall.end()),
+          Median(wall)};
 }
 
 bool Same(double a, double b) { return (std::isnan(a) && std::isnan(b)) || std::abs(a - b) < 1e-4; }
+
+// FNV-1a over the bit patterns of the values.
+uint64_t Fingerprint(const std::vector<double>& values) {
+  uint64_t hash = 1469598103934665603ull;
+  for (double v : values) {
+    uint64_t bits;
+    std::memcpy(&bits, &v, sizeof(bits));
+    for (int byte = 0; byte < 8; ++byte) {
+      hash ^= (bits >> (8 * byte)) & 0xff;
+      hash *= 1099511628211ull;
+    }
+  }
+  return hash;
+}
+
+std::vector<double> Fields(const m::Seed3dResult& r) {
+  std::vector<double> out;
+  for (const auto& [name, value] : r.Values()) out.push_back(value);
+  return out;
+}
+
+std::vector<double> Fields(const m::TapvidResult& r) {
+  std::vector<double> out;
+  for (const auto& [name, value] : r.Values()) out.push_back(value);
+  const m::TapvidCounts& c = r.counts;
+  out.insert(out.end(), {c.evaluated, c.occlusion_correct, c.visible});
+  for (int k = 0; k < m::kNumThresholds; ++k) {
+    out.insert(out.end(), {c.within[k], c.true_positives[k], c.false_positives[k]});
+  }
+  return out;
+}
+
+// Times the reference on 1 thread and the fast kernel on 1 and on all threads, prints a row
+// each (M track-frames/s), the headline values and the fast result's fingerprint. Returns
+// whether fast and reference agree on every metric.
+template <typename Result>
+bool Report(const std::string& name,
+            const std::string& headline,
+            double track_frames,
+            const std::function<Result()>& fast,
+            const std::function<Result()>& ref) {
+  const int all_threads = lt3d::NumThreads();
+  Result fast_result{}, ref_result{};
+  lt3d::SetNumThreads(1);
+  const Timing ref_t = Time(kReferenceRepeats, [&] { ref_result = ref(); });
+  const Timing one_t = Time(kFastRepeats, [&] { fast_result = fast(); });
+  lt3d::SetNumThreads(0);
+  const Timing all_t = Time(kFastRepeats, [&] { fast_result = fast(); });
+  lt3d::SetNumThreads(all_threads);
+  auto rate = [&](double seconds) { return track_frames / seconds / 1e6; };
+  auto row = [&](const std::string& kernel, const Timing& t, bool cpu, double vs_ref) {
+    if (cpu) {
+      std::printf("%-36s %9.1f %9.1f", kernel.c_str(), rate(t.cpu_best), rate(t.cpu_median));
+    } else {
+      std::printf("%-36s %9s %9s", kernel.c_str(), "-", "-");
+    }
+    std::printf(" %9.1f %9.1f %8.1fx\n", rate(t.wall_best), rate(t.wall_median), vs_ref);
+  };
+  row(name + " reference, 1 thread", ref_t, true, 1.0);
+  row(name + " fast, 1 thread", one_t, true, ref_t.cpu_best / one_t.cpu_best);
+  row(name + " fast, " + std::to_string(all_threads) + " threads",
+      all_t,
+      false,
+      ref_t.cpu_best / all_t.wall_best);
+  const m::MetricMap fast_values = fast_result.Values(), ref_values = ref_result.Values();
+  std::printf("  %s fast %.17g, reference %.17g; fast result fingerprint %016llx\n",
+              headline.c_str(),
+              fast_values.at(headline),
+              ref_values.at(headline),
+              static_cast<unsigned long long>(Fingerprint(Fields(fast_result))));
+  // The metrics, not the counts: the reference works in double and the float kernels in float,
+  // so a point on a threshold may count on one side only (a 1e-6 change of a ratio).
+  bool agree = fast_values.size() == ref_values.size();
+  for (const auto& [metric, value] : fast_values) {
+    agree = agree && ref_values.count(metric) && Same(value, ref_values.at(metric));
+  }
+  return agree;
+}
 
 }  // namespace
 
@@ -132,52 +232,41 @@ int main(int argc, char** argv) {
   m::Tapvid3dOptions tap_options;
   tap_options.scaling = m::Tapvid3dScaling::kMedian;
 
-  const int all_threads = lt3d::NumThreads();
+  double load[3] = {0, 0, 0};
+  const int loads = getloadavg(load, 3);
   std::printf(
-      "metrics throughput, %d tracks x %d frames, best of %d (1 thread: CPU time; %d threads: "
-      "wall)\n",
+      "metrics throughput, %d tracks x %d frames; load average %.2f %.2f %.2f\n"
+      "M track-frames/s: cpu = this thread's CPU time (1-thread rows only), wall = wall time;\n"
+      "best and median of %d runs (reference: %d); vs ref = best against the reference's best "
+      "CPU time\n",
       n,
       T,
-      kRepeats,
-      all_threads);
-  std::printf("%-34s %12s %14s %10s\n", "kernel", "seconds", "M track-fr/s", "vs ref");
+      loads > 0 ? load[0] : NAN,
+      loads > 1 ? load[1] : NAN,
+      loads > 2 ? load[2] : NAN,
+      kFastRepeats,
+      kReferenceRepeats);
+  std::printf("%-36s %9s %9s %9s %9s %9s\n",
+              "kernel",
+              "cpu best",
+              "cpu med",
+              "wall best",
+              "wall med",
+              "vs ref");
 
-  bool agree = true;
-  auto run = [&](const char* name,
-                 const std::function<double()>& fast,
-                 const std::function<double()>& ref) {
-    double fast_value = 0, ref_value = 0;
-    lt3d::SetNumThreads(1);
-    const double ref_s = Best(ThreadCpuSeconds, [&] { ref_value = ref(); });
-    const double one_s = Best(ThreadCpuSeconds, [&] { fast_value = fast(); });
-    lt3d::SetNumThreads(0);
-    const double all_s = Best(WallSeconds, [&] { fast_value = fast(); });
-    agree = agree && Same(fast_value, ref_value);
-    std::printf("%-34s %12.5f %14.1f %10s\n",
-                (std::string(name) + " reference, 1 thread").c_str(),
-                ref_s,
-                track_frames / ref_s / 1e6,
-                "1.0x");
-    std::printf("%-34s %12.5f %14.1f %9.1fx\n",
-                (std::string(name) + " fast, 1 thread").c_str(),
-                one_s,
-                track_frames / one_s / 1e6,
-                ref_s / one_s);
-    std::printf("%-34s %12.5f %14.1f %9.1fx\n",
-                (std::string(name) + " fast, " + std::to_string(all_threads) + " threads").c_str(),
-                all_s,
-                track_frames / all_s / 1e6,
-                ref_s / all_s);
-    std::printf("  value fast %.9f, reference %.9f\n", fast_value, ref_value);
-  };
-  run(
+  bool agree = Report<m::Seed3dResult>(
       "seed3d strided",
-      [&] { return m::ComputeSeed3d(seed, seed_options).delta_avg; },
-      [&] { return m::reference::Seed3d(seed, seed_options).delta_avg; });
-  run(
-      "tapvid3d median",
-      [&] { return m::ComputeTapvid3d(tap, tap_options).average_jaccard; },
-      [&] { return m::reference::Tapvid3d(tap, tap_options).average_jaccard; });
+      "delta_avg",
+      track_frames,
+      [&] { return m::ComputeSeed3d(seed, seed_options); },
+      [&] { return m::reference::Seed3d(seed, seed_options); });
+  agree = Report<m::TapvidResult>(
+              "tapvid3d median",
+              "average_jaccard",
+              track_frames,
+              [&] { return m::ComputeTapvid3d(tap, tap_options); },
+              [&] { return m::reference::Tapvid3d(tap, tap_options); }) &&
+          agree;
   std::printf("fast and reference %s\n", agree ? "agree" : "DISAGREE");
   return agree ? 0 : 1;
 }
