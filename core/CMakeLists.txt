@@ -6,6 +6,7 @@ lt3d_add_library(NAME core
     flo.cc
     geometry.cc
     hdf5_io.cc
+    hdf5_read_driver.cc
     image_io.cc
     npy.cc
     npz.cc
@@ -29,7 +30,9 @@ lt3d_add_library(NAME core
     ZLIB::ZLIB
     Threads::Threads)
 
+# The HDF5 readers' regression inputs once made libhdf5 loop forever: a hang must fail.
 lt3d_add_test(MODULE core
+  TIMEOUT 300
   SRCS
     atomic_file_test.cc
     file_info_test.cc

@@ -21,6 +21,7 @@
 #include "core/error.h"
 #include "core/flo.h"
 #include "core/hdf5_io.h"
+#include "core/hdf5_read_driver.h"
 #include "core/npy.h"
 #include "core/npz.h"
 #include "core/pfm.h"
@@ -337,7 +338,7 @@ herr_t VisitAttribute(hid_t loc, const char* name, const H5A_info_t*, void* data
 void ListHdf5(const fs::path& path, FileInfo& info, bool with_attributes) {
   std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t file = OpenHdf5ForReading(path.string());
   if (file < 0)
     throw FormatError(
         fmt::format("{}: damaged or truncated HDF5 file (cannot open it)", path.string()));

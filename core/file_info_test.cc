@@ -7,6 +7,7 @@
 #include <ImfHeader.h>
 #include <ImfOutputFile.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -183,6 +184,39 @@ TEST_CASE("file_info_lists_the_datasets_of_any_hdf5_file", "[file_info]") {
   CHECK(info.Entry("/a/b")->Field("shape") == "(5, 2)");
   CHECK(info.Entry("/a/b")->Field("dtype") == "int16");
   CHECK(info.Entry("/a/b")->Field("chunks").empty());
+}
+
+// lt3d info lists the attributes of foreign HDF5 files; a string attribute whose global heap
+// collection libhdf5 1.10 would loop on is shown as unreadable instead (hdf5_read_driver.h).
+TEST_CASE("file_info_survives_a_damaged_string_attribute_of_a_foreign_hdf5_file", "[file_info]") {
+  const fs::path path = test::ScratchDir("info_heap") / "other.h5";
+  {
+    std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
+    const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    REQUIRE(file >= 0);
+    const hid_t scalar = H5Screate(H5S_SCALAR), text = H5Tcopy(H5T_C_S1);
+    H5Tset_size(text, H5T_VARIABLE);
+    const hid_t attr = H5Acreate2(file, "note", text, scalar, H5P_DEFAULT, H5P_DEFAULT);
+    const char* note = "hello";
+    REQUIRE(H5Awrite(attr, text, &note) >= 0);
+    H5Aclose(attr);
+    H5Tclose(text);
+    H5Sclose(scalar);
+    REQUIRE(H5Fclose(file) >= 0);
+  }
+  REQUIRE(DescribeFile(path).Field("attribute note") == "hello");
+
+  // Zero the header of the collection's free-space object, right after the one string.
+  std::string bytes = ReadFileBytes(path);
+  const size_t collection = bytes.find(std::string("GCOL\x01", 5));
+  REQUIRE(collection != std::string::npos);
+  const size_t free_space = collection + 16 + 16 + 8;  // header, "hello"'s header, 8 padded bytes
+  REQUIRE(bytes.substr(collection + 32, 5) == "hello");
+  std::fill_n(&bytes[free_space], 16, '\0');
+  WriteFileAtomic(path, bytes);
+  const FileInfo info = DescribeFile(path);
+  CHECK(info.format == "HDF5");
+  CHECK(info.Field("attribute note") == "(not shown)");
 }
 
 TEST_CASE("file_info_describes_npy_and_npz_arrays", "[file_info]") {

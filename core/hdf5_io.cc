@@ -14,6 +14,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/hdf5_read_driver.h"
 #include "core/progress.h"
 
 namespace lt3d {
@@ -356,7 +357,7 @@ class Reader {
     const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
     if (is_hdf5 < 0) throw IoError(fmt::format("{}: cannot open for reading", file_));
     if (is_hdf5 == 0) throw FormatError(fmt::format("{}: not an HDF5 file", file_));
-    root_ = std::make_shared<Handle>(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    root_ = std::make_shared<Handle>(OpenHdf5ForReading(path.string()), H5Fclose);
     if (!root_->Valid()) {
       throw FormatError(fmt::format("{}: damaged or truncated HDF5 file (cannot open it)", file_));
     }
@@ -473,6 +474,10 @@ class Reader {
     return ReadAll<T>(ds.Id(), path);
   }
 
+  // Longest fixed-length string attribute read: the schema's strings are names and
+  // conventions, so a larger declared size is damage, not a string to allocate.
+  static constexpr size_t kMaxStringAttrBytes = 1 << 16;
+
   bool HasAttr(hid_t loc, const std::string& name) const {
     return H5Aexists(loc, name.c_str()) > 0;
   }
@@ -488,21 +493,34 @@ class Reader {
         H5Sget_simple_extent_npoints(space.Id()) != 1) {
       Fail(fmt::format("{} is not a string", where));
     }
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_cset(mem.Id(), H5Tget_cset(type.Id()));
     if (H5Tis_variable_str(type.Id()) > 0) {
-      Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+      // The text lives in a global heap collection, which the read driver checks before
+      // libhdf5 parses it (hdf5_read_driver.h).
       H5Tset_size(mem.Id(), H5T_VARIABLE);
-      H5Tset_cset(mem.Id(), H5Tget_cset(type.Id()));
       char* data = nullptr;
       if (H5Aread(attr.Id(), mem.Id(), &data) < 0 || data == nullptr)
-        Fail(fmt::format("cannot read {}", where));
+        Fail(fmt::format("cannot read {} (damaged file)", where));
       std::string value(data);
       H5free_memory(data);
       return value;
     }
+    // A fixed-length string is read into a buffer of the size its type declares, once that size
+    // is plausible and matches what the attribute stores.
     const size_t size = H5Tget_size(type.Id());
-    std::string value(size, '\0');
-    if (size > 0 && H5Aread(attr.Id(), type.Id(), value.data()) < 0)
-      Fail(fmt::format("cannot read {}", where));
+    if (size == 0 || size > kMaxStringAttrBytes) {
+      Fail(fmt::format("{} is a fixed-length string of {} bytes, expected 1 to {}",
+                       where,
+                       size,
+                       kMaxStringAttrBytes));
+    }
+    if (H5Aget_storage_size(attr.Id()) != size)
+      Fail(fmt::format("cannot read {} (damaged file)", where));
+    H5Tset_size(mem.Id(), size + 1);
+    std::string value(size + 1, '\0');
+    if (H5Aread(attr.Id(), mem.Id(), value.data()) < 0)
+      Fail(fmt::format("cannot read {} (damaged file)", where));
     value.resize(std::strlen(value.c_str()));
     return value;
   }
@@ -520,7 +538,7 @@ class Reader {
     }
     long long value = 0;
     if (H5Aread(attr.Id(), H5T_NATIVE_LLONG, &value) < 0)
-      Fail(fmt::format("cannot read {}", where));
+      Fail(fmt::format("cannot read {} (damaged file)", where));
     return value;
   }
 
@@ -1135,7 +1153,7 @@ bool IsLt3dHdf5(const fs::path& path) {
   Hdf5Lock lock;
   std::error_code ec;
   if (!fs::is_regular_file(path, ec) || H5Fis_hdf5(path.c_str()) <= 0) return false;
-  Handle root(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  Handle root(OpenHdf5ForReading(path.string()), H5Fclose);
   return root.Valid() && H5Aexists(root.Id(), "lt3d_schema_version") > 0;
 }
 

@@ -3,12 +3,15 @@
 #include <hdf5.h>
 
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <future>
 #include <random>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -705,6 +708,134 @@ TEST_CASE("ReadSequenceHdf5 rejects a zero focal length and a non-finite pose na
   edit("/camera/K", 9, 0, 2.0);
   edit("/camera/cam_from_world", 16, 3, std::nan(""));  // translation x
   CHECK_THROWS_WITH(ReadSequenceHdf5(path), Catch::Contains("/camera/cam_from_world of frame 0 is not finite"));
+}
+
+// A prediction of `n` random tracks over `t` frames by method "m".
+Prediction RandomPrediction(unsigned seed, int n, int t) {
+  std::mt19937 rng(seed);
+  Prediction pred;
+  pred.tracks = RandomTracks(rng, n, t);
+  pred.method = "m";
+  return pred;
+}
+
+// Byte offsets of the object headers in the first global heap collection of `bytes` (the
+// collection holding the root string attributes), free-space object last. Assumes 8-byte
+// lengths and a little-endian host, as every file the lt3d writer makes on x86.
+std::vector<size_t> HeapObjectOffsets(const std::string& bytes) {
+  const size_t begin = bytes.find(std::string("GCOL\x01", 5));
+  REQUIRE(begin != std::string::npos);
+  uint64_t collection_size = 0;
+  std::memcpy(&collection_size, bytes.data() + begin + 8, 8);
+  std::vector<size_t> offsets;
+  for (size_t pos = begin + 16; pos + 16 <= begin + collection_size;) {
+    offsets.push_back(pos);
+    uint16_t index = 0;
+    uint64_t object_size = 0;
+    std::memcpy(&index, bytes.data() + pos, 2);
+    std::memcpy(&object_size, bytes.data() + pos + 8, 8);
+    if (index == 0) break;
+    pos += 16 + (object_size + 7) / 8 * 8;
+  }
+  return offsets;
+}
+
+// Found by fuzzing the prediction reader: the collection holding the root string attributes is
+// zeroed from its last string on, so its free-space object has size 0 and libhdf5 1.10 looped
+// forever inside H5Aread. The core tests run under a CTest TIMEOUT, so a hang fails them.
+TEST_CASE("hdf5_reader_fails_on_the_fuzzed_heap_collection_libhdf5_loops_on", "[hdf5]") {
+  const fs::path input =
+      fs::path(LT3D_SOURCE_DIR) / "core" / "testdata" / "hdf5_heap_free_space_of_size_0.h5";
+  REQUIRE(fs::exists(input));
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadPredictionHdf5(input); }),
+             Catch::Contains(input.string()) && Catch::Contains("root attribute kind") &&
+                 Catch::Contains("damaged"));
+}
+
+TEST_CASE("hdf5_readers_refuse_heap_collections_whose_walk_would_not_end", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_heap");
+  WritePredictionHdf5(dir / "good.h5", RandomPrediction(5, 4, 3), "video");
+  const std::string bytes = ReadFileBytes(dir / "good.h5");
+  const std::vector<size_t> objects = HeapObjectOffsets(bytes);
+  REQUIRE(objects.size() >= 2);
+
+  // The free-space object's header zeroed: a step of 0 bytes.
+  std::string damaged = bytes;
+  std::memset(&damaged[objects.back()], 0, 16);
+  WriteFileAtomic(dir / "free_space_0.h5", damaged);
+  // The first string's size set so that header + padded size wraps around to 0.
+  damaged = bytes;
+  const uint64_t wraps = ~uint64_t{0} - 15;
+  std::memcpy(&damaged[objects.front() + 8], &wraps, 8);
+  WriteFileAtomic(dir / "object_wraps.h5", damaged);
+  // The first string's size reaching past the end of the collection.
+  damaged = bytes;
+  const uint64_t past_end = 1 << 20;
+  std::memcpy(&damaged[objects.front() + 8], &past_end, 8);
+  WriteFileAtomic(dir / "object_past_end.h5", damaged);
+
+  for (const char* name : {"free_space_0.h5", "object_wraps.h5", "object_past_end.h5"}) {
+    INFO(name);
+    const fs::path path = dir / name;
+    CHECK_THAT(ErrorMessage<FormatError>([&] { ReadPredictionHdf5(path); }),
+               Catch::Contains(path.string()) && Catch::Contains("damaged"));
+    CHECK_THAT(ErrorMessage<FormatError>([&] { ReadHdf5Header(path); }),
+               Catch::Contains(path.string()));
+  }
+  CHECK(ReadPredictionHdf5(dir / "good.h5").method == "m");
+}
+
+// The checks must not refuse what libhdf5 writes: a collection larger than the 4 KiB libhdf5
+// reads first, and files with 4-byte lengths or addresses or the newest superblock.
+TEST_CASE("hdf5_read_driver_reads_large_collections_and_other_superblocks", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_driver");
+  std::string long_name(20000, 'v');
+  for (size_t i = 0; i < long_name.size(); i += 7) long_name[i] = 'a' + i % 26;
+  WritePredictionHdf5(dir / "long_name.h5", RandomPrediction(6, 2, 2), long_name);
+  std::string video;
+  ReadPredictionHdf5(dir / "long_name.h5", &video);
+  CHECK(video == long_name);
+
+  struct Layout {
+    size_t sizeof_addr, sizeof_size;
+    H5F_libver_t low;
+  };
+  for (const Layout& layout : {Layout{8, 8, H5F_LIBVER_EARLIEST},
+                               Layout{8, 4, H5F_LIBVER_EARLIEST},
+                               Layout{4, 4, H5F_LIBVER_EARLIEST},
+                               Layout{8, 4, H5F_LIBVER_LATEST}}) {
+    INFO("sizes " << layout.sizeof_addr << "/" << layout.sizeof_size << ", libver " << layout.low);
+    const fs::path path = dir / "layout.h5";
+    {
+      std::lock_guard<std::recursive_mutex> lock(Hdf5Mutex());
+      const hid_t fcpl = H5Pcreate(H5P_FILE_CREATE), fapl = H5Pcreate(H5P_FILE_ACCESS);
+      REQUIRE(H5Pset_sizes(fcpl, layout.sizeof_addr, layout.sizeof_size) >= 0);
+      REQUIRE(H5Pset_libver_bounds(fapl, layout.low, H5F_LIBVER_LATEST) >= 0);
+      const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, fapl);
+      REQUIRE(file >= 0);
+      const hid_t scalar = H5Screate(H5S_SCALAR), text = H5Tcopy(H5T_C_S1);
+      H5Tset_size(text, H5T_VARIABLE);
+      const int version = 1;
+      const hid_t v =
+          H5Acreate2(file, "lt3d_schema_version", H5T_STD_I32LE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+      H5Awrite(v, H5T_NATIVE_INT, &version);
+      H5Aclose(v);
+      for (const auto& [name, value] :
+           {std::pair<const char*, const char*>{"kind", "prediction"}, {"name", "a video"}}) {
+        const hid_t a = H5Acreate2(file, name, text, scalar, H5P_DEFAULT, H5P_DEFAULT);
+        REQUIRE(H5Awrite(a, text, &value) >= 0);
+        H5Aclose(a);
+      }
+      H5Tclose(text);
+      H5Sclose(scalar);
+      REQUIRE(H5Fclose(file) >= 0);
+      H5Pclose(fcpl);
+      H5Pclose(fapl);
+    }
+    const Hdf5Header header = ReadHdf5Header(path);
+    CHECK(header.kind == "prediction");
+    CHECK(header.name == "a video");
+  }
 }
 
 }  // namespace
