@@ -32,11 +32,15 @@ void ExpectOnlyLt3dErrors(Fn&& fn) {
   }
 }
 
-// The readers of zip and HDF5 files take a path: the input is written to one temp file per
-// process (named so that parallel fuzzing jobs do not collide) and overwritten on every run.
+// The readers of zip and HDF5 files take a path: the input goes to one temp file per process
+// (named so that parallel fuzzing jobs do not collide), overwritten on every run.
+inline std::filesystem::path TempInputPath(const std::string& suffix) {
+  return std::filesystem::temp_directory_path() /
+         ("lt3d_fuzz_" + std::to_string(::getpid()) + suffix);
+}
+
 inline std::filesystem::path WriteTempInput(const uint8_t* data, size_t size, const std::string& suffix) {
-  const std::filesystem::path path =
-      std::filesystem::temp_directory_path() / ("lt3d_fuzz_" + std::to_string(::getpid()) + suffix);
+  const std::filesystem::path path = TempInputPath(suffix);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return path;

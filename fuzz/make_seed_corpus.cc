@@ -11,7 +11,6 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/flo.h"
-#include "core/hdf5_io.h"
 #include "core/npy.h"
 #include "core/npz.h"
 #include "core/pfm.h"
@@ -91,14 +90,14 @@ void WriteCorpus(const fs::path& out) {
     }
   }
 
-  // TAPVid-3D npz and an HDF5 prediction of the same tiny sequence.
+  // TAPVid-3D npz of a tiny sequence.
   const lt3d::Sequence seq = lt3d::synth::GenerateSequence(TinyOptions("kubric", 2));
   lt3d::synth::WriteTapVid3d(seq, out / "fuzz_tapvid3d" / "pstudio_seed.npz");
-  lt3d::Prediction prediction;
-  prediction.tracks = *seq.gt;
-  prediction.occlusion_score.assign(seq.gt->occluded.size(), 0.25f);
-  prediction.method = "oracle";
-  lt3d::WritePredictionHdf5(out / "fuzz_prediction_hdf5" / "prediction.h5", prediction, seq.name);
+
+  // fuzz_prediction_hdf5 decodes its input into the choices of the HDF5 file it writes. The
+  // empty input (which libFuzzer always runs) is the valid layout; all-0xff bytes take the last
+  // option of every choice.
+  lt3d::WriteFileAtomic(out / "fuzz_prediction_hdf5" / "last_choices", std::string(512, '\xff'));
 
   fs::remove_all(tmp);
 }

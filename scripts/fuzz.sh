@@ -3,7 +3,8 @@
 # their seed corpora with the project's own writers, and runs each target for FUZZ_SECONDS
 # (default 60). Fails on any finding: a crash, a non-lt3d exception, a leak, a sanitizer report,
 # a hang (an input taking longer than FUZZ_TIMEOUT seconds) or running out of FUZZ_RSS_MB memory.
-# The input of a finding is left in ARTIFACTS (default BUILD_DIR/fuzz-artifacts).
+# The input of a finding is left in ARTIFACTS (default BUILD_DIR/fuzz-artifacts). Leaks inside
+# the third-party libraries listed in fuzz/lsan_suppressions.txt are not findings.
 #
 # Usage: scripts/fuzz.sh [BUILD_DIR] [TARGET...]   (default build-fuzz, every target)
 # Needs: clang, libclang-rt-<version>-dev (libFuzzer and the sanitizer runtimes).
@@ -33,6 +34,7 @@ CC="${CC:-clang}" CXX="${CXX:-clang++}" cmake -S "${root}" -B "${build}" \
 cmake --build "${build}" -j"${jobs}" --target "${targets[@]}" lt3d_make_seed_corpus
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=${root}/fuzz/lsan_suppressions.txt:print_suppressions=0}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 seeds="${build}/fuzz-seeds"
 rm -rf "${seeds}"
