@@ -106,6 +106,28 @@ Video RandomVideo3d(std::mt19937& rng, int n, int T) {
   return v;
 }
 
+// Float copies of a video's xyz, as the TrackSet entry points pass them; the flags stay the
+// video's, which must outlive this.
+struct FloatTapvid3d {
+  std::vector<float> gt, pred;
+  Tapvid3dInput<float> in;
+
+  explicit FloatTapvid3d(const Video& v)
+      : gt(v.gt.begin(), v.gt.end()), pred(v.pred.begin(), v.pred.end()) {
+    const Tapvid3dInput<double> d = v.Tapvid3d();
+    in.num_tracks = d.num_tracks;
+    in.num_frames = d.num_frames;
+    in.gt_xyz = gt.data();
+    in.pred_xyz = pred.data();
+    in.gt_occluded = d.gt_occluded;
+    in.pred_occluded = d.pred_occluded;
+    in.valid = d.valid;
+    in.query_frame = d.query_frame;
+    in.fx = d.fx;
+    in.fy = d.fy;
+  }
+};
+
 void RequireSameValues(const MetricMap& a, const MetricMap& b, double tolerance) {
   REQUIRE(a.size() == b.size());
   for (const auto& [name, value] : a) {
@@ -115,6 +137,27 @@ void RequireSameValues(const MetricMap& a, const MetricMap& b, double tolerance)
       CHECK((std::isnan(value) && std::isnan(other)));
     } else {
       CHECK_THAT(value, WithinAbs(other, tolerance));
+    }
+  }
+}
+
+// Fast kernel against the reference loop for every scaling the reference covers.
+template <typename Real>
+void RequireTapvid3dLikeReference(const Tapvid3dInput<Real>& in, double tolerance) {
+  for (Tapvid3dScaling scaling : {Tapvid3dScaling::kNone,
+                                  Tapvid3dScaling::kMedian,
+                                  Tapvid3dScaling::kMean,
+                                  Tapvid3dScaling::kPerTrajectory,
+                                  Tapvid3dScaling::kMedianOnQueries,
+                                  Tapvid3dScaling::kReproduce2d}) {
+    for (bool fixed : {false, true}) {
+      INFO(Tapvid3dScalingName(scaling) << " fixed=" << fixed);
+      Tapvid3dOptions options;
+      options.scaling = scaling;
+      options.use_fixed_metric_threshold = fixed;
+      RequireSameValues(ComputeTapvid3d(in, options).Values(),
+                        reference::Tapvid3d(in, options).Values(),
+                        tolerance);
     }
   }
 }
@@ -171,25 +214,9 @@ TEST_CASE("tapvid2d: fast kernel equals the reference loop on random videos", "[
 TEST_CASE("tapvid3d: fast kernel equals the reference loop for every video-level scaling",
           "[property]") {
   std::mt19937 rng(3);
-  const Tapvid3dScaling scalings[] = {Tapvid3dScaling::kNone,
-                                      Tapvid3dScaling::kMedian,
-                                      Tapvid3dScaling::kMean,
-                                      Tapvid3dScaling::kPerTrajectory,
-                                      Tapvid3dScaling::kMedianOnQueries,
-                                      Tapvid3dScaling::kReproduce2d};
   for (int trial = 0; trial < 24; ++trial) {
     const Video v = RandomVideo3d(rng, 1 + trial * 9, 1 + (trial * 11) % 30);
-    for (Tapvid3dScaling scaling : scalings) {
-      for (bool fixed : {false, true}) {
-        INFO(Tapvid3dScalingName(scaling) << " fixed=" << fixed);
-        Tapvid3dOptions options;
-        options.scaling = scaling;
-        options.use_fixed_metric_threshold = fixed;
-        RequireSameValues(ComputeTapvid3d(v.Tapvid3d(), options).Values(),
-                          reference::Tapvid3d(v.Tapvid3d(), options).Values(),
-                          1e-12);
-      }
-    }
+    RequireTapvid3dLikeReference(v.Tapvid3d(), 1e-12);
   }
 }
 
@@ -379,6 +406,121 @@ TEST_CASE("tapvid3d: local neighbourhood of isolated tracks is per-trajectory sc
   REQUIRE(a.size() == b.size());
   for (size_t i = 0; i < a.size(); ++i) RequireSameValues(a[i].Values(), b[i].Values(), 1e-12);
   CHECK_THROWS_AS(ComputeTapvid3d(v.Tapvid3d(), local), InvalidArgument);
+}
+
+void RequireSameCounts(const TapvidCounts& a, const TapvidCounts& b) {
+  CHECK(a.evaluated == b.evaluated);
+  CHECK(a.occlusion_correct == b.occlusion_correct);
+  CHECK(a.visible == b.visible);
+  for (int k = 0; k < kNumThresholds; ++k) {
+    INFO("threshold " << k);
+    CHECK(a.within[k] == b.within[k]);
+    CHECK(a.true_positives[k] == b.true_positives[k]);
+    CHECK(a.false_positives[k] == b.false_positives[k]);
+  }
+}
+
+TEST_CASE("tapvid3d: float track kernel counts exactly like the per-point code", "[tapvid3d]") {
+  // Isolated tracks: the local neighbourhood scores each track alone, point by point, with
+  // per-trajectory scaling, so both paths must count the same points as passing. 37 frames
+  // leave a tail after the multiples of 4 points; some predictions are NaN.
+  std::mt19937 rng(8);
+  Video v = RandomVideo3d(rng, 16, 37);
+  // Tracks 10 m apart, predictions off by 2 mm .. 13 cm around them, so that every threshold
+  // splits some track's points.
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int i = 0; i < v.n; ++i) {
+    const double spread = 0.002 * std::pow(2.0, i % 7);
+    for (int t = 0; t < v.T; ++t) {
+      const size_t index = static_cast<size_t>(i) * v.T + t;
+      v.gt[3 * index] += 10.0 * i;
+      for (int d = 0; d < 3; ++d) {
+        v.pred[3 * index + d] = v.gt[3 * index + d] + spread * (unit(rng) - 0.5);
+      }
+    }
+  }
+  for (size_t k = 0; k < v.pred.size(); k += 97) v.pred[k] = std::nan("");
+  const FloatTapvid3d f(v);
+  for (bool fixed : {false, true}) {
+    INFO("fixed=" << fixed);
+    Tapvid3dOptions local, per_track;
+    local.scaling = Tapvid3dScaling::kLocalNeighborhood;
+    per_track.scaling = Tapvid3dScaling::kPerTrajectory;
+    local.use_fixed_metric_threshold = per_track.use_fixed_metric_threshold = fixed;
+    const auto a = ComputeTapvid3dTrackwise(f.in, local);
+    const auto b = ComputeTapvid3dTrackwise(f.in, per_track);
+    REQUIRE(a.size() == b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      INFO("track " << i);
+      RequireSameCounts(a[i].counts, b[i].counts);
+    }
+  }
+}
+
+TEST_CASE("tapvid3d: thresholds are strict, a point exactly on one misses it", "[tapvid3d]") {
+  // Depth 1 m and focal length 1: the thresholds are 1, 2, 4, 8, 16 m, and errors of whole
+  // metres are exact in float and double. Eight points, so the float kernel takes its vector
+  // path for them.
+  Video v(1, 8, 3);
+  const double errors[8] = {0.5, 1, 2, 3, 4, 8, 16, 17};
+  for (int t = 0; t < 8; ++t) {
+    v.gt[3 * t + 2] = v.pred[3 * t + 2] = 1.0;
+    v.pred[3 * t] = errors[t];
+  }
+  const FloatTapvid3d f(v);
+  Tapvid3dInput<double> in = v.Tapvid3d();
+  Tapvid3dInput<float> in_float = f.in;
+  in.fx = in.fy = in_float.fx = in_float.fy = 1;
+  Tapvid3dOptions options;
+  options.scaling = Tapvid3dScaling::kNone;
+  for (const TapvidResult& r : {ComputeTapvid3d(in, options), ComputeTapvid3d(in_float, options)}) {
+    CHECK(r.pts_within[0] == 1.0 / 8);
+    CHECK(r.pts_within[1] == 2.0 / 8);
+    CHECK(r.pts_within[2] == 4.0 / 8);
+    CHECK(r.pts_within[3] == 5.0 / 8);
+    CHECK(r.pts_within[4] == 6.0 / 8);
+  }
+}
+
+TEST_CASE("tapvid3d: float median and mean scales equal a per-point float computation",
+          "[tapvid3d]") {
+  std::mt19937 rng(9);
+  Video v = RandomVideo3d(rng, 50, 301);
+  for (size_t k = 0; k < v.pred.size(); k += 89) v.pred[k] = std::nan("");
+  const FloatTapvid3d f(v);
+  // The norms nanmedian and nanmean see: floored float squared norms of the points visible in
+  // both, NaN skipped, in index order.
+  std::vector<double> gt_norms, pred_norms;
+  auto norm = [](const float* x) {
+    const float s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+    return std::sqrt(static_cast<double>(s < 1e-12f ? 1e-12f : s));
+  };
+  for (size_t k = 0; k < v.valid.size(); ++k) {
+    if (!v.valid[k] || v.gt_occluded[k] || v.pred_occluded[k]) continue;
+    const double g = norm(&f.gt[3 * k]), p = norm(&f.pred[3 * k]);
+    if (!std::isnan(g)) gt_norms.push_back(g);
+    if (!std::isnan(p)) pred_norms.push_back(p);
+  }
+  auto mean = [](const std::vector<double>& values) {
+    double sum = 0;
+    for (double value : values) sum += value;
+    return sum / static_cast<double>(values.size());
+  };
+  const double expected_mean = mean(gt_norms) / mean(pred_norms);
+  const double expected_median = NanMedian(gt_norms) / NanMedian(pred_norms);
+  CHECK(Tapvid3dTrackScales(f.in, Tapvid3dScaling::kMedian)[0] == expected_median);
+  CHECK(Tapvid3dTrackScales(f.in, Tapvid3dScaling::kMean)[0] == expected_mean);
+}
+
+TEST_CASE("tapvid3d: float kernels agree with the reference loop for every video-level scaling",
+          "[property]") {
+  std::mt19937 rng(10);
+  for (int T : {37, 64, 301}) {
+    INFO("T=" << T);
+    const Video v = RandomVideo3d(rng, 40, T);
+    // The reference works in double: a point on a threshold may count on one side only.
+    RequireTapvid3dLikeReference(FloatTapvid3d(v).in, 2e-3);
+  }
 }
 
 TEST_CASE("tapvid3d: neighbours share the centre track's scale and weight", "[tapvid3d]") {
