@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string_view>
@@ -15,6 +16,7 @@
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <fmt/format.h>
+#include <zlib.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -154,6 +156,27 @@ std::string ReadForDecode(const fs::path& path) {
   return ReadFileBytes(path);
 }
 
+int Paeth(int a, int b, int c) {
+  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+  if (pa <= pb && pa <= pc) return a;
+  return pb <= pc ? b : c;
+}
+
+void AppendBigEndian32(std::string& out, uint32_t v) {
+  for (int shift = 24; shift >= 0; shift -= 8)
+    out.push_back(static_cast<char>((v >> shift) & 0xff));
+}
+
+void AppendPngChunk(std::string& png, const char* type, const std::string& data) {
+  AppendBigEndian32(png, static_cast<uint32_t>(data.size()));
+  const std::string body = std::string(type, 4) + data;
+  png += body;
+  AppendBigEndian32(
+      png,
+      static_cast<uint32_t>(
+          crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
+}
+
 // Imf::IStream over bytes in memory.
 class MemoryIStream : public Imf::IStream {
  public:
@@ -291,6 +314,151 @@ void WritePng16(const fs::path& path, const cv::Mat& image) {
                    name,
                    image.type());
   WriteFileAtomic(path, Encode(".png", SwapRedBlue(image), {}, name));
+}
+
+cv::Mat ReadIndexPng(const fs::path& path) {
+  const std::string bytes = ReadForDecode(path);
+  const std::string name = path.string();
+  LT3D_CHECK_INPUT(IsPng(bytes), FormatError, "{}: not a PNG file", name);
+  size_t pos = 8;
+  int width = 0, height = 0, bit_depth = 0, color_type = -1;
+  std::string idat;
+  bool ended = false;
+  while (!ended) {
+    LT3D_CHECK_INPUT(pos + 12 <= bytes.size(),
+                     FormatError,
+                     "{}: truncated PNG (chunk header at byte {})",
+                     name,
+                     pos);
+    const uint32_t length = BigEndian(bytes, pos, 4);
+    const std::string type = bytes.substr(pos + 4, 4);
+    LT3D_CHECK_INPUT(length <= bytes.size() - pos - 12,
+                     FormatError,
+                     "{}: truncated PNG (chunk '{}' at byte {})",
+                     name,
+                     type,
+                     pos);
+    const size_t chunk = pos + 8;
+    if (type == "IHDR") {
+      LT3D_CHECK_INPUT(length == 13, FormatError, "{}: bad PNG IHDR chunk", name);
+      width = static_cast<int>(BigEndian(bytes, chunk, 4));
+      height = static_cast<int>(BigEndian(bytes, chunk + 4, 4));
+      bit_depth = static_cast<uint8_t>(bytes[chunk + 8]);
+      color_type = static_cast<uint8_t>(bytes[chunk + 9]);
+      LT3D_CHECK_INPUT(bytes[chunk + 12] == 0,
+                       FormatError,
+                       "{}: interlaced PNG (expected a non-interlaced index image)",
+                       name);
+    } else if (type == "IDAT") {
+      idat.append(bytes, chunk, length);
+    } else if (type == "IEND") {
+      ended = true;
+    }
+    pos += 12 + length;
+  }
+  const bool supported = (color_type == 3 && bit_depth == 8) ||
+                         (color_type == 0 && (bit_depth == 8 || bit_depth == 16));
+  LT3D_CHECK_INPUT(supported,
+                   FormatError,
+                   "{}: PNG colour type {} with {} bits (expected an 8-bit palette or 8/16-bit "
+                   "greyscale index image)",
+                   name,
+                   color_type,
+                   bit_depth);
+  LT3D_CHECK_INPUT(width > 0 && height > 0 && width <= 1 << 15 && height <= 1 << 15 &&
+                       int64_t{width} * height <= kMaxPixels,
+                   FormatError,
+                   "{}: implausible PNG size {}x{}",
+                   name,
+                   width,
+                   height);
+  const int bpp = bit_depth / 8;
+  const size_t stride = static_cast<size_t>(width) * bpp;
+  std::vector<unsigned char> raw((stride + 1) * height);
+  uLongf raw_size = static_cast<uLongf>(raw.size());
+  const int rc = uncompress(raw.data(),
+                            &raw_size,
+                            reinterpret_cast<const Bytef*>(idat.data()),
+                            static_cast<uLong>(idat.size()));
+  LT3D_CHECK_INPUT(rc == Z_OK && raw_size == raw.size(),
+                   FormatError,
+                   "{}: corrupt or truncated PNG image data",
+                   name);
+
+  cv::Mat indices(height, width, CV_32SC1);
+  std::vector<unsigned char> prev(stride, 0), cur(stride);
+  for (int y = 0; y < height; ++y) {
+    const unsigned char* line = raw.data() + y * (stride + 1);
+    const int filter = line[0];
+    LT3D_CHECK_INPUT(
+        filter <= 4, FormatError, "{}: bad PNG filter type {} in row {}", name, filter, y);
+    for (size_t i = 0; i < stride; ++i) {
+      const int a = i >= static_cast<size_t>(bpp) ? cur[i - bpp] : 0;
+      const int b = prev[i];
+      const int c = i >= static_cast<size_t>(bpp) ? prev[i - bpp] : 0;
+      const int x = line[1 + i];
+      const int predictor = filter == 0   ? 0
+                            : filter == 1 ? a
+                            : filter == 2 ? b
+                            : filter == 3 ? (a + b) / 2
+                                          : Paeth(a, b, c);
+      cur[i] = static_cast<unsigned char>(x + predictor);
+    }
+    int32_t* out = indices.ptr<int32_t>(y);
+    for (int x = 0; x < width; ++x) out[x] = bpp == 1 ? cur[x] : (cur[2 * x] << 8) | cur[2 * x + 1];
+    std::swap(prev, cur);
+  }
+  return indices;
+}
+
+std::string EncodePalettePng(const cv::Mat& indices, const std::vector<cv::Vec3b>& palette) {
+  LT3D_CHECK_INPUT(!palette.empty() && palette.size() <= 256,
+                   InvalidArgument,
+                   "palette PNG: {} colours (expected 1 to 256)",
+                   palette.size());
+  LT3D_CHECK_INPUT(!indices.empty() && indices.type() == CV_32SC1,
+                   InvalidArgument,
+                   "palette PNG: indices of OpenCV type {} (expected non-empty CV_32SC1)",
+                   indices.type());
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(indices, &lo, &hi);
+  LT3D_CHECK_INPUT(lo >= 0 && hi < static_cast<double>(palette.size()),
+                   InvalidArgument,
+                   "palette PNG: indices span [{}, {}] (expected 0..{})",
+                   lo,
+                   hi,
+                   palette.size() - 1);
+  std::string png(kPngSignature, 8);
+  std::string ihdr;
+  AppendBigEndian32(ihdr, static_cast<uint32_t>(indices.cols));
+  AppendBigEndian32(ihdr, static_cast<uint32_t>(indices.rows));
+  ihdr +=
+      std::string("\x08\x03\x00\x00\x00", 5);  // 8 bits, palette, deflate, no filter, no interlace
+  AppendPngChunk(png, "IHDR", ihdr);
+  std::string plte;
+  for (const cv::Vec3b& rgb : palette) {
+    for (int c = 0; c < 3; ++c) plte.push_back(static_cast<char>(rgb[c]));
+  }
+  AppendPngChunk(png, "PLTE", plte);
+  std::string raw;
+  raw.reserve(static_cast<size_t>(indices.rows) * (indices.cols + 1));
+  for (int y = 0; y < indices.rows; ++y) {
+    raw.push_back('\0');  // filter type None
+    const int32_t* row = indices.ptr<int32_t>(y);
+    for (int x = 0; x < indices.cols; ++x) raw.push_back(static_cast<char>(row[x]));
+  }
+  uLongf size = compressBound(static_cast<uLong>(raw.size()));
+  std::string compressed(size, '\0');
+  const int rc = compress2(reinterpret_cast<Bytef*>(compressed.data()),
+                           &size,
+                           reinterpret_cast<const Bytef*>(raw.data()),
+                           static_cast<uLong>(raw.size()),
+                           6);
+  LT3D_ASSERT(rc == Z_OK);
+  compressed.resize(size);
+  AppendPngChunk(png, "IDAT", compressed);
+  AppendPngChunk(png, "IEND", "");
+  return png;
 }
 
 cv::Mat ReadTiffFloat(const fs::path& path) {

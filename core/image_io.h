@@ -1,5 +1,5 @@
-// Image files: 8-bit PNG/JPEG, 16-bit PNG, float TIFF, single-channel EXR depth, and JPEG
-// encoding/decoding in memory.
+// Image files: 8-bit PNG/JPEG, 16-bit PNG, palette PNG indices, float TIFF, single-channel EXR
+// depth, and JPEG encoding/decoding in memory.
 //
 // Conventions: colour images are in RGB(A) channel order everywhere in lt3d (OpenCV's BGR is
 // converted at this boundary). Readers throw IoError naming the file when it is missing or
@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -43,6 +44,15 @@ void WriteImage8(const std::filesystem::path& path, const cv::Mat& image);
 cv::Mat ReadPng16(const std::filesystem::path& path);
 // Writes CV_16UC1 or CV_16UC3 (RGB) as a 16-bit PNG.
 void WritePng16(const std::filesystem::path& path, const cv::Mat& image);
+
+// Reads the stored indices of an 8-bit palette PNG, or the levels of an 8/16-bit greyscale PNG, as
+// CV_32SC1. OpenCV expands a palette into colours, which loses the indices (Kubric's instance ids
+// in its segmentation maps), so the chunks are decoded here. FormatError for other colour types,
+// interlaced files and corrupt or truncated data.
+cv::Mat ReadIndexPng(const std::filesystem::path& path);
+// Encodes `indices` (CV_32SC1, values in 0..palette.size() - 1) as an 8-bit palette PNG with the
+// RGB `palette` (1 to 256 colours); any PNG reader shows the colours. InvalidArgument otherwise.
+std::string EncodePalettePng(const cv::Mat& indices, const std::vector<cv::Vec3b>& palette);
 
 // Reads a 32-bit float TIFF as CV_32FC(n) with the file's channel count (RGB order for 3).
 // FormatError if the samples are not float32.

@@ -197,6 +197,47 @@ TEST_CASE("image_io_png16_round_trip") {
   CHECK_THROWS_AS(WritePng16(dir / "x.png", cv::Mat(4, 4, CV_8UC1)), InvalidArgument);
 }
 
+TEST_CASE("image_io_palette_png_round_trip") {
+  auto dir = test::ScratchDir("palette_png");
+  cv::Mat indices(17, 23, CV_32SC1);
+  for (int r = 0; r < indices.rows; ++r) {
+    for (int c = 0; c < indices.cols; ++c) indices.at<int32_t>(r, c) = (r * 7 + c * 3) % 200;
+  }
+  std::vector<cv::Vec3b> palette(200);
+  for (int i = 0; i < 200; ++i) palette[i] = cv::Vec3b(i, 255 - i, i / 2);
+  WriteFileAtomic(dir / "p.png", EncodePalettePng(indices, palette));
+  CHECK(Identical(ReadIndexPng(dir / "p.png"), indices));
+  // Other readers see the palette colours (OpenCV expands the palette).
+  const cv::Mat rgb = ReadImage8(dir / "p.png");
+  CHECK(rgb.at<cv::Vec3b>(2, 5) == palette[indices.at<int32_t>(2, 5)]);
+
+  // Greyscale PNGs (8 and 16 bits, written by OpenCV with its own row filters) read as levels.
+  cv::Mat grey8(9, 11, CV_8UC1), grey16(9, 11, CV_16UC1);
+  for (int r = 0; r < 9; ++r) {
+    for (int c = 0; c < 11; ++c) {
+      grey8.at<uint8_t>(r, c) = static_cast<uint8_t>(r * 20 + c);
+      grey16.at<uint16_t>(r, c) = static_cast<uint16_t>(r * 5000 + c * 3);
+    }
+  }
+  WriteImage8(dir / "g8.png", grey8);
+  WritePng16(dir / "g16.png", grey16);
+  cv::Mat expected8, expected16;
+  grey8.convertTo(expected8, CV_32S);
+  grey16.convertTo(expected16, CV_32S);
+  CHECK(Identical(ReadIndexPng(dir / "g8.png"), expected8));
+  CHECK(Identical(ReadIndexPng(dir / "g16.png"), expected16));
+
+  WriteImage8(dir / "rgb.png", SmoothRgb(16, 16));
+  CHECK(FormatErrorOf([&] { ReadIndexPng(dir / "rgb.png"); }).find("PNG colour type 2") !=
+        std::string::npos);
+  const std::string bytes = ReadFileBytes(dir / "p.png");
+  WriteBytes(dir / "cut.png", bytes.substr(0, bytes.size() - 30));
+  CHECK(FormatErrorOf([&] { ReadIndexPng(dir / "cut.png"); }).find("truncated PNG") !=
+        std::string::npos);
+  CHECK_THROWS_AS(EncodePalettePng(indices, std::vector<cv::Vec3b>(100)), InvalidArgument);
+  CHECK_THROWS_AS(EncodePalettePng(cv::Mat(4, 4, CV_8UC1), palette), InvalidArgument);
+}
+
 TEST_CASE("image_io_tiff_float_round_trip") {
   auto dir = test::ScratchDir("tiff");
   cv::Mat depth(12, 17, CV_32FC1);

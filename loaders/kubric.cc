@@ -10,7 +10,6 @@
 #include <numeric>
 
 #include <fmt/format.h>
-#include <zlib.h>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -112,120 +111,6 @@ Eigen::Quaterniond UnitQuaternion(const std::vector<double>& wxyz,
                    what,
                    q.norm());
   return q.normalized();
-}
-
-// --- 8-bit palette / grey PNG indices ---------------------------------------------------------
-// Kubric writes segmentations as palette PNGs; OpenCV expands palettes into colours, which loses
-// the instance ids, so the indices are decoded here from the PNG chunks.
-
-uint32_t BigEndian32(const unsigned char* p) {
-  return (uint32_t{p[0]} << 24) | (uint32_t{p[1]} << 16) | (uint32_t{p[2]} << 8) | uint32_t{p[3]};
-}
-
-int Paeth(int a, int b, int c) {
-  const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
-  if (pa <= pb && pa <= pc) return a;
-  return pb <= pc ? b : c;
-}
-
-cv::Mat ReadIndexPng(const fs::path& path) {
-  const std::string bytes = ReadFileBytes(path);
-  const std::string name = path.string();
-  static const unsigned char kSignature[8] = {137, 80, 78, 71, 13, 10, 26, 10};
-  LT3D_CHECK_INPUT(bytes.size() >= 8 && std::memcmp(bytes.data(), kSignature, 8) == 0,
-                   FormatError,
-                   "{}: not a PNG file",
-                   name);
-  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-  size_t pos = 8;
-  int width = 0, height = 0, bit_depth = 0, color_type = -1;
-  std::string idat;
-  bool ended = false;
-  while (!ended) {
-    LT3D_CHECK_INPUT(pos + 12 <= bytes.size(),
-                     FormatError,
-                     "{}: truncated PNG (chunk header at byte {})",
-                     name,
-                     pos);
-    const uint32_t length = BigEndian32(data + pos);
-    const std::string type(bytes.data() + pos + 4, 4);
-    LT3D_CHECK_INPUT(length <= bytes.size() - pos - 12,
-                     FormatError,
-                     "{}: truncated PNG (chunk '{}' at byte {})",
-                     name,
-                     type,
-                     pos);
-    const unsigned char* chunk = data + pos + 8;
-    if (type == "IHDR") {
-      LT3D_CHECK_INPUT(length == 13, FormatError, "{}: bad PNG IHDR chunk", name);
-      width = static_cast<int>(BigEndian32(chunk));
-      height = static_cast<int>(BigEndian32(chunk + 4));
-      bit_depth = chunk[8];
-      color_type = chunk[9];
-      LT3D_CHECK_INPUT(chunk[12] == 0,
-                       FormatError,
-                       "{}: interlaced PNG (expected a non-interlaced segmentation)",
-                       name);
-    } else if (type == "IDAT") {
-      idat.append(reinterpret_cast<const char*>(chunk), length);
-    } else if (type == "IEND") {
-      ended = true;
-    }
-    pos += 12 + length;
-  }
-  const bool supported = (color_type == 3 && bit_depth == 8) ||
-                         (color_type == 0 && (bit_depth == 8 || bit_depth == 16));
-  LT3D_CHECK_INPUT(
-      supported,
-      FormatError,
-      "{}: PNG colour type {} with {} bits (expected an 8-bit palette or 8/16-bit greyscale "
-      "segmentation)",
-      name,
-      color_type,
-      bit_depth);
-  LT3D_CHECK_INPUT(width > 0 && height > 0 && width <= 1 << 15 && height <= 1 << 15,
-                   FormatError,
-                   "{}: implausible PNG size {}x{}",
-                   name,
-                   width,
-                   height);
-  const int bpp = bit_depth / 8;
-  const size_t stride = static_cast<size_t>(width) * bpp;
-  std::vector<unsigned char> raw((stride + 1) * height);
-  uLongf raw_size = static_cast<uLongf>(raw.size());
-  const int rc = uncompress(raw.data(),
-                            &raw_size,
-                            reinterpret_cast<const Bytef*>(idat.data()),
-                            static_cast<uLong>(idat.size()));
-  LT3D_CHECK_INPUT(rc == Z_OK && raw_size == raw.size(),
-                   FormatError,
-                   "{}: corrupt or truncated PNG image data",
-                   name);
-
-  cv::Mat ids(height, width, CV_32SC1);
-  std::vector<unsigned char> prev(stride, 0), cur(stride);
-  for (int y = 0; y < height; ++y) {
-    const unsigned char* line = raw.data() + y * (stride + 1);
-    const int filter = line[0];
-    LT3D_CHECK_INPUT(
-        filter <= 4, FormatError, "{}: bad PNG filter type {} in row {}", name, filter, y);
-    for (size_t i = 0; i < stride; ++i) {
-      const int a = i >= static_cast<size_t>(bpp) ? cur[i - bpp] : 0;
-      const int b = prev[i];
-      const int c = i >= static_cast<size_t>(bpp) ? prev[i - bpp] : 0;
-      const int x = line[1 + i];
-      const int predictor = filter == 0   ? 0
-                            : filter == 1 ? a
-                            : filter == 2 ? b
-                            : filter == 3 ? (a + b) / 2
-                                          : Paeth(a, b, c);
-      cur[i] = static_cast<unsigned char>(x + predictor);
-    }
-    int32_t* out = ids.ptr<int32_t>(y);
-    for (int x = 0; x < width; ++x) out[x] = bpp == 1 ? cur[x] : (cur[2 * x] << 8) | cur[2 * x + 1];
-    std::swap(prev, cur);
-  }
-  return ids;
 }
 
 void ExpectSize(const cv::Mat& m, int width, int height, const fs::path& path) {

@@ -9,7 +9,6 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
-#include <zlib.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -29,63 +28,19 @@ std::string FramePath(const char* prefix, int t, const char* ext) {
   return fmt::format("{}_{:05d}.{}", prefix, t, ext);
 }
 
-void AppendBigEndian32(std::string& out, uint32_t v) {
-  for (int shift = 24; shift >= 0; shift -= 8)
-    out.push_back(static_cast<char>((v >> shift) & 0xff));
-}
-
-void AppendChunk(std::string& png, const char* type, const std::string& data) {
-  AppendBigEndian32(png, static_cast<uint32_t>(data.size()));
-  const std::string body = std::string(type, 4) + data;
-  png += body;
-  AppendBigEndian32(
-      png,
-      static_cast<uint32_t>(
-          crc32(0, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
-}
-
-// An 8-bit palette PNG of `ids` (CV_32SC1, values 0..255), with a hue palette like Kubric's
-// (the colours are for viewing only; readers use the indices).
-std::string EncodePalettePng(const cv::Mat& ids, int num_colors) {
-  std::string png("\x89PNG\r\n\x1a\n", 8);
-  std::string ihdr;
-  AppendBigEndian32(ihdr, static_cast<uint32_t>(ids.cols));
-  AppendBigEndian32(ihdr, static_cast<uint32_t>(ids.rows));
-  ihdr +=
-      std::string("\x08\x03\x00\x00\x00", 5);  // 8 bits, palette, deflate, no filter, no interlace
-  AppendChunk(png, "IHDR", ihdr);
-  std::string palette;
-  for (int i = 0; i < num_colors; ++i) {
-    if (i == 0) {
-      palette += std::string(3, '\0');
-      continue;
-    }
+// A hue palette like Kubric's: black background, then evenly spaced hues (the colours are for
+// viewing only; readers use the indices).
+std::vector<cv::Vec3b> KubricPalette(int num_colors) {
+  std::vector<cv::Vec3b> palette(num_colors, cv::Vec3b(0, 0, 0));
+  for (int i = 1; i < num_colors; ++i) {
     const double hue = 6.0 * (i - 1) / std::max(1, num_colors - 1);
     const double x = 1 - std::abs(std::fmod(hue, 2.0) - 1);
     const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
-    for (double c : rgb[static_cast<int>(hue) % 6])
-      palette.push_back(static_cast<char>(std::lround(55 + 200 * c)));
+    for (int c = 0; c < 3; ++c)
+      palette[i][c] =
+          static_cast<uint8_t>(std::lround(55 + 200 * rgb[static_cast<int>(hue) % 6][c]));
   }
-  AppendChunk(png, "PLTE", palette);
-  std::string raw;
-  raw.reserve(static_cast<size_t>(ids.rows) * (ids.cols + 1));
-  for (int y = 0; y < ids.rows; ++y) {
-    raw.push_back('\0');  // filter type None
-    const int32_t* row = ids.ptr<int32_t>(y);
-    for (int x = 0; x < ids.cols; ++x) raw.push_back(static_cast<char>(row[x]));
-  }
-  uLongf size = compressBound(static_cast<uLong>(raw.size()));
-  std::string compressed(size, '\0');
-  const int rc = compress2(reinterpret_cast<Bytef*>(compressed.data()),
-                           &size,
-                           reinterpret_cast<const Bytef*>(raw.data()),
-                           static_cast<uLong>(raw.size()),
-                           6);
-  LT3D_ASSERT(rc == Z_OK);
-  compressed.resize(size);
-  AppendChunk(png, "IDAT", compressed);
-  AppendChunk(png, "IEND", "");
-  return png;
+  return palette;
 }
 
 Json Row(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
@@ -184,6 +139,7 @@ void WriteClip(const Clip& clip,
   }
   const double focal_mm = k.fx / std::max(W, H) * options.sensor_width_mm;
   const int num_ids = static_cast<int>(instances.size()) + 1;
+  const std::vector<cv::Vec3b> palette = KubricPalette(num_ids);
 
   WriteFolderAtomically(dir, [&](const fs::path& out) {
     ParallelForRethrow(T, [&](int t) {
@@ -223,7 +179,7 @@ void WriteClip(const Clip& clip,
           t,
           min_id < 0 ? min_id : max_id,
           num_ids - 1);
-      WriteFileAtomic(out / FramePath("segmentation", t, "png"), EncodePalettePng(f.mask, num_ids));
+      WriteFileAtomic(out / FramePath("segmentation", t, "png"), EncodePalettePng(f.mask, palette));
 
       if (!f.normals.empty()) {
         LT3D_CHECK_INPUT(f.normals.type() == CV_32FC3 && f.normals.size() == f.rgb.size(),
