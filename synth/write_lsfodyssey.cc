@@ -1,14 +1,12 @@
 #include "synth/write_lsfodyssey.h"
 
-#include <atomic>
 #include <cmath>
-#include <system_error>
 
 #include <fmt/format.h>
-#include <unistd.h>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/npz.h"
 
@@ -131,15 +129,7 @@ void WriteLsfOdyssey(const Sequence& seq,
                    "sequence {}: LSFOdyssey needs GT tracks (track.npz) and it has none",
                    seq.name);
 
-  const fs::path target = fs::absolute(dir);
-  static std::atomic<int> counter{0};
-  const fs::path temp =
-      target.parent_path() /
-      fmt::format(".{}.tmp-{}-{}", target.filename().string(), getpid(), counter++);
-  std::error_code ec;
-  fs::create_directories(temp, ec);
-  LT3D_CHECK_INPUT(!ec, IoError, "{}: cannot create the folder ({})", temp.string(), ec.message());
-  try {
+  WriteFolderAtomically(dir, [&](const fs::path& temp) {
     // float16 (T,1,H,W), filled frame by frame; zero bits are +0.0.
     NpyArray deps;
     deps.dtype = DType::kFloat16;
@@ -151,15 +141,7 @@ void WriteLsfOdyssey(const Sequence& seq,
     deps.data.assign(deps.NumElements() * 2, 0);
     WriteVideo(seq, temp / "rgb.mp4", options, &deps);
     WriteArrays(seq, temp, deps);
-    if (fs::exists(target)) fs::remove_all(target);
-    fs::rename(temp, target);
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(temp, ec);
-    throw IoError(fmt::format("writing LSFOdyssey sequence {}: {}", target.string(), e.what()));
-  } catch (...) {
-    fs::remove_all(temp, ec);
-    throw;
-  }
+  });
 }
 
 }  // namespace lt3d::synth

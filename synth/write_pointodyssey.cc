@@ -1,12 +1,9 @@
 #include "synth/write_pointodyssey.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <system_error>
 
 #include <fmt/format.h>
-#include <unistd.h>
 #include <opencv2/imgproc.hpp>
 
 #include "core/atomic_file.h"
@@ -179,15 +176,7 @@ void WritePointOdyssey(const Sequence& seq,
                    "sequence {}: PointOdyssey needs GT tracks (anno.npz) and it has none",
                    seq.name);
 
-  const fs::path target = fs::absolute(seq_dir);
-  static std::atomic<int> counter{0};
-  const fs::path temp =
-      target.parent_path() /
-      fmt::format(".{}.tmp-{}-{}", target.filename().string(), getpid(), counter++);
-  std::error_code ec;
-  fs::create_directories(temp, ec);
-  LT3D_CHECK_INPUT(!ec, IoError, "{}: cannot create the folder ({})", temp.string(), ec.message());
-  try {
+  WriteFolderAtomically(seq_dir, [&](const fs::path& temp) {
     for (const char* sub : {"rgbs", "depths", "masks", "normals"})
       fs::create_directories(temp / sub);
     // Frames are read in order (a video-backed source decodes sequentially) and encoded in
@@ -197,23 +186,14 @@ void WritePointOdyssey(const Sequence& seq,
       const int t1 = std::min(seq.NumFrames(), t0 + batch);
       std::vector<FrameData> frames;
       for (int t = t0; t < t1; ++t) frames.push_back(seq.Frame(t));
-      ParallelFor(t0, t1, [&](std::ptrdiff_t t) {
-        WriteFrame(seq, frames[t - t0], temp, static_cast<int>(t), options);
-      });
+      ParallelForRethrow(t1 - t0,
+                         [&](int k) { WriteFrame(seq, frames[k], temp, t0 + k, options); });
     }
     for (const char* sub : {"depths", "masks", "normals"}) {
       if (fs::is_empty(temp / sub)) fs::remove(temp / sub);
     }
     WriteAnnotations(seq, temp, options);
-    if (fs::exists(target)) fs::remove_all(target);
-    fs::rename(temp, target);
-  } catch (const fs::filesystem_error& e) {
-    fs::remove_all(temp, ec);
-    throw IoError(fmt::format("writing PointOdyssey sequence {}: {}", target.string(), e.what()));
-  } catch (...) {
-    fs::remove_all(temp, ec);
-    throw;
-  }
+  });
 }
 
 }  // namespace lt3d::synth
