@@ -1,19 +1,15 @@
-// `lt3d synth --preset P --seed S --out DIR`: renders a synthetic scene (synth/) and writes it as
-// DIR/<name>.h5 (a canonical HDF5 sequence with GT tracks); the flyingthings preset also writes
-// its scene-flow pairs as DIR/<name>_sceneflow.h5.
+// `lt3d synth --preset P --seed S [--format F] --out DIR`: renders a synthetic scene (synth/) and
+// writes it in any format lt3d reads (synth/write_format.h: layouts, and which presets a format
+// holds); prints what was written and the data spec that loads it.
 #include <cstdio>
-#include <filesystem>
 #include <memory>
-#include <system_error>
 
 #include <fmt/format.h>
 
 #include "apps/commands.h"
-#include "core/error.h"
-#include "core/hdf5_io.h"
 #include "core/progress.h"
 #include "synth/options.h"
-#include "synth/synth.h"
+#include "synth/write_format.h"
 
 namespace lt3d::cli {
 namespace {
@@ -21,6 +17,7 @@ namespace {
 struct SynthArgs {
   std::string preset = "kubric";
   uint64_t seed = 0;
+  std::string format = "hdf5";
   std::string out;
   int frames = 0;
   int width = 0;
@@ -29,42 +26,26 @@ struct SynthArgs {
 };
 
 void RunSynth(const SynthArgs& args) {
-  synth::SynthOptions options = synth::ParsePreset(args.preset);
-  options.seed = args.seed;
-  if (args.frames > 0) options.num_frames = args.frames;
-  if (args.width > 0) options.width = args.width;
-  if (args.height > 0) options.height = args.height;
-  if (args.tracks >= 0) options.num_tracks = args.tracks;
-  const std::string why = options.Validate();
-  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "synth options: {}", why);
+  synth::SynthWriteOptions options;
+  options.format = args.format;
+  options.scene = synth::ParsePreset(args.preset);
+  options.scene.seed = args.seed;
+  if (args.frames > 0) options.scene.num_frames = args.frames;
+  if (args.width > 0) options.scene.width = args.width;
+  if (args.height > 0) options.scene.height = args.height;
+  if (args.tracks >= 0) options.scene.num_tracks = args.tracks;
+  options.out_dir = args.out;
+  options.show_progress = !IsQuiet();
+  const synth::SynthWriteResult result = synth::WriteSynthFormat(options);
+  std::printf("%s", result.Summary().c_str());
+}
 
-  const std::filesystem::path out_dir(args.out);
-  std::error_code error;
-  std::filesystem::create_directories(out_dir, error);
-  LT3D_CHECK_INPUT(
-      !error, IoError, "cannot create output folder '{}': {}", args.out, error.message());
-
-  Hdf5WriteOptions write_options;
-  if (!IsQuiet()) write_options.progress_label = "synth " + options.SequenceName();
-  const Sequence seq = synth::GenerateSequence(options);
-  const auto seq_path = out_dir / (seq.name + ".h5");
-  WriteSequenceHdf5(seq_path, seq, write_options);
-  std::printf("%s: %d frames %dx%d, %d GT tracks (%s queries)\n",
-              seq_path.string().c_str(),
-              seq.NumFrames(),
-              seq.width,
-              seq.height,
-              seq.gt->num_tracks,
-              QueryModeName(seq.query_mode).c_str());
-  if (options.preset == "flyingthings" && options.num_frames >= 2) {
-    const auto pairs = synth::GenerateSceneFlowPairs(options);
-    const auto flow_path = out_dir / (seq.name + "_sceneflow.h5");
-    WriteSceneFlowPairsHdf5(flow_path, pairs, write_options);
-    std::printf("%s: %zu scene-flow pairs of %ld points\n",
-                flow_path.string().c_str(),
-                pairs.size(),
-                pairs.empty() ? 0L : static_cast<long>(pairs.front().pc1.rows()));
+std::string FormatsHelp() {
+  std::string text = "Formats (--format):\n";
+  for (const auto& format : synth::SynthFormats()) {
+    text += fmt::format("  {:<17} {}\n", format.name, format.layout);
   }
+  return text + "NAME is <preset>_seed<seed>; an existing output of that name is replaced.";
 }
 
 void SetupSynth(CLI::App& app) {
@@ -73,18 +54,23 @@ void SetupSynth(CLI::App& app) {
       ->check(CLI::IsMember(synth::PresetNames()))
       ->capture_default_str();
   app.add_option("--seed", args->seed, "Random seed (same seed, same bits)")->capture_default_str();
+  app.add_option("--format", args->format, "Dataset format to write (see below)")
+      ->check(CLI::IsMember(synth::SynthFormatNames()))
+      ->capture_default_str();
   app.add_option("--out", args->out, "Output folder")->required();
   app.add_option("--frames", args->frames, "Number of frames (default: the preset's)");
   app.add_option("--width", args->width, "Image width (default: the preset's)");
   app.add_option("--height", args->height, "Image height (default: the preset's)");
   app.add_option("--tracks", args->tracks, "Number of GT tracks (default: the preset's)");
+  app.footer(FormatsHelp());
   app.callback([args] { RunSynth(*args); });
 }
 
 }  // namespace
 
 LT3D_REGISTER_COMMAND("synth",
-                      "Render a seeded synthetic scene (kubric, odyssey, flyingthings) to HDF5",
+                      "Render a seeded synthetic scene (kubric, odyssey, flyingthings) in any "
+                      "dataset format",
                       20,
                       SetupSynth);
 

@@ -15,6 +15,7 @@
 #include "synth/scene.h"
 #include "synth/synth.h"
 #include "synth/write_flyingthings.h"
+#include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
@@ -423,32 +424,7 @@ TEST_CASE("flyingthings_release_writer_round_trip") {
   CHECK(fs::is_regular_file(root / "frames_cleanpass/TRAIN/A/0000/left/0008.png"));
   CHECK(ReadFlyingThingsCameraData(root / "camera_data/TRAIN/A/0000/camera_data.txt").size() == 3);
 
-  for (int t = 0; t < 2; ++t) {
-    const SceneFlowPair& pair = pairs[t];
-    std::vector<synth::SurfacePoint> surface;
-    scene.Render(t, &surface);
-    // Expected: every pixel with a surface whose point is visible at t + 1 (flow_occlusions).
-    int expected = 0;
-    for (const auto& p : surface)
-      expected += (p.instance >= 0 && !scene.Observe(p, t + 1).occluded) ? 1 : 0;
-    REQUIRE(pair.pc1.rows() == expected);
-    double max_err1 = 0, max_err2 = 0;
-    for (Eigen::Index i = 0; i < pair.pc1.rows(); ++i) {
-      const Eigen::Vector3d x1 = pair.pc1.row(i).transpose().cast<double>();
-      const int u = static_cast<int>(std::lround(x1.x() / x1.z() * 1050 + 479.5));
-      const int v = static_cast<int>(std::lround(x1.y() / x1.z() * 1050 + 269.5));
-      const synth::SurfaceHit hit = scene.CastPixel(t, u, v);
-      REQUIRE(hit.hit);
-      const Eigen::Vector3d gt1 = scene.Cameras()[t].cam_from_world * hit.x_in_world;
-      const Eigen::Vector3d gt2 = scene.Observe(hit.point, t + 1).x_in_cam;
-      max_err1 = std::max(max_err1, (x1 - gt1).norm() / gt1.z());
-      max_err2 =
-          std::max(max_err2, (pair.pc2.row(i).transpose().cast<double>() - gt2).norm() / gt2.z());
-    }
-    // float32 PFM precision: relative errors of a few 1e-7.
-    CHECK(max_err1 < 2e-6);
-    CHECK(max_err2 < 2e-6);
-  }
+  test::CheckFlyingThingsRoundTrip(scene, pairs, options.max_depth_m);
 
   // The .flo variant loads to the same clouds.
   synth::FlyingThingsWriteOptions flo;
@@ -475,25 +451,8 @@ TEST_CASE("flyingthings_hpl_writer_round_trip") {
   const fs::path root = test::ScratchDir("ft_hpl_writer") / "FlyingThings3D_subset_processed_35m";
   synth::WriteFlyingThingsHpl(gt, root);
   const std::vector<SceneFlowPair> loaded = LoadFlyingThingsHplPairs(root);
-  REQUIRE(loaded.size() == gt.size());
-  for (size_t k = 0; k < gt.size(); ++k) {
-    CHECK(loaded[k].name == fmt::format("val/{:07d}", k));
-    Eigen::Index j = 0;
-    for (Eigen::Index i = 0; i < gt[k].pc1.rows(); ++i) {
-      const Eigen::Vector3f a = gt[k].pc1.row(i).transpose();
-      const Eigen::Vector3f b = a + Eigen::Vector3f(gt[k].flow.row(i).transpose());
-      if (!(gt[k].valid.empty() || gt[k].valid[i]) || !(a.z() < 35 && b.z() < 35)) continue;
-      REQUIRE(j < loaded[k].pc1.rows());
-      CHECK(Eigen::Vector3f(loaded[k].pc1.row(j).transpose()) == a);  // the flip is exact
-      CHECK((Eigen::Vector3f(loaded[k].flow.row(j).transpose()) -
-             Eigen::Vector3f(gt[k].flow.row(i).transpose()))
-                .cwiseAbs()
-                .maxCoeff() < 1e-5f);
-      ++j;
-    }
-    CHECK(j == loaded[k].pc1.rows());
-    CHECK(j > 1000);
-  }
+  test::CheckFlyingThingsHplRoundTrip(gt, loaded);
+  for (size_t k = 0; k < loaded.size(); ++k) CHECK(loaded[k].name == fmt::format("val/{:07d}", k));
 }
 
 }  // namespace

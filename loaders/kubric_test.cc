@@ -15,6 +15,7 @@
 #include "synth/scene.h"
 #include "synth/synth.h"
 #include "synth/write_kubric.h"
+#include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
@@ -244,85 +245,11 @@ TEST_CASE("kubric_writer_round_trip") {
   CHECK(seq.query_mode == QueryMode::kStrided);
   REQUIRE(seq.NumFrames() == 24);
   CHECK(seq.width == 256);
-  for (int t = 0; t < 24; ++t) {
-    const Camera& gt = scene.Cameras()[t];
-    const Camera& cam = seq.cameras[t];
-    CHECK(cam.intrinsics.fx == Approx(gt.intrinsics.fx).epsilon(1e-12));
-    CHECK(cam.intrinsics.cx == gt.intrinsics.cx);
-    CHECK(cam.cam_from_world.Matrix().isApprox(gt.cam_from_world.Matrix(), 1e-9));
-  }
-
-  const nlohmann::json ranges = nlohmann::json::parse(ReadFileBytes(dir / "data_ranges.json"));
-  for (int t : {0, 13, 23}) {
-    std::vector<synth::SurfacePoint> surface;
-    const FrameData gt = scene.Render(t, &surface);
-    const FrameData f = seq.Frame(t);
-    CHECK(cv::norm(f.rgb, gt.rgb, cv::NORM_INF) == 0);
-    CHECK(cv::norm(f.mask, gt.mask, cv::NORM_INF) == 0);
-    cv::Mat rel;
-    cv::absdiff(f.depth, gt.depth, rel);
-    cv::divide(rel, gt.depth, rel);
-    CHECK(cv::norm(rel, cv::NORM_INF) < 1e-6);  // float32 distance, then back to z
-    CHECK(cv::norm(f.normals, gt.normals, cv::NORM_INF) < 1e-4);  // 16-bit quantisation
-
-    // Forward flow to the format's precision: one 16-bit step of the clip's range.
-    if (t == 23) continue;
-    const cv::Mat flow = ReadKubricFlow(dir, t, true);
-    const double step = (ranges["forward_flow"]["max"].get<double>() -
-                         ranges["forward_flow"]["min"].get<double>()) /
-                        65535;
-    double max_err = 0;
-    const Camera& next = scene.Cameras()[t + 1];
-    for (int v = 0; v < 256; ++v) {
-      for (int u = 0; u < 256; ++u) {
-        const synth::SurfacePoint& p = surface[v * 256 + u];
-        const Eigen::Vector3d x_in_cam = next.cam_from_world * scene.PointInWorld(p, t + 1);
-        if (p.instance < 0 || x_in_cam.z() <= 0) continue;
-        const Eigen::Vector2d uv = next.intrinsics.Project(x_in_cam);
-        const cv::Vec2f fl = flow.at<cv::Vec2f>(v, u);
-        max_err =
-            std::max({max_err, std::abs(fl[0] - (uv.x() - u)), std::abs(fl[1] - (uv.y() - v))});
-      }
-    }
-    CHECK(max_err <= 0.5 * step + 1e-4);
-  }
-
-  // GT tracks: 256 queries spread over the clip, each visible at its query frame, following the
-  // generator's surface points (background and rigid objects; blobs deform, Kubric cannot say so).
-  REQUIRE(seq.gt.has_value());
+  test::CheckKubricRoundTrip(scene, seq, dir, {0, 13, 23});
+  // 256 queries spread over the clip.
   const TrackSet& tracks = *seq.gt;
   REQUIRE(tracks.num_tracks == 256);
   CHECK(std::set<int>(tracks.query_frame.begin(), tracks.query_frame.end()).size() >= 5);
-  double max_err = 0;
-  int compared = 0, valid_agree = 0, valid_total = 0, occ_agree = 0, occ_total = 0;
-  for (int i = 0; i < tracks.num_tracks; ++i) {
-    const int qt = tracks.query_frame[i];
-    CHECK_FALSE(tracks.Occluded(i, qt));
-    const synth::SurfaceHit hit = scene.CastPixel(
-        qt, static_cast<int>(tracks.query_uv[2 * i]), static_cast<int>(tracks.query_uv[2 * i + 1]));
-    REQUIRE(hit.hit);
-    if (hit.point.instance > 0 && !scene.Object(hit.point.instance - 1).IsRigid()) continue;
-    ++compared;
-    for (int t = 0; t < 24; ++t) {
-      max_err = std::max(
-          max_err, (tracks.Xyz(i, t).cast<double>() - scene.PointInWorld(hit.point, t)).norm());
-      const synth::PointObservation obs = scene.Observe(hit.point, t);
-      ++valid_total;
-      valid_agree += obs.valid == tracks.Valid(i, t) ? 1 : 0;
-      if (obs.valid && tracks.Valid(i, t)) {
-        ++occ_total;
-        occ_agree += obs.occluded == tracks.Occluded(i, t) ? 1 : 0;
-      }
-    }
-  }
-  INFO("tracks compared " << compared << ", max xyz error " << max_err << " m, valid agreement "
-                          << valid_agree << " / " << valid_total << ", occlusion agreement "
-                          << occ_agree << " / " << occ_total);
-  CHECK(compared > 200);
-  CHECK(max_err < 1e-4);
-  CHECK(valid_agree >= 0.999 * valid_total);  // both: in front and inside the image
-  // TAP-Vid's 4-pixel rule and the generator's nearest-pixel rule differ only at silhouettes.
-  CHECK(occ_agree >= 0.95 * occ_total);
 
   KubricOptions same;
   CHECK(SameTracks(tracks, *LoadKubricSequence(dir, same).gt));

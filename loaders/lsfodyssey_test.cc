@@ -12,6 +12,7 @@
 #include "loaders/registry.h"
 #include "synth/synth.h"
 #include "synth/write_lsfodyssey.h"
+#include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
@@ -113,30 +114,7 @@ TEST_CASE("LSFOdyssey writer and loader round-trip a synthetic sequence") {
   CHECK(loaded.Validate().empty());
   REQUIRE(loaded.NumFrames() == 8);
   CHECK(loaded.width == 96);
-  const TrackSet& a = *seq.gt;
-  const TrackSet& b = *loaded.gt;
-  REQUIRE(b.num_tracks == a.num_tracks);
-  for (int i = 0; i < a.num_tracks; ++i) {
-    for (int t = 0; t < a.num_frames; ++t) {
-      CHECK(b.Valid(i, t) == a.Valid(i, t));
-      CHECK(b.Occluded(i, t) == (a.Occluded(i, t) || !a.Valid(i, t)));
-      if (!a.Valid(i, t)) continue;
-      CHECK((b.Xyz(i, t) - a.Xyz(i, t)).norm() < 1e-4f * (1 + a.Xyz(i, t).norm()));
-      CHECK((b.Uv(i, t) - a.Uv(i, t)).norm() < 1e-6f);
-    }
-  }
-  for (int t : {0, 6, 2}) {
-    const FrameData original = seq.Frame(t);
-    const FrameData frame = loaded.Frame(t);
-    // mp4v is lossy: colours agree on average to within a few levels.
-    CHECK(cv::norm(original.rgb, frame.rgb, cv::NORM_L1) / original.rgb.total() / 3 < 12.0);
-    for (int y = 0; y < frame.depth.rows; y += 3) {
-      for (int x = 0; x < frame.depth.cols; x += 3) {
-        const float d = original.depth.at<float>(y, x);
-        if (d > 0 && std::isfinite(d)) CHECK(std::abs(frame.depth.at<float>(y, x) - d) <= d / 1024);
-      }
-    }
-  }
+  test::CheckLsfOdysseyRoundTrip(seq, loaded, {0, 6, 2});
   CHECK(ListSequences(ParseDataSpec(dir.parent_path().string())) ==
         std::vector<std::string>{"odyssey_seed9"});
 }

@@ -11,6 +11,7 @@
 #include "loaders/registry.h"
 #include "synth/synth.h"
 #include "synth/write_pointodyssey.h"
+#include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
@@ -26,11 +27,6 @@ Sequence SmallOdyssey(uint64_t seed) {
   options.height = 64;
   options.num_tracks = 48;
   return synth::GenerateSequence(options);
-}
-
-// float16 keeps 11 significant bits: round-to-nearest is within 2^-11 relative.
-bool WithinHalf(float expected, float actual) {
-  return std::abs(expected - actual) <= std::abs(expected) * (1.0f / 2048) + 1e-7f;
 }
 
 std::string ErrorOf(const std::function<void()>& fn) {
@@ -66,62 +62,8 @@ TEST_CASE(
   CHECK(loaded.width == 96);
   CHECK(loaded.height == 64);
   REQUIRE(loaded.NumFrames() == 6);
-  for (int t = 0; t < 6; ++t) {
-    const Intrinsics& a = seq.cameras[t].intrinsics;
-    const Intrinsics& b = loaded.cameras[t].intrinsics;
-    CHECK(WithinHalf(a.fx, b.fx));
-    CHECK(WithinHalf(a.cy, b.cy));
-    CHECK((seq.cameras[t].cam_from_world.Matrix() - loaded.cameras[t].cam_from_world.Matrix())
-              .cwiseAbs()
-              .maxCoeff() < 0.01);
-  }
-
-  REQUIRE(loaded.gt.has_value());
-  const TrackSet& a = *seq.gt;
-  const TrackSet& b = *loaded.gt;
-  REQUIRE(b.num_tracks == a.num_tracks);
-  REQUIRE(b.num_frames == a.num_frames);
-  int checked = 0;
-  for (int i = 0; i < a.num_tracks; ++i) {
-    for (int t = 0; t < a.num_frames; ++t) {
-      CHECK(b.Valid(i, t) == a.Valid(i, t));
-      CHECK(b.Occluded(i, t) == (a.Occluded(i, t) || !a.Valid(i, t)));
-      for (int k = 0; k < 3; ++k) CHECK(WithinHalf(a.Xyz(i, t)[k], b.Xyz(i, t)[k]));
-      for (int k = 0; k < 2; ++k) CHECK(WithinHalf(a.Uv(i, t)[k], b.Uv(i, t)[k]));
-      ++checked;
-    }
-    if (a.query_frame[i] == 0) CHECK(b.query_frame[i] == 0);
-  }
-  CHECK(checked == 48 * 6);
+  test::CheckPointOdysseyRoundTrip(seq, loaded, {0, 5, 2});
   CHECK(loaded.query_mode == QueryMode::kFirst);
-
-  for (int t : {0, 5, 2}) {
-    const FrameData original = seq.Frame(t);
-    const FrameData frame = loaded.Frame(t);
-    REQUIRE(frame.rgb.type() == CV_8UC3);
-    REQUIRE(frame.depth.type() == CV_32FC1);
-    // JPEG at quality 95: colours agree to a few levels on average.
-    CHECK(cv::norm(original.rgb, frame.rgb, cv::NORM_L1) / original.rgb.total() / 3 < 4.0);
-    // 16-bit PNG depth: truncation loses less than one 15.3 mm step.
-    double max_err = 0;
-    int with_depth = 0;
-    for (int y = 0; y < frame.depth.rows; ++y) {
-      for (int x = 0; x < frame.depth.cols; ++x) {
-        const float d = original.depth.at<float>(y, x);
-        if (!(std::isfinite(d) && d > 0 && d < 1000)) continue;
-        const double err = d - frame.depth.at<float>(y, x);
-        CHECK(err >= -1e-4);
-        max_err = std::max(max_err, std::abs(err));
-        ++with_depth;
-      }
-    }
-    CHECK(with_depth > 0);
-    CHECK(max_err < 0.016);
-    if (!original.mask.empty()) {
-      REQUIRE(frame.mask.type() == CV_32SC1);
-      CHECK(cv::countNonZero(original.mask != frame.mask) == 0);
-    }
-  }
 }
 
 TEST_CASE("PointOdyssey v1.0 annotations.npz: valid = vis < 2, visible = vis == 1") {
@@ -314,7 +256,7 @@ TEST_CASE("PointOdyssey writer converts the real LSFOdyssey sequence losslessly 
     for (int t = 0; t < a.num_frames; ++t) {
       CHECK(b.Valid(i, t) == a.Valid(i, t));
       if (!a.Valid(i, t)) continue;
-      for (int k = 0; k < 3; ++k) CHECK(WithinHalf(a.Xyz(i, t)[k], b.Xyz(i, t)[k]));
+      for (int k = 0; k < 3; ++k) CHECK(test::WithinHalf(a.Xyz(i, t)[k], b.Xyz(i, t)[k]));
     }
   }
   const FrameData original = real.Frame(20);

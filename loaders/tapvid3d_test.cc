@@ -11,6 +11,7 @@
 #include "loaders/registry.h"
 #include "synth/synth.h"
 #include "synth/write_tapvid3d.h"
+#include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
@@ -75,36 +76,7 @@ TEST_CASE("TAPVid-3D writer and loader round-trip a synthetic sequence") {
   CHECK(loaded.query_mode == QueryMode::kStrided);
   REQUIRE(loaded.NumFrames() == 6);
   CHECK(loaded.width == 80);
-  CHECK(loaded.height == 64);
-  for (int t = 0; t < 6; ++t) {
-    CHECK((loaded.cameras[t].cam_from_world.Matrix() - seq.cameras[t].cam_from_world.Matrix())
-              .cwiseAbs()
-              .maxCoeff() < 1e-9);
-    CHECK(loaded.cameras[t].intrinsics.fx == seq.cameras[t].intrinsics.fx);
-  }
-  const TrackSet& a = *seq.gt;
-  const TrackSet& b = *loaded.gt;
-  REQUIRE(b.num_tracks == a.num_tracks);  // every synthetic track has a visible query
-  for (int i = 0; i < a.num_tracks; ++i) {
-    CHECK(b.query_frame[i] == a.query_frame[i]);
-    CHECK((Eigen::Vector2f(&b.query_uv[2 * i]) - Eigen::Vector2f(&a.query_uv[2 * i])).norm() <
-          1e-6f);
-    CHECK((Eigen::Vector3f(&b.query_xyz[3 * i]) - Eigen::Vector3f(&a.query_xyz[3 * i])).norm() <
-          1e-4f);
-    for (int t = 0; t < a.num_frames; ++t) {
-      const bool in_front = (seq.cameras[t].cam_from_world * a.Xyz(i, t).cast<double>()).z() > 0;
-      CHECK(b.Valid(i, t) == in_front);
-      CHECK(b.Occluded(i, t) == (a.Occluded(i, t) || !a.Valid(i, t)));
-      if (!in_front) continue;
-      CHECK((b.Xyz(i, t) - a.Xyz(i, t)).norm() < 1e-4f);
-      // uv is re-projected: equal to the generator's uv wherever that was valid.
-      if (a.Valid(i, t)) CHECK((b.Uv(i, t) - a.Uv(i, t)).norm() < 1e-3f);
-    }
-  }
-  const FrameData original = seq.Frame(3);
-  const FrameData frame = loaded.Frame(3);
-  CHECK(frame.depth.empty());
-  CHECK(cv::norm(original.rgb, frame.rgb, cv::NORM_L1) / original.rgb.total() / 3 < 4.0);
+  test::CheckTapVid3dRoundTrip(seq, loaded, {3});
 }
 
 TEST_CASE("TAPVid-3D without extrinsics_w2c: the world is each frame's camera") {

@@ -46,6 +46,16 @@ std::string SynthOptions::Validate() const {
 
 std::string SynthOptions::SequenceName() const { return fmt::format("{}_seed{}", preset, seed); }
 
+Intrinsics SynthOptions::CameraIntrinsics() const {
+  Intrinsics k;
+  k.fx = k.fy = focal_per_width * width;
+  k.cx = 0.5 * (width - 1);
+  k.cy = 0.5 * (height - 1);
+  k.width = width;
+  k.height = height;
+  return k;
+}
+
 std::vector<std::string> PresetNames() { return {"kubric", "odyssey", "flyingthings"}; }
 
 SynthOptions ParsePreset(const std::string& name) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/geometry.h"
 #include "core/tracks.h"
 
 namespace lt3d::synth {
@@ -52,6 +53,8 @@ struct SynthOptions {
   std::string Validate() const;
   // "<preset>_seed<seed>".
   std::string SequenceName() const;
+  // The camera of every frame: fx = fy = focal_per_width * width, (cx, cy) = the image centre.
+  Intrinsics CameraIntrinsics() const;
 };
 
 // The preset names ParsePreset accepts: "kubric", "odyssey", "flyingthings".

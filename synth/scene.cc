@@ -323,12 +323,7 @@ Camera SynthScene::CameraAt(double tau) const {
   // rotation.
   const Eigen::Vector3d target_in_world = target_in_world_ + 3.0 * shake.tail<3>();
   Camera camera;
-  const int w = options_.width, h = options_.height;
-  camera.intrinsics.fx = camera.intrinsics.fy = options_.focal_per_width * w;
-  camera.intrinsics.cx = 0.5 * (w - 1);
-  camera.intrinsics.cy = 0.5 * (h - 1);
-  camera.intrinsics.width = w;
-  camera.intrinsics.height = h;
+  camera.intrinsics = options_.CameraIntrinsics();
   camera.cam_from_world =
       LookAtCamFromWorld(centre_in_world, target_in_world, Eigen::Vector3d::UnitZ());
   return camera;

@@ -44,6 +44,11 @@ std::string BlenderMatrixLine(const char* which, const Rigid3& world_from_cam_cv
 
 }  // namespace
 
+bool IsFlyingThingsCamera(const Intrinsics& k) {
+  return std::abs(k.fx - kFocalPx) < 1e-9 && std::abs(k.fy - kFocalPx) < 1e-9 &&
+         std::abs(k.cx - kCx) < 1e-9 && std::abs(k.cy - kCy) < 1e-9;
+}
+
 std::string FlyingThingsWriteOptions::Validate() const {
   if (first_frame < 0) return fmt::format("first_frame {} (expected >= 0)", first_frame);
   if (scene.empty() || fs::path(scene).is_absolute() || scene.find("..") != std::string::npos) {
@@ -68,8 +73,7 @@ void WriteFlyingThings(const SynthScene& scene,
   const int T = scene.NumFrames();
   for (int t = 0; t < T; ++t) {
     const Intrinsics& k = scene.Cameras()[t].intrinsics;
-    LT3D_CHECK_INPUT(std::abs(k.fx - kFocalPx) < 1e-9 && std::abs(k.fy - kFocalPx) < 1e-9 &&
-                         std::abs(k.cx - kCx) < 1e-9 && std::abs(k.cy - kCy) < 1e-9,
+    LT3D_CHECK_INPUT(IsFlyingThingsCamera(k),
                      InvalidArgument,
                      "FlyingThings3D writer: frame {} camera fx={} fy={} cx={} cy={} (the format "
                      "needs fx = fy = 1050, "

@@ -38,10 +38,15 @@
 #include <string>
 #include <vector>
 
+#include "core/geometry.h"
 #include "core/sequence.h"
 #include "synth/scene.h"
 
 namespace lt3d::synth {
+
+// True when `k` is the release's camera (fx = fy = 1050, cx = 479.5, cy = 269.5), the only one
+// WriteFlyingThings accepts.
+bool IsFlyingThingsCamera(const Intrinsics& k);
 
 struct FlyingThingsWriteOptions {
   std::string scene = "TRAIN/A/0000";  // S: relative path of the scene inside each top folder

@@ -5,8 +5,10 @@ lt3d_add_test(MODULE cli
     eval_cli_test.cc
     bad_input_test.cc
     resume_test.cc
+    synth_cli_test.cc
   DEPS
-    lt3d_core)
+    lt3d_core
+    lt3d_loaders)
 add_dependencies(lt3d_cli_test lt3d)
 target_compile_definitions(lt3d_cli_test PRIVATE LT3D_BIN="$<TARGET_FILE:lt3d>")
 
