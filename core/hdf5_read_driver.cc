@@ -38,18 +38,20 @@ CheckedFile* Cast(H5FD_t* file) { return reinterpret_cast<CheckedFile*>(file); }
 const CheckedFile* Cast(const H5FD_t* file) { return reinterpret_cast<const CheckedFile*>(file); }
 
 // Reads `size` bytes at `addr`; bytes past the end of the file read as zeros (as libhdf5's own
-// sec2 driver does).
-void ReadAt(int fd, haddr_t eof, haddr_t addr, size_t size, uint8_t* out) {
+// sec2 driver does). False on an I/O error.
+bool ReadAt(int fd, haddr_t eof, haddr_t addr, size_t size, uint8_t* out) {
   while (size > 0 && addr < eof) {
     const size_t want = static_cast<size_t>(std::min<haddr_t>(size, eof - addr));
     const ssize_t got = ::pread(fd, out, want, static_cast<off_t>(addr));
     if (got < 0 && errno == EINTR) continue;
-    if (got <= 0) break;
+    if (got < 0) return false;
+    if (got == 0) break;  // the file shrank since it was opened
     out += got;
     addr += static_cast<haddr_t>(got);
     size -= static_cast<size_t>(got);
   }
   std::memset(out, 0, size);
+  return true;
 }
 
 uint64_t DecodeLittleEndian(const uint8_t* p, unsigned bytes) {
@@ -66,7 +68,7 @@ unsigned FindSizeOfLengths(int fd, haddr_t eof) {
   static const uint8_t kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
   for (haddr_t addr = 0; addr < eof; addr = addr == 0 ? 512 : addr * 2) {
     uint8_t head[16];
-    ReadAt(fd, eof, addr, sizeof(head), head);
+    if (!ReadAt(fd, eof, addr, sizeof(head), head)) return 0;
     if (std::memcmp(head, kSignature, sizeof(kSignature)) != 0) continue;
     // Superblock versions 0 and 1 keep it at byte 14, versions 2 and 3 at byte 10.
     const unsigned size = head[8] <= 1 ? head[14] : head[10];
@@ -111,7 +113,7 @@ bool CollectionIsSafe(CheckedFile& file, haddr_t addr, const uint8_t* data, size
   const unsigned sizeof_size = file.sizeof_size;
   if (sizeof_size == 0) return false;
   uint8_t header[16];
-  ReadAt(file.fd, file.eof, addr, sizeof(header), header);
+  if (!ReadAt(file.fd, file.eof, addr, sizeof(header), header)) return false;
   const uint64_t collection_size = DecodeLittleEndian(header + 8, sizeof_size);
   if (collection_size < PaddedTo8(8 + sizeof_size) || collection_size > file.eof ||
       addr > file.eof - collection_size) {
@@ -122,8 +124,8 @@ bool CollectionIsSafe(CheckedFile& file, haddr_t addr, const uint8_t* data, size
     ends = CollectionWalkEnds(data, static_cast<size_t>(collection_size), sizeof_size);
   } else {
     std::vector<uint8_t> collection(static_cast<size_t>(collection_size));
-    ReadAt(file.fd, file.eof, addr, collection.size(), collection.data());
-    ends = CollectionWalkEnds(collection.data(), collection.size(), sizeof_size);
+    ends = ReadAt(file.fd, file.eof, addr, collection.size(), collection.data()) &&
+           CollectionWalkEnds(collection.data(), collection.size(), sizeof_size);
   }
   if (ends) {
     file.checked_begin = addr;
@@ -192,8 +194,7 @@ herr_t Read(
   CheckedFile* f = Cast(file);
   if (addr == HADDR_UNDEF || addr > f->eoa || size > f->eoa - addr) return -1;
   auto* out = static_cast<uint8_t*>(buffer);
-  ReadAt(f->fd, f->eof, addr, size, out);
-  return CollectionIsSafe(*f, addr, out, size) ? 0 : -1;
+  return ReadAt(f->fd, f->eof, addr, size, out) && CollectionIsSafe(*f, addr, out, size) ? 0 : -1;
 }
 
 herr_t Write(H5FD_t*, H5FD_mem_t, hid_t, haddr_t, size_t, const void*) { return -1; }
