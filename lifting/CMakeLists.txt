@@ -4,6 +4,7 @@ lt3d_add_library(NAME lifting
     lift.cc
     novel_view.cc
     projection.cc
+    world_cloud.cc
   DEPS
     lt3d_core)
 
@@ -14,5 +15,6 @@ lt3d_add_test(MODULE lifting
     lsfodyssey_lift_test.cc
     novel_view_test.cc
     projection_test.cc
+    world_cloud_test.cc
   DEPS
     lt3d_lifting)

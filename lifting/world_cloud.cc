@@ -1,0 +1,229 @@
+#include "lifting/world_cloud.h"
+
+#include <ctime>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <tbb/parallel_pipeline.h>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace lt3d {
+
+namespace {
+
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+bool HasPoint(float z) { return std::isfinite(z) && z > 0; }
+
+// A frame on its way through the pipeline: its decoded images, then its cloud.
+struct Slot {
+  int t = -1;
+  FrameData frame;
+  WorldCloud cloud;
+};
+
+}  // namespace
+
+void BackProjectFrame(const FrameData& frame,
+                      const Camera& camera,
+                      int frame_index,
+                      WorldCloud* cloud) {
+  const cv::Mat& depth = frame.depth;
+  LT3D_CHECK_INPUT(!depth.empty() && depth.type() == CV_32FC1,
+                   InvalidArgument,
+                   "frame {}: back-projection needs a CV_32FC1 depth map (got {})",
+                   frame_index,
+                   depth.empty() ? "none" : fmt::format("OpenCV type {}", depth.type()));
+  const bool colour = !frame.rgb.empty();
+  LT3D_CHECK_INPUT(!colour || (frame.rgb.type() == CV_8UC3 && frame.rgb.size() == depth.size()),
+                   InvalidArgument,
+                   "frame {}: rgb must be CV_8UC3 of the depth's size {}x{}",
+                   frame_index,
+                   depth.cols,
+                   depth.rows);
+  const int W = depth.cols, H = depth.rows;
+  const size_t pixels = static_cast<size_t>(W) * H;
+
+  // x_in_world = z * R [rx, ry, 1]^T + t = z * (rx R_0 + (ry R_1 + R_2)) + t, with
+  // rx = (x - cx) / fx and ry = (y - cy) / fy: the column part is computed once per frame, the
+  // row part once per row.
+  const Rigid3 world_from_cam = camera.WorldFromCam();
+  const Eigen::Matrix3d R = world_from_cam.rotation.toRotationMatrix();
+  const Eigen::Vector3d& translation = world_from_cam.translation;
+  const Intrinsics& k = camera.intrinsics;
+  std::vector<double> column_part(3 * static_cast<size_t>(W));
+  for (int x = 0; x < W; ++x) {
+    const double rx = (x - k.cx) / k.fx;
+    for (int c = 0; c < 3; ++c) column_part[3 * x + c] = rx * R(c, 0);
+  }
+
+  // Sized for every pixel, then cut to the points: a reused cloud keeps its buffers, so frame
+  // after frame nothing is allocated or cleared.
+  cloud->frame = frame_index;
+  cloud->xyz_in_world.resize(3 * pixels);
+  cloud->pixel_index.resize(pixels);
+  cloud->rgb.resize(colour ? 3 * pixels : 0);
+  float* xyz = cloud->xyz_in_world.data();
+  int32_t* index = cloud->pixel_index.data();
+  uint8_t* rgb_out = cloud->rgb.data();
+  size_t n = 0;
+  for (int y = 0; y < H; ++y) {
+    const double ry = (y - k.cy) / k.fy;
+    double row_part[3];
+    for (int c = 0; c < 3; ++c) row_part[c] = ry * R(c, 1) + R(c, 2);
+    const float* z = depth.ptr<float>(y);
+    const uint8_t* rgb = colour ? frame.rgb.ptr<uint8_t>(y) : nullptr;
+    for (int x = 0; x < W; ++x) {
+      if (!HasPoint(z[x])) continue;
+      const double zx = z[x];
+      for (int c = 0; c < 3; ++c) {
+        xyz[3 * n + c] =
+            static_cast<float>(zx * (column_part[3 * x + c] + row_part[c]) + translation[c]);
+      }
+      if (colour) {
+        for (int c = 0; c < 3; ++c) rgb_out[3 * n + c] = rgb[3 * x + c];
+      }
+      index[n] = y * W + x;
+      ++n;
+    }
+  }
+  cloud->xyz_in_world.resize(3 * n);
+  cloud->pixel_index.resize(n);
+  if (colour) cloud->rgb.resize(3 * n);
+}
+
+WorldCloud BackProjectFrame(const FrameData& frame, const Camera& camera, int frame_index) {
+  WorldCloud cloud;
+  BackProjectFrame(frame, camera, frame_index, &cloud);
+  return cloud;
+}
+
+std::string WorldCloudPipelineOptions::Validate() const {
+  if (begin_frame < 0) return fmt::format("begin_frame must be >= 0 (got {})", begin_frame);
+  if (end_frame >= 0 && end_frame < begin_frame) {
+    return fmt::format("end_frame {} is before begin_frame {}", end_frame, begin_frame);
+  }
+  if (max_frames_in_flight < 0) {
+    return fmt::format("max_frames_in_flight must be >= 0 (got {})", max_frames_in_flight);
+  }
+  return "";
+}
+
+double WorldCloudPipelineResult::FramesPerSecond() const {
+  return wall_seconds > 0 ? num_frames / wall_seconds : 0.0;
+}
+
+double WorldCloudPipelineResult::LoadShare() const {
+  const double total = load_cpu_seconds + backproject_cpu_seconds + consume_cpu_seconds;
+  return total > 0 ? load_cpu_seconds / total : 0.0;
+}
+
+std::string WorldCloudPipelineResult::Summary() const {
+  return fmt::format(
+      "{} frames, {} points in {:.3f} s: {:.1f} frames/s; CPU time: load {:.1f} ms/frame "
+      "({:.0f}%), "
+      "back-projection {:.2f} ms/frame, consumer {:.2f} ms/frame",
+      num_frames,
+      num_points,
+      wall_seconds,
+      FramesPerSecond(),
+      num_frames > 0 ? 1e3 * load_cpu_seconds / num_frames : 0.0,
+      100 * LoadShare(),
+      num_frames > 0 ? 1e3 * backproject_cpu_seconds / num_frames : 0.0,
+      num_frames > 0 ? 1e3 * consume_cpu_seconds / num_frames : 0.0);
+}
+
+WorldCloudPipelineResult RunWorldCloudPipeline(
+    const Sequence& seq,
+    const WorldCloudPipelineOptions& options,
+    const std::function<void(const WorldCloud&)>& consume) {
+  const std::string why = options.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "world cloud pipeline: {}", why);
+  const int end = options.end_frame < 0 ? seq.NumFrames() : options.end_frame;
+  LT3D_CHECK_INPUT(end <= seq.NumFrames(),
+                   InvalidArgument,
+                   "world cloud pipeline: end_frame {} is past the {} frames of sequence {}",
+                   end,
+                   seq.NumFrames(),
+                   seq.name);
+  const int begin = options.begin_frame;
+  const int n = std::max(0, end - begin);
+  const size_t tokens = static_cast<size_t>(
+      options.max_frames_in_flight > 0 ? options.max_frames_in_flight : 2 * NumThreads());
+
+  // One slot per frame in flight, recycled once its cloud is consumed: after the first frames
+  // the clouds' buffers are reused, not allocated (page faults cost as much as back-projection).
+  std::vector<Slot> slots(tokens);
+  std::vector<Slot*> free_slots;
+  for (Slot& slot : slots) free_slots.push_back(&slot);
+  std::mutex free_mutex;
+  // Per-frame CPU times, each written by the one thread that ran the stage for that frame.
+  std::vector<double> load_cpu(n, 0.0), backproject_cpu(n, 0.0);
+  double consume_cpu = 0;
+  size_t num_points = 0;
+  int next = begin;
+  const auto start = std::chrono::steady_clock::now();
+  tbb::parallel_pipeline(
+      tokens,
+      tbb::make_filter<void, Slot*>(tbb::filter_mode::serial_in_order,
+                                    [&](tbb::flow_control& control) -> Slot* {
+                                      if (next >= end) {
+                                        control.stop();
+                                        return nullptr;
+                                      }
+                                      // The token limit keeps a slot free for every new frame.
+                                      std::lock_guard<std::mutex> lock(free_mutex);
+                                      Slot* slot = free_slots.back();
+                                      free_slots.pop_back();
+                                      slot->t = next++;
+                                      return slot;
+                                    }) &
+          tbb::make_filter<Slot*, Slot*>(tbb::filter_mode::parallel,
+                                         [&](Slot* slot) {
+                                           const double cpu0 = ThreadCpuSeconds();
+                                           // Freed first, so the decoder can reuse its memory.
+                                           slot->frame = FrameData();
+                                           slot->frame = seq.Frame(slot->t);
+                                           load_cpu[slot->t - begin] = ThreadCpuSeconds() - cpu0;
+                                           return slot;
+                                         }) &
+          tbb::make_filter<Slot*, Slot*>(
+              tbb::filter_mode::parallel,
+              [&](Slot* slot) {
+                const double cpu0 = ThreadCpuSeconds();
+                BackProjectFrame(slot->frame, seq.cameras[slot->t], slot->t, &slot->cloud);
+                backproject_cpu[slot->t - begin] = ThreadCpuSeconds() - cpu0;
+                return slot;
+              }) &
+          tbb::make_filter<Slot*, void>(tbb::filter_mode::serial_in_order, [&](Slot* slot) {
+            const double cpu0 = ThreadCpuSeconds();
+            num_points += slot->cloud.NumPoints();
+            consume(slot->cloud);
+            consume_cpu += ThreadCpuSeconds() - cpu0;
+            std::lock_guard<std::mutex> lock(free_mutex);
+            free_slots.push_back(slot);
+          }));
+  WorldCloudPipelineResult result;
+  result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.num_frames = n;
+  result.num_points = num_points;
+  result.load_cpu_seconds = std::accumulate(load_cpu.begin(), load_cpu.end(), 0.0);
+  result.backproject_cpu_seconds =
+      std::accumulate(backproject_cpu.begin(), backproject_cpu.end(), 0.0);
+  result.consume_cpu_seconds = consume_cpu;
+  return result;
+}
+
+}  // namespace lt3d
