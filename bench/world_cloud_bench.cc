@@ -193,7 +193,7 @@ int Run(int num_frames, int threads, int repeats, int width, int height) {
   const double serial_seconds = BestWallSeconds(repeats, [&] {
     lt3d::WorldCloud cloud;
     for (int t = 0; t < num_frames; ++t) {
-      lt3d::BackProjectFrame(seq.Frame(t), seq.cameras[t], t, &cloud);
+      lt3d::BackProjectFrame(seq.Frame(t), seq.cameras[t], t, {}, &cloud);
       if (cloud.NumPoints() != naive[t].points) throw lt3d::Error("bench: serial kernel differs");
     }
   });

@@ -4,7 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
+#include <cstring>
+#include <limits>
 #include <mutex>
 #include <numeric>
 
@@ -24,7 +25,48 @@ double ThreadCpuSeconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-bool HasPoint(float z) { return std::isfinite(z) && z > 0; }
+// isfinite(z) && z > 0 without a branch, so that the row loops below vectorize.
+bool HasPoint(float z) { return (z > 0.0f) & (z <= std::numeric_limits<float>::max()); }
+
+int CountPoints(const float* __restrict z, int width) {
+  int count = 0;
+  for (int x = 0; x < width; ++x) count += HasPoint(z[x]);
+  return count;
+}
+
+// x_in_world of every pixel of a row, one array per axis (so the compiler vectorizes it; pixels
+// without depth get garbage, dropped later): a[c][x] = z[x] * (column[c][x] + row[c]) + t[c].
+void BackProjectRow(const float* __restrict z,
+                    const double* __restrict column0,
+                    const double* __restrict column1,
+                    const double* __restrict column2,
+                    const double row[3],
+                    const double t[3],
+                    int width,
+                    float* __restrict a0,
+                    float* __restrict a1,
+                    float* __restrict a2) {
+  const double row0 = row[0], row1 = row[1], row2 = row[2];
+  const double t0 = t[0], t1 = t[1], t2 = t[2];
+  for (int x = 0; x < width; ++x) {
+    const double zx = z[x];
+    a0[x] = static_cast<float>(zx * (column0[x] + row0) + t0);
+    a1[x] = static_cast<float>(zx * (column1[x] + row1) + t1);
+    a2[x] = static_cast<float>(zx * (column2[x] + row2) + t2);
+  }
+}
+
+void Interleave(const float* __restrict a0,
+                const float* __restrict a1,
+                const float* __restrict a2,
+                int width,
+                float* __restrict xyz) {
+  for (int x = 0; x < width; ++x) {
+    xyz[3 * x] = a0[x];
+    xyz[3 * x + 1] = a1[x];
+    xyz[3 * x + 2] = a2[x];
+  }
+}
 
 // A frame on its way through the pipeline: its decoded images, then its cloud.
 struct Slot {
@@ -38,6 +80,7 @@ struct Slot {
 void BackProjectFrame(const FrameData& frame,
                       const Camera& camera,
                       int frame_index,
+                      const BackProjectOptions& options,
                       WorldCloud* cloud) {
   const cv::Mat& depth = frame.depth;
   LT3D_CHECK_INPUT(!depth.empty() && depth.type() == CV_32FC1,
@@ -45,13 +88,15 @@ void BackProjectFrame(const FrameData& frame,
                    "frame {}: back-projection needs a CV_32FC1 depth map (got {})",
                    frame_index,
                    depth.empty() ? "none" : fmt::format("OpenCV type {}", depth.type()));
-  const bool colour = !frame.rgb.empty();
-  LT3D_CHECK_INPUT(!colour || (frame.rgb.type() == CV_8UC3 && frame.rgb.size() == depth.size()),
+  const bool has_rgb = !frame.rgb.empty();
+  LT3D_CHECK_INPUT(!has_rgb || (frame.rgb.type() == CV_8UC3 && frame.rgb.size() == depth.size()),
                    InvalidArgument,
                    "frame {}: rgb must be CV_8UC3 of the depth's size {}x{}",
                    frame_index,
                    depth.cols,
                    depth.rows);
+  const bool colour = options.colour && has_rgb;
+  const bool index = options.pixel_index;
   const int W = depth.cols, H = depth.rows;
   const size_t pixels = static_cast<size_t>(W) * H;
 
@@ -60,23 +105,27 @@ void BackProjectFrame(const FrameData& frame,
   // row part once per row.
   const Rigid3 world_from_cam = camera.WorldFromCam();
   const Eigen::Matrix3d R = world_from_cam.rotation.toRotationMatrix();
-  const Eigen::Vector3d& translation = world_from_cam.translation;
+  const double translation[3] = {
+      world_from_cam.translation[0], world_from_cam.translation[1], world_from_cam.translation[2]};
   const Intrinsics& k = camera.intrinsics;
   std::vector<double> column_part(3 * static_cast<size_t>(W));
+  double* column[3] = {column_part.data(), column_part.data() + W, column_part.data() + 2 * W};
   for (int x = 0; x < W; ++x) {
     const double rx = (x - k.cx) / k.fx;
-    for (int c = 0; c < 3; ++c) column_part[3 * x + c] = rx * R(c, 0);
+    for (int c = 0; c < 3; ++c) column[c][x] = rx * R(c, 0);
   }
+  std::vector<float> row_points(3 * static_cast<size_t>(W));
+  float* a[3] = {row_points.data(), row_points.data() + W, row_points.data() + 2 * W};
 
   // Sized for every pixel, then cut to the points: a reused cloud keeps its buffers, so frame
   // after frame nothing is allocated or cleared.
   cloud->frame = frame_index;
   cloud->xyz_in_world.resize(3 * pixels);
-  cloud->pixel_index.resize(pixels);
   cloud->rgb.resize(colour ? 3 * pixels : 0);
+  cloud->pixel_index.resize(index ? pixels : 0);
   float* xyz = cloud->xyz_in_world.data();
-  int32_t* index = cloud->pixel_index.data();
   uint8_t* rgb_out = cloud->rgb.data();
+  int32_t* index_out = cloud->pixel_index.data();
   size_t n = 0;
   for (int y = 0; y < H; ++y) {
     const double ry = (y - k.cy) / k.fy;
@@ -84,28 +133,34 @@ void BackProjectFrame(const FrameData& frame,
     for (int c = 0; c < 3; ++c) row_part[c] = ry * R(c, 1) + R(c, 2);
     const float* z = depth.ptr<float>(y);
     const uint8_t* rgb = colour ? frame.rgb.ptr<uint8_t>(y) : nullptr;
+    BackProjectRow(z, column[0], column[1], column[2], row_part, translation, W, a[0], a[1], a[2]);
+    if (CountPoints(z, W) == W) {
+      // Rows without holes, most of them in real data, are copied whole.
+      Interleave(a[0], a[1], a[2], W, xyz + 3 * n);
+      if (colour) std::memcpy(rgb_out + 3 * n, rgb, 3 * static_cast<size_t>(W));
+      if (index) std::iota(index_out + n, index_out + n + W, y * W);
+      n += W;
+      continue;
+    }
     for (int x = 0; x < W; ++x) {
       if (!HasPoint(z[x])) continue;
-      const double zx = z[x];
-      for (int c = 0; c < 3; ++c) {
-        xyz[3 * n + c] =
-            static_cast<float>(zx * (column_part[3 * x + c] + row_part[c]) + translation[c]);
-      }
-      if (colour) {
-        for (int c = 0; c < 3; ++c) rgb_out[3 * n + c] = rgb[3 * x + c];
-      }
-      index[n] = y * W + x;
+      for (int c = 0; c < 3; ++c) xyz[3 * n + c] = a[c][x];
+      if (colour) std::memcpy(rgb_out + 3 * n, rgb + 3 * x, 3);
+      if (index) index_out[n] = y * W + x;
       ++n;
     }
   }
   cloud->xyz_in_world.resize(3 * n);
-  cloud->pixel_index.resize(n);
-  if (colour) cloud->rgb.resize(3 * n);
+  cloud->rgb.resize(colour ? 3 * n : 0);
+  cloud->pixel_index.resize(index ? n : 0);
 }
 
-WorldCloud BackProjectFrame(const FrameData& frame, const Camera& camera, int frame_index) {
+WorldCloud BackProjectFrame(const FrameData& frame,
+                            const Camera& camera,
+                            int frame_index,
+                            const BackProjectOptions& options) {
   WorldCloud cloud;
-  BackProjectFrame(frame, camera, frame_index, &cloud);
+  BackProjectFrame(frame, camera, frame_index, options, &cloud);
   return cloud;
 }
 
@@ -202,7 +257,8 @@ WorldCloudPipelineResult RunWorldCloudPipeline(
               tbb::filter_mode::parallel,
               [&](Slot* slot) {
                 const double cpu0 = ThreadCpuSeconds();
-                BackProjectFrame(slot->frame, seq.cameras[slot->t], slot->t, &slot->cloud);
+                BackProjectFrame(
+                    slot->frame, seq.cameras[slot->t], slot->t, options.cloud, &slot->cloud);
                 backproject_cpu[slot->t - begin] = ThreadCpuSeconds() - cpu0;
                 return slot;
               }) &

@@ -20,23 +20,34 @@
 
 namespace lt3d {
 
+// What a cloud holds besides its points. Each extra array is written for every point, so the
+// defaults keep the cloud small: at 960x540 the points alone are 6.2 MB a frame.
+struct BackProjectOptions {
+  bool colour = true;        // rgb of each point, when the frame has a colour image
+  bool pixel_index = false;  // y * width + x of each point
+};
+
 struct WorldCloud {
   int frame = -1;
   std::vector<float> xyz_in_world;   // 3 per point, metres
-  std::vector<uint8_t> rgb;          // 3 per point; empty when the frame has no colour image
-  std::vector<int32_t> pixel_index;  // y * width + x of each point
+  std::vector<uint8_t> rgb;          // 3 per point; empty without colour (option or image)
+  std::vector<int32_t> pixel_index;  // 1 per point; empty unless asked for
 
-  size_t NumPoints() const { return pixel_index.size(); }
+  size_t NumPoints() const { return xyz_in_world.size() / 3; }
 };
 
 // The cloud of frame `frame_index` (depth CV_32FC1 required; rgb CV_8UC3 optional, of the same
 // size). InvalidArgument when the frame has no depth or its images disagree in size.
-WorldCloud BackProjectFrame(const FrameData& frame, const Camera& camera, int frame_index);
+WorldCloud BackProjectFrame(const FrameData& frame,
+                            const Camera& camera,
+                            int frame_index,
+                            const BackProjectOptions& options = {});
 // The same into `cloud`, reusing its buffers: a cloud refilled frame after frame stops
 // allocating once it has held the largest frame.
 void BackProjectFrame(const FrameData& frame,
                       const Camera& camera,
                       int frame_index,
+                      const BackProjectOptions& options,
                       WorldCloud* cloud);
 
 struct WorldCloudPipelineOptions {
@@ -44,6 +55,7 @@ struct WorldCloudPipelineOptions {
   int end_frame = -1;            // exclusive; -1 = the end of the sequence
   int max_frames_in_flight = 0;  // frames held at once (decoded or being back-projected);
                                  // 0 = 2 * NumThreads()
+  BackProjectOptions cloud;      // what each cloud holds
 
   // Empty when usable, else what is wrong.
   std::string Validate() const;
@@ -66,11 +78,12 @@ struct WorldCloudPipelineResult {
 };
 
 // Loads frames [begin_frame, end_frame) of `seq` (FrameSource::Load is thread-safe),
-// back-projects each with seq.cameras[t], and passes each cloud to `consume` in frame order, one
-// call at a time. A cloud is valid during its call only (its buffers are reused for a later
-// frame): copy what you keep. The clouds equal BackProjectFrame(seq.Frame(t), seq.cameras[t], t)
-// bit for bit. A failing frame stops the pipeline and its exception is rethrown; InvalidArgument
-// for options that do not fit the sequence.
+// back-projects each with seq.cameras[t] and options.cloud, and passes each cloud to `consume` in
+// frame order, one call at a time. A cloud is valid during its call only (its buffers are reused
+// for a later frame): copy what you keep. The clouds equal
+// BackProjectFrame(seq.Frame(t), seq.cameras[t], t, options.cloud) bit for bit. A failing frame
+// stops the pipeline and its exception is rethrown; InvalidArgument for options that do not fit
+// the sequence.
 WorldCloudPipelineResult RunWorldCloudPipeline(
     const Sequence& seq,
     const WorldCloudPipelineOptions& options,

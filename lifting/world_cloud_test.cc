@@ -30,9 +30,10 @@ Camera RandomCamera(std::mt19937& rng, int width, int height) {
   return cam;
 }
 
-// Frame t of a seeded random video: depths in (0.2, 40) m with 5% no-depth pixels (0, negative,
-// NaN, inf) and random colours.
-FrameData RandomFrame(int t, int width, int height) {
+// Frame t of a seeded random video: depths in (0.2, 40) m with a share of no-depth pixels (0,
+// negative, NaN, inf) and random colours. At 5% and these widths some rows have every depth and
+// most have holes, so the kernel's two row paths both run.
+FrameData RandomFrame(int t, int width, int height, float no_depth_share = 0.05f) {
   std::mt19937 rng(1000 + t);
   std::uniform_real_distribution<float> depth(0.2f, 40.0f), unit(0.0f, 1.0f);
   const float no_depth[] = {
@@ -43,7 +44,7 @@ FrameData RandomFrame(int t, int width, int height) {
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       frame.depth.at<float>(y, x) =
-          unit(rng) < 0.05f ? no_depth[static_cast<int>(unit(rng) * 3.999f)] : depth(rng);
+          unit(rng) < no_depth_share ? no_depth[static_cast<int>(unit(rng) * 3.999f)] : depth(rng);
       frame.rgb.at<cv::Vec3b>(y, x) = cv::Vec3b(rng() % 256, rng() % 256, rng() % 256);
     }
   }
@@ -72,15 +73,17 @@ bool SameBits(const WorldCloud& a, const WorldCloud& b) {
 
 TEST_CASE("world_cloud: BackProjectFrame agrees with the per-pixel formula") {
   std::mt19937 rng(3);
+  BackProjectOptions everything;
+  everything.pixel_index = true;
   WorldCloud reused;
-  for (int trial = 0; trial < 5; ++trial) {
-    // Sizes up and down, so the reused cloud both grows and shrinks.
+  for (int trial = 0; trial < 6; ++trial) {
+    // Sizes up and down, so the reused cloud both grows and shrinks; trial 0 has no holes.
     const int W = 37 + 11 * (trial % 3), H = 23 + 7 * (trial % 4);
     const Camera cam = RandomCamera(rng, W, H);
-    const FrameData frame = RandomFrame(trial, W, H);
-    const WorldCloud cloud = BackProjectFrame(frame, cam, trial);
+    const FrameData frame = RandomFrame(trial, W, H, trial == 0 ? 0.0f : 0.05f);
+    const WorldCloud cloud = BackProjectFrame(frame, cam, trial, everything);
     CHECK(cloud.frame == trial);
-    BackProjectFrame(frame, cam, trial, &reused);
+    BackProjectFrame(frame, cam, trial, everything, &reused);
     CHECK(SameBits(reused, cloud));
     size_t n = 0;
     double max_rel_err = 0;
@@ -102,10 +105,29 @@ TEST_CASE("world_cloud: BackProjectFrame agrees with the per-pixel formula") {
       }
     }
     CHECK(n == cloud.NumPoints());
-    CHECK(n > 0.9 * W * H);
+    CHECK(cloud.rgb.size() == 3 * n);
+    CHECK(cloud.pixel_index.size() == n);
+    if (trial == 0) {
+      CHECK(n == static_cast<size_t>(W * H));
+    } else {
+      CHECK(n > 0.9 * W * H);
+    }
     // Double arithmetic rounded to float once: half a float ulp (2^-24 = 6e-8) of the terms.
     INFO("max relative error " << max_rel_err);
     CHECK(max_rel_err < 1e-7);
+
+    // Leaving arrays out leaves the others as they were.
+    WorldCloud expected_default = cloud;
+    expected_default.pixel_index.clear();
+    CHECK(SameBits(BackProjectFrame(frame, cam, trial), expected_default));
+    BackProjectOptions points_only;
+    points_only.colour = false;
+    WorldCloud expected_points = expected_default;
+    expected_points.rgb.clear();
+    CHECK(SameBits(BackProjectFrame(frame, cam, trial, points_only), expected_points));
+    FrameData depth_only;
+    depth_only.depth = frame.depth;
+    CHECK(SameBits(BackProjectFrame(depth_only, cam, trial), expected_points));
   }
 
   FrameData no_depth;
@@ -118,44 +140,53 @@ TEST_CASE("world_cloud: BackProjectFrame agrees with the per-pixel formula") {
 
 TEST_CASE("world_cloud: the pipeline's clouds equal the serial reference bit for bit") {
   const Sequence seq = RandomVideo(23, 64, 40);
-  std::vector<WorldCloud> serial;
-  for (int t = 0; t < seq.NumFrames(); ++t) {
-    serial.push_back(BackProjectFrame(seq.Frame(t), seq.cameras[t], t));
-  }
-  for (int threads : {1, 2, 4}) {
-    for (int in_flight : {0, 1, 3}) {
-      INFO("threads " << threads << ", frames in flight " << in_flight);
-      SetNumThreads(threads);
-      WorldCloudPipelineOptions options;
-      options.max_frames_in_flight = in_flight;
-      std::vector<WorldCloud> clouds;
-      const WorldCloudPipelineResult result = RunWorldCloudPipeline(
-          seq, options, [&](const WorldCloud& cloud) { clouds.push_back(cloud); });
-      REQUIRE(clouds.size() == serial.size());
-      size_t points = 0;
-      for (size_t t = 0; t < serial.size(); ++t) {
-        CHECK(SameBits(clouds[t], serial[t]));
-        points += serial[t].NumPoints();
-      }
-      CHECK(result.num_frames == 23);
-      CHECK(result.num_points == points);
-      CHECK(result.load_cpu_seconds > 0);
-      CHECK(result.LoadShare() > 0);
-      CHECK(result.LoadShare() < 1);
+  BackProjectOptions everything;
+  everything.pixel_index = true;
+  BackProjectOptions points_only;
+  points_only.colour = false;
+  for (const BackProjectOptions& cloud_options : {BackProjectOptions(), everything, points_only}) {
+    INFO("colour " << cloud_options.colour << ", pixel index " << cloud_options.pixel_index);
+    std::vector<WorldCloud> serial;
+    for (int t = 0; t < seq.NumFrames(); ++t) {
+      serial.push_back(BackProjectFrame(seq.Frame(t), seq.cameras[t], t, cloud_options));
     }
-  }
-  SetNumThreads(0);
+    for (int threads : {1, 2, 4}) {
+      for (int in_flight : {0, 1, 3}) {
+        INFO("threads " << threads << ", frames in flight " << in_flight);
+        SetNumThreads(threads);
+        WorldCloudPipelineOptions options;
+        options.max_frames_in_flight = in_flight;
+        options.cloud = cloud_options;
+        std::vector<WorldCloud> clouds;
+        const WorldCloudPipelineResult result = RunWorldCloudPipeline(
+            seq, options, [&](const WorldCloud& cloud) { clouds.push_back(cloud); });
+        REQUIRE(clouds.size() == serial.size());
+        size_t points = 0;
+        for (size_t t = 0; t < serial.size(); ++t) {
+          CHECK(SameBits(clouds[t], serial[t]));
+          points += serial[t].NumPoints();
+        }
+        CHECK(result.num_frames == 23);
+        CHECK(result.num_points == points);
+        CHECK(result.load_cpu_seconds > 0);
+        CHECK(result.LoadShare() > 0);
+        CHECK(result.LoadShare() < 1);
+      }
+    }
+    SetNumThreads(0);
 
-  // A range of frames.
-  WorldCloudPipelineOptions range;
-  range.begin_frame = 5;
-  range.end_frame = 9;
-  std::vector<int> frames;
-  RunWorldCloudPipeline(seq, range, [&](const WorldCloud& cloud) {
-    CHECK(SameBits(cloud, serial[cloud.frame]));
-    frames.push_back(cloud.frame);
-  });
-  CHECK(frames == std::vector<int>{5, 6, 7, 8});
+    // A range of frames.
+    WorldCloudPipelineOptions range;
+    range.begin_frame = 5;
+    range.end_frame = 9;
+    range.cloud = cloud_options;
+    std::vector<int> frames;
+    RunWorldCloudPipeline(seq, range, [&](const WorldCloud& cloud) {
+      CHECK(SameBits(cloud, serial[cloud.frame]));
+      frames.push_back(cloud.frame);
+    });
+    CHECK(frames == std::vector<int>{5, 6, 7, 8});
+  }
 }
 
 TEST_CASE("world_cloud: a failing frame or bad options stop the pipeline with the error") {
