@@ -221,5 +221,56 @@ TEST_CASE("RunBaseline rejects unknown names, missing GT and invalid options") {
   CHECK(FindBaseline("external").needs_pred2d);
 }
 
+TEST_CASE("RegisterBaseline adds runnable and unavailable baselines after the built-in ones") {
+  const Sequence seq = test::PlanarSequence(2, 0, 0, kDepth, 2);
+  BaselineInfo echo;
+  echo.name = "test-echo";
+  echo.description = "the GT tracks themselves";
+  echo.lifts_2d = false;
+  // The runner sees the validated options: a field no built-in baseline reads reaches it.
+  RegisterBaseline(echo, [](const Sequence& s, const BaselineOptions& options) {
+    BaselineResult result;
+    result.prediction.tracks = *s.gt;
+    result.prediction.method = "test-echo:" + options.checkpoint.string();
+    return result;
+  });
+  BaselineOptions options;
+  options.checkpoint = "model.pt";
+  const BaselineResult result = RunBaseline("test-echo", seq, options);
+  CHECK(result.prediction.method == "test-echo:model.pt");
+  CHECK(result.prediction.tracks.xyz == seq.gt->xyz);
+  // The registry's checks still run before a registered runner.
+  BaselineOptions bad;
+  bad.klt.window = 4;
+  CHECK_THROWS_AS(RunBaseline("test-echo", seq, bad), InvalidArgument);
+
+  BaselineInfo absent = echo;
+  absent.name = "test-absent";
+  absent.unavailable = "test-absent needs a build it is not in";
+  RegisterBaseline(absent, nullptr);
+  CHECK_THROWS_WITH(RunBaseline("test-absent", seq, BaselineOptions{}),
+                    "test-absent needs a build it is not in");
+
+  const std::vector<BaselineInfo> all = Baselines();
+  REQUIRE(all.size() >= 9);
+  CHECK(all[0].name == "klt");
+  CHECK(all[all.size() - 2].name == "test-echo");
+  CHECK(all.back().name == "test-absent");
+  CHECK(FindBaseline("test-absent").unavailable == absent.unavailable);
+
+  // Re-registering replaces the entry instead of listing it twice.
+  RegisterBaseline(absent, nullptr);
+  CHECK(Baselines().size() == all.size());
+
+  BaselineInfo builtin = echo;
+  builtin.name = "klt";
+  CHECK_THROWS_WITH(RegisterBaseline(builtin, nullptr), Catch::Contains("built in"));
+  CHECK_THROWS_WITH(RegisterBaseline(echo, nullptr), Catch::Contains("neither"));
+  CHECK_THROWS_WITH(
+      RegisterBaseline(absent,
+                       [](const Sequence&, const BaselineOptions&) { return BaselineResult{}; }),
+      Catch::Contains("both"));
+}
+
 }  // namespace
 }  // namespace lt3d

@@ -1,6 +1,7 @@
 #include "baselines/registry.h"
 
 #include <memory>
+#include <mutex>
 
 #include <fmt/format.h>
 
@@ -8,46 +9,119 @@
 
 namespace lt3d {
 
-const std::vector<BaselineInfo>& Baselines() {
+namespace {
+
+// Why a LibTorch-only baseline does not run in this build; empty in builds with LibTorch.
+std::string NeedsTorch(const std::string& name) {
+  if (HasNeuralSceneFlow()) return "";
+  return fmt::format("{} needs a LibTorch build (configure with -DLT3D_WITH_TORCH=ON)", name);
+}
+
+const std::vector<BaselineInfo>& BuiltinBaselines() {
   static const std::vector<BaselineInfo> kBaselines = {
       {"klt",
        "pyramidal Lucas-Kanade tracks (OpenCV, 21x21, 3 levels) lifted with depth",
        true,
-       false},
-      {"dis", "DIS optical flow chained frame to frame, lifted with depth", true, false},
+       false,
+       ""},
+      {"dis", "DIS optical flow chained frame to frame, lifted with depth", true, false, ""},
       {"oracle2d",
        "GT 2D tracks with Gaussian jitter and slips (a very good 2D tracker), lifted",
        true,
-       false},
+       false,
+       ""},
       {"external",
        "another tracker's 2D output (--pred2d: TAPIR/CoTracker .npz or lt3d .h5), lifted",
        true,
-       true},
+       true,
+       ""},
       {"chain-gt",
        "scene-flow chaining of GT-derived flow (+ noise), kNN-interpolated",
        false,
-       false},
-#ifdef LT3D_HAVE_TORCH
+       false,
+       ""},
       {"chain-nsfp",
        "scene-flow chaining of Neural Scene Flow Prior (per-pair MLP fit, LibTorch CPU)",
        false,
-       false},
+       false,
+       NeedsTorch("chain-nsfp")},
       {"chain-fastnsf",
        "scene-flow chaining of Fast Neural Scene Flow (distance-transform loss, LibTorch CPU)",
        false,
-       false},
-#endif
+       false,
+       NeedsTorch("chain-fastnsf")},
   };
   return kBaselines;
 }
 
-const BaselineInfo& FindBaseline(const std::string& name) {
+struct RegisteredBaseline {
+  BaselineInfo info;
+  BaselineRunner runner;
+};
+
+// The baselines registered by the layers above (RegisterBaseline), guarded by RegistryMutex().
+std::vector<RegisteredBaseline>& Registered() {
+  static std::vector<RegisteredBaseline> registered;
+  return registered;
+}
+
+std::mutex& RegistryMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+bool IsBuiltin(const std::string& name) {
+  for (const BaselineInfo& info : BuiltinBaselines()) {
+    if (info.name == name) return true;
+  }
+  return false;
+}
+
+// The runner of registered baseline `name`; empty when it is built-in or cannot run here.
+BaselineRunner FindRunner(const std::string& name) {
+  const std::lock_guard<std::mutex> lock(RegistryMutex());
+  for (const RegisteredBaseline& entry : Registered()) {
+    if (entry.info.name == name) return entry.runner;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<BaselineInfo> Baselines() {
+  std::vector<BaselineInfo> all = BuiltinBaselines();
+  const std::lock_guard<std::mutex> lock(RegistryMutex());
+  for (const RegisteredBaseline& entry : Registered()) all.push_back(entry.info);
+  return all;
+}
+
+BaselineInfo FindBaseline(const std::string& name) {
   std::string known;
   for (const BaselineInfo& info : Baselines()) {
     if (info.name == name) return info;
     known += (known.empty() ? "" : ", ") + info.name;
   }
   throw InvalidArgument(fmt::format("unknown baseline '{}' (known: {})", name, known));
+}
+
+void RegisterBaseline(BaselineInfo info, BaselineRunner runner) {
+  LT3D_CHECK_INPUT(!IsBuiltin(info.name),
+                   InvalidArgument,
+                   "baseline {} is built in and cannot be registered",
+                   info.name);
+  LT3D_CHECK_INPUT(static_cast<bool>(runner) == info.unavailable.empty(),
+                   InvalidArgument,
+                   "baseline {}: give either a runner or the reason it cannot run, not {}",
+                   info.name,
+                   runner ? "both" : "neither");
+  const std::lock_guard<std::mutex> lock(RegistryMutex());
+  for (RegisteredBaseline& entry : Registered()) {
+    if (entry.info.name == info.name) {
+      entry = {std::move(info), std::move(runner)};
+      return;
+    }
+  }
+  Registered().push_back({std::move(info), std::move(runner)});
 }
 
 std::string BaselineOptions::Validate() const {
@@ -80,7 +154,8 @@ std::string BaselineResult::Summary() const {
 BaselineResult RunBaseline(const std::string& name,
                            const Sequence& seq,
                            const BaselineOptions& options) {
-  const BaselineInfo& info = FindBaseline(name);
+  const BaselineInfo info = FindBaseline(name);
+  LT3D_CHECK_INPUT(info.unavailable.empty(), InvalidArgument, "{}", info.unavailable);
   const std::string why = options.Validate();
   LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "baseline {}: {}", name, why);
   LT3D_CHECK_INPUT(seq.gt.has_value(),
@@ -91,9 +166,10 @@ BaselineResult RunBaseline(const std::string& name,
   const std::string seq_why = seq.Validate();
   LT3D_CHECK_INPUT(
       seq_why.empty(), InvalidArgument, "baseline {}: sequence {}: {}", name, seq.name, seq_why);
+  if (const BaselineRunner runner = FindRunner(name)) return runner(seq, options);
+
   const TrackSet& queries = *seq.gt;
   const std::string label = options.show_progress ? fmt::format("{} {}", name, seq.name) : "";
-
   BaselineResult result;
   if (!info.lifts_2d) {
     ChainOptions chain = options.chain;

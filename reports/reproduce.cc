@@ -38,12 +38,14 @@ std::string ReproduceOptions::Validate() const {
     }
   }
   for (const auto& t : trackers_2d) {
-    const BaselineInfo& info = FindBaseline(t);
+    const BaselineInfo info = FindBaseline(t);
     if (!info.lifts_2d || info.needs_pred2d) return fmt::format("'{}' is not a built-in 2D tracker", t);
+    if (!info.unavailable.empty()) return info.unavailable;
   }
   for (const auto& m : methods_3d) {
-    const BaselineInfo& info = FindBaseline(m);
+    const BaselineInfo info = FindBaseline(m);
     if (info.lifts_2d) return fmt::format("'{}' is a 2D tracker, not a 3D method", m);
+    if (!info.unavailable.empty()) return info.unavailable;
   }
   if (bootstrap_resamples < 0) return "bootstrap resamples must be >= 0";
   for (const auto& e : sceneflow_estimators) {
