@@ -1,16 +1,18 @@
-// `lt3d baseline NAME --data SPEC --out PRED.h5`: runs a baseline (baselines/registry.h) on one
-// video and writes its prediction as a canonical prediction HDF5; `lt3d baseline --list` lists
-// the baselines.
+// `lt3d baseline NAME --data SPEC --out PRED.h5`: runs a baseline (baselines/registry.h, plus the
+// tracker-backed ones of reports/model_baselines.h) on one video and writes its prediction as a
+// canonical prediction HDF5; `lt3d baseline --list` lists the baselines.
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "apps/commands.h"
 #include "baselines/registry.h"
+#include "core/error.h"
 #include "core/hdf5_io.h"
 #include "lifting/depth_sampling.h"
 #include "loaders/data_spec.h"
 #include "loaders/registry.h"
+#include "reports/model_baselines.h"
 
 namespace lt3d::cli {
 namespace {
@@ -31,19 +33,26 @@ struct BaselineArgs {
   float slip_probability = Oracle2DOptions{}.slip_probability;
   float flow_sigma_m = OracleFlowOptions{}.sigma_m;
   uint64_t seed = 0;
+  NeuralFlowOptions neural_flow;  // chain-nsfp, chain-fastnsf (its seed is `seed`)
+  std::string checkpoint;
 };
 
 void RunBaselineCommand(const BaselineArgs& args) {
+  reports::RegisterModelBaselines();
   if (args.list) {
     for (const BaselineInfo& info : Baselines()) {
-      std::printf("  %-10s %s\n", info.name.c_str(), info.description.c_str());
+      std::printf("  %-14s %s\n", info.name.c_str(), info.description.c_str());
+      if (!info.unavailable.empty())
+        std::printf("  %-14s (not in this build: %s)\n", "", info.unavailable.c_str());
     }
     return;
   }
   if (args.name.empty()) throw CLI::RequiredError("NAME (or --list)");
   if (args.data.empty()) throw CLI::RequiredError("--data");
   if (args.out.empty()) throw CLI::RequiredError("--out");
-  const BaselineInfo& info = FindBaseline(args.name);
+  const BaselineInfo info = FindBaseline(args.name);
+  // Before the video is read: these fail in a second instead of after loading it.
+  if (!info.unavailable.empty()) throw InvalidArgument(info.unavailable);
   if (info.needs_pred2d && args.pred2d.empty())
     throw CLI::RequiredError("--pred2d (for " + info.name + ")");
 
@@ -61,7 +70,12 @@ void RunBaselineCommand(const BaselineArgs& args) {
   options.oracle2d.seed = args.seed;
   options.oracle_flow.sigma_m = args.flow_sigma_m;
   options.oracle_flow.seed = args.seed;
+  options.neural_flow = args.neural_flow;
+  options.neural_flow.seed = args.seed;
+  options.checkpoint = args.checkpoint;
   options.show_progress = true;
+  const std::string why = options.Validate();
+  if (!why.empty()) throw InvalidArgument("baseline " + args.name + ": " + why);
 
   const Sequence seq = OpenSequence(ParseDataSpec(args.data, args.root), args.sequence);
   const BaselineResult result = RunBaseline(args.name, seq, options);
@@ -102,7 +116,27 @@ void SetupBaseline(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--flow-sigma", args->flow_sigma_m, "chain-gt: flow noise in metres per axis")
       ->capture_default_str();
-  app.add_option("--seed", args->seed, "Seed of the oracles' noise")->capture_default_str();
+  app.add_option("--iterations",
+                 args->neural_flow.max_iterations,
+                 "chain-nsfp/chain-fastnsf: at most this many Adam steps per frame pair")
+      ->capture_default_str();
+  app.add_option("--patience",
+                 args->neural_flow.patience,
+                 "chain-nsfp/chain-fastnsf: stop after this many steps without improvement")
+      ->capture_default_str();
+  app.add_option("--max-points",
+                 args->neural_flow.max_points,
+                 "chain-nsfp/chain-fastnsf: points per cloud in the loss (0 = all)")
+      ->capture_default_str();
+  app.add_option("--learning-rate",
+                 args->neural_flow.learning_rate,
+                 "chain-nsfp/chain-fastnsf: Adam learning rate")
+      ->capture_default_str();
+  app.add_option("--checkpoint",
+                 args->checkpoint,
+                 "chain-model: a tracker checkpoint <stage>.pt (default: models/cpu/sceneflow.pt)");
+  app.add_option("--seed", args->seed, "Seed of the oracles' noise and the neural fits' weights")
+      ->capture_default_str();
   app.callback([args] { RunBaselineCommand(*args); });
 }
 
