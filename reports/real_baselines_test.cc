@@ -1,0 +1,199 @@
+// Every baseline on the real LSFOdyssey sample (shared/data/real/lsfodyssey_egobody_000005: 40
+// frames of egocentric 960x540 video, 256 GT tracks queried at their first visible frame), read
+// through the project's loader (KLT and DIS decode its rgb.mp4). To keep each case to seconds the
+// runs use the first frames and tracks of the video (FirstFrames); the bounds were measured on
+// this sample and the measured values are stated beside each check.
+//
+// The scene is nearly static in the world frame (median GT motion from the query 2 mm over 35
+// frames) while the camera moves: a point held fixed in the camera frame instead of the world
+// frame is off by a median 5 cm after 2 frames and 13 cm after 5. So the 3D checks of the chained
+// baselines catch frame and convention errors and diverging flow, not a flow that is merely
+// zero; following real motion is tested on the synthetic scenes (baselines/baselines_test.cc).
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "baselines/registry.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "loaders/data_spec.h"
+#include "loaders/registry.h"
+#include "reports/model_baselines.h"
+#include "tests/test_util.h"
+
+namespace lt3d {
+namespace {
+
+Sequence RealSample() {
+  const auto dir = test::SharedDir() / "data/real/lsfodyssey_egobody_000005";
+  return OpenSequence(ParseDataSpec("lsfodyssey:" + dir.string()));
+}
+
+// The first `num_frames` frames and `num_tracks` tracks of `full` (queries outside the window
+// re-chosen as first visible, TrackSet::Window).
+Sequence FirstFrames(const Sequence& full, int num_frames, int num_tracks) {
+  Sequence seq = full;
+  seq.cameras.resize(num_frames);
+  const std::shared_ptr<const FrameSource> frames = full.frames;
+  seq.frames =
+      std::make_shared<LambdaFrames>(num_frames, [frames](int t) { return frames->Load(t); });
+  std::vector<int> ids(num_tracks);
+  std::iota(ids.begin(), ids.end(), 0);
+  seq.gt = full.gt->Window(0, num_frames).Subset(ids);
+  return seq;
+}
+
+double Median(std::vector<double> values) {
+  REQUIRE_FALSE(values.empty());
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  return values[values.size() / 2];
+}
+
+// Over the GT-visible valid points after each track's query frame.
+struct Errors {
+  std::vector<double> uv_px;  // where the prediction says visible too
+  std::vector<double> xyz_m;  // all of them
+  int gt_visible = 0;
+  int predicted_visible = 0;  // of gt_visible
+
+  double VisibleShare() const { return static_cast<double>(predicted_visible) / gt_visible; }
+  double ShareWithin(double metres) const {
+    return static_cast<double>(std::count_if(
+               xyz_m.begin(), xyz_m.end(), [metres](double e) { return e <= metres; })) /
+           xyz_m.size();
+  }
+};
+
+Errors Compare(const TrackSet& gt, const TrackSet& pred) {
+  REQUIRE(pred.Validate().empty());
+  REQUIRE(pred.num_tracks == gt.num_tracks);
+  REQUIRE(pred.num_frames == gt.num_frames);
+  Errors errors;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    if (gt.query_frame[i] < 0) continue;
+    for (int t = gt.query_frame[i] + 1; t < gt.num_frames; ++t) {
+      if (!gt.Valid(i, t) || gt.Occluded(i, t)) continue;
+      ++errors.gt_visible;
+      errors.xyz_m.push_back((pred.Xyz(i, t) - gt.Xyz(i, t)).norm());
+      if (pred.Occluded(i, t)) continue;
+      ++errors.predicted_visible;
+      errors.uv_px.push_back((pred.Uv(i, t) - gt.Uv(i, t)).norm());
+    }
+  }
+  REQUIRE(errors.gt_visible > 0);
+  return errors;
+}
+
+// A chained prediction starts exactly at each query and stays finite.
+void CheckStartsAtQueries(const TrackSet& gt, const TrackSet& pred) {
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    if (gt.query_frame[i] < 0) continue;
+    CHECK((pred.Xyz(i, gt.query_frame[i]) - gt.Xyz(i, gt.query_frame[i])).norm() < 1e-3f);
+    for (int t = 0; t < gt.num_frames; ++t) CHECK(pred.Xyz(i, t).allFinite());
+  }
+}
+
+TEST_CASE("2D baselines on the real LSFOdyssey sample track its first frames") {
+  const Sequence seq = FirstFrames(RealSample(), 6, 128);
+  const TrackSet& gt = *seq.gt;
+  BaselineOptions options;
+  options.dis.preset = DisPreset::kUltrafast;
+
+  // Measured over frames 1-5: klt keeps 47% of the GT-visible points tracked, median 2D error
+  // 0.46 px (OpenCV's minimum-eigenvalue test at 1e-5 instead of 1e-4 keeps 61%; without the
+  // forward-backward check as well, 93% at 1.5 px); dis (ultrafast) keeps 70%, median 1.37 px.
+  // A broken tracker loses nearly every point or drifts by pixels.
+  struct Expected {
+    std::string name, method;
+    double min_visible_share, max_median_px;
+  };
+  for (const Expected& expected : {Expected{"klt", "klt+bilinear", 0.35, 1.0},
+                                   Expected{"dis", "dis-ultrafast+bilinear", 0.5, 2.5}}) {
+    INFO(expected.name);
+    const BaselineResult result = RunBaseline(expected.name, seq, options);
+    CHECK(result.prediction.method == expected.method);
+    const Errors e = Compare(gt, result.tracks_2d);
+    CHECK(e.VisibleShare() > expected.min_visible_share);
+    CHECK(Median(e.uv_px) < expected.max_median_px);
+  }
+
+  // oracle2d without noise lifted with nearest depth lands on the GT 3D points. Measured: median
+  // 3D error 2.0 cm, every visible point of frames 1-5 within 50 cm.
+  options.lift.sampling.interp = Interp::kNearest;
+  options.oracle2d.sigma_px = 0;
+  options.oracle2d.slip_probability = 0;
+  const BaselineResult oracle = RunBaseline("oracle2d", seq, options);
+  CHECK(oracle.prediction.method == "oracle2d+nearest");
+  const Errors e = Compare(gt, oracle.prediction.tracks);
+  CHECK(e.VisibleShare() == 1.0);
+  CHECK(Median(e.xyz_m) < 0.04);
+  CHECK(e.ShareWithin(0.5) > 0.95);
+}
+
+TEST_CASE("chain-gt on the real LSFOdyssey sample follows the GT tracks") {
+  // Measured: median 3D error 0.2 mm over frames 1-5 (a camera-frame mixup: 13 cm).
+  const Sequence seq = FirstFrames(RealSample(), 6, 128);
+  BaselineOptions options;
+  options.chain.cloud.stride = 4;
+  const BaselineResult result = RunBaseline("chain-gt", seq, options);
+  CHECK(result.prediction.method == "chain-gt");
+  CheckStartsAtQueries(*seq.gt, result.prediction.tracks);
+  const Errors e = Compare(*seq.gt, result.prediction.tracks);
+  CHECK(Median(e.xyz_m) < 0.01);
+}
+
+TEST_CASE("chain-model is listed in every build and runs only with the tracker") {
+  reports::RegisterModelBaselines();
+  const BaselineInfo info = FindBaseline("chain-model");
+  CHECK_FALSE(info.lifts_2d);
+  const Sequence seq = FirstFrames(RealSample(), 4, 64);
+#ifdef LT3D_HAVE_TRACKER
+  CHECK(info.unavailable.empty());
+  CHECK(reports::DefaultChainModelCheckpoint().filename() == "sceneflow.pt");
+  // One thread: LibTorch's OpenMP pool spin-waits on a loaded 2-core box (a neural fit measured
+  // 8x slower on 2 threads than on 1 at load average 7).
+  SetNumThreads(1);
+  const BaselineResult result = RunBaseline("chain-model", seq, BaselineOptions{});
+  CHECK(result.prediction.method == "chain-model");
+  CheckStartsAtQueries(*seq.gt, result.prediction.tracks);
+  // Measured with the shipped models/cpu/sceneflow.pt: median 3D error 1.3 mm over frames 1-3
+  // (a camera-frame mixup: about 5 cm).
+  const Errors e = Compare(*seq.gt, result.prediction.tracks);
+  CHECK(Median(e.xyz_m) < 0.02);
+  BaselineOptions missing;
+  missing.checkpoint = "/nonexistent/sceneflow.pt";
+  CHECK_THROWS_WITH(RunBaseline("chain-model", seq, missing), Catch::Contains("/nonexistent"));
+#else
+  CHECK_THROWS_WITH(RunBaseline("chain-model", seq, BaselineOptions{}),
+                    Catch::StartsWith("chain-model needs a LibTorch build"));
+#endif
+}
+
+#ifdef LT3D_HAVE_TORCH
+TEST_CASE("chain-nsfp and chain-fastnsf run on the real LSFOdyssey sample") {
+  const Sequence seq = FirstFrames(RealSample(), 2, 64);
+  SetNumThreads(1);  // see chain-model above
+  BaselineOptions options;
+  options.chain.cloud.stride = 8;
+  options.neural_flow.max_iterations = 10;
+  options.neural_flow.max_points = 2048;
+  for (const std::string name : {"chain-nsfp", "chain-fastnsf"}) {
+    INFO(name);
+    const BaselineResult result = RunBaseline(name, seq, options);
+    CHECK(result.prediction.method == name);
+    CheckStartsAtQueries(*seq.gt, result.prediction.tracks);
+    // 10 Adam steps are far from converged (measured median 3D error at frame 1: 2.9 cm for
+    // NSFP, 6.0 cm for FastNSF); this bound catches a fit that diverges or a wrong frame.
+    const Errors e = Compare(*seq.gt, result.prediction.tracks);
+    CHECK(Median(e.xyz_m) < 0.25);
+  }
+}
+#endif
+
+}  // namespace
+}  // namespace lt3d
