@@ -1,7 +1,9 @@
 // NSFP and FastNSF (baselines/nsfp.h, baselines/fastnsf.h) on the synthetic `flyingthings` preset:
 // EPE3D / Acc3DS / Acc3DR / Outliers3D (metrics/sceneflow.h, over the valid pc1 points of each
-// pair, averaged over pairs) and the wall time per pair, next to the zero-flow baseline. Scenes
-// come from the test seed range (reports/suite.h), 4 pairs of 8192 points each. Usage:
+// pair, averaged over pairs), the wall time per pair, the mean Adam steps and how many fits
+// stopped early (converged: `patience` steps without a min_delta improvement of the loss), next
+// to the zero-flow baseline. Scenes come from the test seed range (reports/suite.h), 4 pairs of
+// 8192 points each. Usage:
 // lt3d_bench_sceneflow [num_pairs=8] [max_iterations=500] [patience=100] [threads=0] (pairs taken
 // in order from scenes kTestSeedBase, kTestSeedBase + 1, ...).
 #include <chrono>
@@ -42,7 +44,8 @@ lt3d::metrics::SceneFlowResult Score(const lt3d::SceneFlowPair& pair,
 void Report(const std::string& name,
             const std::vector<lt3d::metrics::SceneFlowResult>& results,
             double seconds,
-            double mean_iterations) {
+            double mean_iterations,
+            int stopped_early) {
   double epe = 0, acc_s = 0, acc_r = 0, outliers = 0;
   for (const auto& r : results) {
     epe += r.epe3d;
@@ -52,14 +55,17 @@ void Report(const std::string& name,
   }
   const double n = static_cast<double>(results.size());
   std::printf(
-      "%-8s  EPE3D %.4f m  Acc3DS %.3f  Acc3DR %.3f  Outliers3D %.3f  %7.2f s/pair  %6.0f it\n",
+      "%-8s  EPE3D %.4f m  Acc3DS %.3f  Acc3DR %.3f  Outliers3D %.3f  %7.2f s/pair  %6.0f it  "
+      "%d/%zu stopped early\n",
       name.c_str(),
       epe / n,
       acc_s / n,
       acc_r / n,
       outliers / n,
       seconds / n,
-      mean_iterations);
+      mean_iterations,
+      stopped_early,
+      results.size());
   std::fflush(stdout);
 }
 
@@ -96,7 +102,7 @@ int main(int argc, char** argv) {
   std::vector<lt3d::metrics::SceneFlowResult> zero;
   for (const lt3d::SceneFlowPair& pair : pairs)
     zero.push_back(Score(pair, lt3d::PointMatrix::Zero(pair.pc1.rows(), 3)));
-  Report("zero", zero, 0, 0);
+  Report("zero", zero, 0, 0, 0);
   for (const std::string name : {"fastnsf", "nsfp"}) {
     std::vector<lt3d::NeuralFlowStats> stats;
     const auto start = std::chrono::steady_clock::now();
@@ -106,11 +112,13 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::vector<lt3d::metrics::SceneFlowResult> results;
     double iterations = 0;
+    int stopped_early = 0;
     for (size_t i = 0; i < pairs.size(); ++i) {
       results.push_back(Score(pairs[i], flows[i]));
       iterations += stats[i].iterations;
+      stopped_early += stats[i].stopped_early ? 1 : 0;
     }
-    Report(name, results, seconds, iterations / pairs.size());
+    Report(name, results, seconds, iterations / pairs.size(), stopped_early);
   }
   return 0;
 }
