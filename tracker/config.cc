@@ -12,7 +12,7 @@ namespace lt3d::tracker {
   X(name) X(num_points) X(voxel_base) X(channels) X(k) X(weight_mid) X(pcf_heads) X(query_dim) \
   X(cost_dim) X(motion_history) X(fusion_layers) X(fusion_heads) X(memory_offsets)              \
   X(selective_decoding) X(multi_appearance) X(use_motion_prior) X(train_width) X(train_height) \
-  X(clip_frames) X(batch) X(train_queries) X(sceneflow_points) X(samples_per_scene) X(lr)       \
+  X(clip_frames) X(batch) X(train_queries) X(sceneflow_points) X(sceneflow_moving_fraction) X(moving_threshold_m) X(samples_per_scene) X(lr)       \
   X(weight_decay) X(lr_decay_steps) X(lr_decay) X(sceneflow_steps) X(track_steps)               \
   X(w_sceneflow) X(w_track) X(w_smooth) X(w_rigid) X(w_iso) X(w_occlusion) X(level_gamma)       \
   X(rigid_neighbours) X(aug_flip) X(aug_scale_min) X(aug_scale_max) X(aug_temporal_flip)
@@ -44,6 +44,8 @@ void TrackerConfig::Validate() const {
   require(batch >= 1, "batch", ">= 1");
   require(train_queries >= 1, "train_queries", ">= 1");
   require(sceneflow_points >= 1, "sceneflow_points", ">= 1");
+  require(sceneflow_moving_fraction >= 0 && sceneflow_moving_fraction <= 1, "sceneflow_moving_fraction", "in [0, 1]");
+  require(moving_threshold_m >= 0, "moving_threshold_m", ">= 0");
   require(samples_per_scene >= 1, "samples_per_scene", ">= 1");
   require(lr > 0, "lr", "> 0");
   require(weight_decay >= 0, "weight_decay", ">= 0");

@@ -43,16 +43,21 @@ struct TrackerConfig {
   int batch = 1;                 // samples per optimiser step
   int train_queries = 128;       // GT track queries per sample
   int sceneflow_points = 256;    // scene points supervised with GT flow per pair
+  // Share of those drawn from the points that move (GT flow > moving_threshold_m), when a frame
+  // has any: in the world frame most of a scene is static, and an L1 loss over uniformly drawn
+  // points is minimised by predicting no motion at all (what the first cpu model learned).
+  double sceneflow_moving_fraction = 0.5;
+  double moving_threshold_m = 0.01;
   int samples_per_scene = 8;     // samples drawn from one generated scene before the next
 
   // Optimiser: Adam, lr decayed by lr_decay every lr_decay_steps.
   double lr = 1e-3;
   double weight_decay = 1e-4;
-  int lr_decay_steps = 150;
+  int lr_decay_steps = 600;
   double lr_decay = 0.5;
-  // Default lengths: the cpu preset's fit ~25 minutes on a shared 2-core machine (models/cpu).
-  int sceneflow_steps = 300;  // stage 1
-  int track_steps = 60;       // stage 2
+  // Default lengths of the cpu preset (models/cpu/README.md has the measured wall time).
+  int sceneflow_steps = 1500;  // stage 1
+  int track_steps = 300;       // stage 2
 
   // Loss weights. level_gamma weights level l by level_gamma^(l-1).
   double w_sceneflow = 2.0;

@@ -97,6 +97,22 @@ std::vector<int64_t> Sample(int64_t n, int64_t count, std::mt19937_64& rng) {
   return idx;
 }
 
+// `count` rows of a frame's cloud for the scene-flow loss: a share `moving_fraction` of them drawn
+// from the points whose GT flow exceeds `threshold` (all moving points when fewer), the rest from
+// all points.
+std::vector<int64_t> SampleFlowPoints(const PointMatrix& flow, int64_t count, double moving_fraction,
+                                      double threshold, std::mt19937_64& rng) {
+  std::vector<int64_t> moving;
+  for (Eigen::Index i = 0; i < flow.rows(); ++i) {
+    if (flow.row(i).norm() > threshold) moving.push_back(i);
+  }
+  const int64_t want_moving = std::llround(moving_fraction * static_cast<double>(count));
+  std::vector<int64_t> picked;
+  for (int64_t i : Sample(static_cast<int64_t>(moving.size()), want_moving, rng)) picked.push_back(moving[i]);
+  for (int64_t i : Sample(flow.rows(), count - static_cast<int64_t>(picked.size()), rng)) picked.push_back(i);
+  return picked;
+}
+
 torch::Tensor Rows(const PointMatrix& m, const std::vector<int64_t>& idx, const Augment& aug, bool vector) {
   PointMatrix out(idx.size(), 3);
   for (size_t i = 0; i < idx.size(); ++i) out.row(i) = m.row(idx[i]);
@@ -152,7 +168,8 @@ Terms SceneFlowSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng)
   auto full = [&](const PointMatrix& m) { return ToTensor(aug.Apply(m)).to(device); };
   FramePyramid f0 = net->Encode(full(scene.xyz[t]), ToTensor(scene.rgb[t]).to(device));
   FramePyramid f1 = net->Encode(full(scene.xyz[t + 1]), ToTensor(scene.rgb[t + 1]).to(device));
-  const std::vector<int64_t> sf = Sample(scene.xyz[t].rows(), c.sceneflow_points, rng);
+  const std::vector<int64_t> sf =
+      SampleFlowPoints(scene.flow[t], c.sceneflow_points, c.sceneflow_moving_fraction, c.moving_threshold_m, rng);
   const torch::Tensor sf_xyz = Rows(scene.xyz[t], sf, aug, false).to(device);
   const torch::Tensor sf_flow = Rows(scene.flow[t], sf, aug, true).to(device);
   const std::vector<int> ids = VisibleTracks(scene.gt, t, c.train_queries, rng);
@@ -169,6 +186,9 @@ Terms SceneFlowSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng)
     Add(terms, "track", w * MaskedL1(q0 + out.motion[l].slice(0, n_sf), q1, valid1));
   }
   terms["loss"] = c.w_sceneflow * terms["sf"] + c.w_track * terms["track"];
+  // Diagnostics (not optimised): level-0 track error, and that of predicting no motion at all.
+  terms["track_l0"] = MaskedL1(q0 + out.motion[0].slice(0, n_sf), q1, valid1).detach();
+  terms["track_static"] = MaskedL1(q0, q1, valid1);
   return terms;
 }
 
@@ -194,6 +214,9 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
   std::vector<torch::Tensor> positions = {q_start};
   std::vector<std::vector<torch::Tensor>> motions;  // [step][level]
   Terms terms;
+  const auto zero = torch::zeros({}, q_start.options());
+  terms["track_l0"] = zero;
+  terms["track_static"] = zero;
   const int num_levels = c.NumLevels();
   for (int i = 0; i + 1 < length; ++i) {
     const StepOutput out = net->Step(pyramids[i], pyramids[i + 1], state, true, &next);
@@ -206,12 +229,15 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
       const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.occlusion[l], occluded, {}, {}, at::Reduction::None);
       Add(terms, "occ", w * (bce * valid).sum() / valid.sum().clamp_min(1.0) / (length - 1));
     }
+    terms["track_l0"] = terms["track_l0"] + MaskedL1(state.position + out.motion[0], target, valid).detach() / (length - 1);
+    terms["track_static"] = terms["track_static"] + MaskedL1(q_start, target, valid) / (length - 1);
     positions.push_back(state.position + out.motion[0]);
     motions.push_back(out.motion);
     // Scene flow of this frame's points (forward clips only: the GT flow points forward).
     if (!reverse && c.w_sceneflow > 0) {
       const int f = frames[i];
-      const std::vector<int64_t> sf = Sample(scene.xyz[f].rows(), c.sceneflow_points / 4, rng);
+      const std::vector<int64_t> sf = SampleFlowPoints(scene.flow[f], c.sceneflow_points / 4, c.sceneflow_moving_fraction,
+                                                       c.moving_threshold_m, rng);
       const torch::Tensor sf_xyz = Rows(scene.xyz[f], sf, aug, false).to(device);
       const torch::Tensor sf_flow = Rows(scene.flow[f], sf, aug, true).to(device);
       const StepOutput sf_out = net->Step(pyramids[i], pyramids[i + 1], net->NewState(sf_xyz), true, nullptr);
@@ -221,7 +247,6 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
     }
     state = next;
   }
-  const auto zero = torch::zeros({}, q_start.options());
   if (!terms.count("sf")) terms["sf"] = zero;
   // Smoothness: consecutive motions of each query, every level.
   torch::Tensor smooth = zero;
@@ -257,14 +282,16 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
   return terms;
 }
 
-// Validation: stage 1 = mean flow end-point error of sampled points over a few pairs per scene;
-// stage 2 = mean 3D error over valid frames of a clip from frame 0 (tracker and chaining).
+// Validation: stage 1 = mean flow end-point error of sampled points over a few pairs per scene,
+// over all points and over the moving ones, each beside the error of predicting no motion;
+// stage 2 = mean 3D error over valid frames of a clip from frame 0 (tracker, chaining, and a
+// query that never moves).
 nlohmann::json Validate(TrackerNet& net, bool stage2, int scenes) {
   torch::NoGradGuard no_grad;
   const TrackerConfig& c = net->config;
   const torch::Device device = net->parameters()[0].device();
-  double sum = 0, sum_chain = 0;
-  int64_t count = 0;
+  double sum = 0, sum_chain = 0, sum_static = 0, sum_moving = 0, sum_moving_static = 0;
+  int64_t count = 0, count_moving = 0;
   for (int s = 0; s < scenes; ++s) {
     const Scene scene = MakeScene(reports::kValSeedBase + s, c);
     std::mt19937_64 rng(synth::DeriveSeed(s, kSampleSalt, 1u << 30));
@@ -275,14 +302,23 @@ nlohmann::json Validate(TrackerNet& net, bool stage2, int scenes) {
       for (int f = 0; f + 1 < length; f += 4) {
         const std::vector<int64_t> sf = Sample(scene.xyz[f].rows(), 512, rng);
         const StepOutput out = net->Step(pyr[f], pyr[f + 1], net->NewState(Rows(scene.xyz[f], sf, Augment{}, false).to(device)), false, nullptr);
-        sum += (out.motion[0] - Rows(scene.flow[f], sf, Augment{}, true).to(device)).norm(2, 1).sum().item<double>();
+        const torch::Tensor gt_flow = Rows(scene.flow[f], sf, Augment{}, true).to(device);
+        const torch::Tensor error = (out.motion[0] - gt_flow).norm(2, 1);
+        const torch::Tensor magnitude = gt_flow.norm(2, 1);
+        const torch::Tensor moving = (magnitude > c.moving_threshold_m).to(error.dtype());
+        sum += error.sum().item<double>();
+        sum_static += magnitude.sum().item<double>();
+        sum_moving += (error * moving).sum().item<double>();
+        sum_moving_static += (magnitude * moving).sum().item<double>();
         count += static_cast<int64_t>(sf.size());
+        count_moving += static_cast<int64_t>(moving.sum().item<double>());
       }
       continue;
     }
     const std::vector<int> ids = VisibleTracks(scene.gt, 0, 256, rng);
+    const torch::Tensor start = TrackXyz(scene.gt, ids, 0, Augment{}).to(device);
     for (int mode = 0; mode < 2; ++mode) {
-      QueryState state = net->NewState(TrackXyz(scene.gt, ids, 0, Augment{}).to(device)), next;
+      QueryState state = net->NewState(start), next;
       for (int f = 0; f + 1 < length; ++f) {
         net->Step(pyr[f], pyr[f + 1], state, mode == 0, &next);
         state = next;
@@ -290,14 +326,27 @@ nlohmann::json Validate(TrackerNet& net, bool stage2, int scenes) {
         const torch::Tensor valid = TrackFlag(scene.gt, ids, f + 1, false).to(device);
         const double e = ((state.position - target).norm(2, 1) * valid).sum().item<double>();
         (mode == 0 ? sum : sum_chain) += e;
-        if (mode == 0) count += static_cast<int64_t>(valid.sum().item<double>());
+        if (mode == 0) {
+          count += static_cast<int64_t>(valid.sum().item<double>());
+          sum_static += ((start - target).norm(2, 1) * valid).sum().item<double>();
+        }
       }
     }
   }
+  auto mean = [](double total, int64_t n) { return n ? total / static_cast<double>(n) : 0.0; };
   nlohmann::json json;
   json["scenes"] = scenes;
-  json[stage2 ? "track_error_m" : "flow_epe_m"] = count ? sum / count : 0.0;
-  if (stage2) json["chain_track_error_m"] = count ? sum_chain / count : 0.0;
+  if (stage2) {
+    json["track_error_m"] = mean(sum, count);
+    json["chain_track_error_m"] = mean(sum_chain, count);
+    json["static_track_error_m"] = mean(sum_static, count);
+  } else {
+    json["flow_epe_m"] = mean(sum, count);
+    json["static_flow_epe_m"] = mean(sum_static, count);
+    json["moving_flow_epe_m"] = mean(sum_moving, count_moving);
+    json["moving_static_flow_epe_m"] = mean(sum_moving_static, count_moving);
+    json["moving_points"] = count_moving;
+  }
   return json;
 }
 
