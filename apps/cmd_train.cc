@@ -15,18 +15,10 @@ namespace {
 struct TrainArgs {
   tracker::TrainOptions options;
   std::string config = "cpu";
-  bool single_appearance = false;
-  bool no_motion_prior = false;
-  bool no_smooth = false;
-  bool full_decoding = false;
 };
 
 void RunTrain(TrainArgs& args) {
   args.options.config = tracker::TrackerConfig::Load(args.config);
-  if (args.single_appearance) args.options.config.multi_appearance = false;
-  if (args.no_motion_prior) args.options.config.use_motion_prior = false;
-  if (args.no_smooth) args.options.config.w_smooth = 0;
-  if (args.full_decoding) args.options.config.selective_decoding = false;
   const tracker::TrainSummary summary = tracker::Train(args.options);
   std::printf("%s: %d steps in %.0f s, last loss %.4f, validation error %.4f m\n", summary.checkpoint.string().c_str(),
               summary.steps, summary.seconds, summary.last_loss, summary.val_error_m);
@@ -40,15 +32,18 @@ void SetupTrain(CLI::App& app) {
   app.add_option("--config", args->config, "cpu, paper or a config JSON file (stage 1; stage 2 reads DIR/config.json)")
       ->capture_default_str();
   app.add_option("--out", args->options.out_dir, "Checkpoint folder")->required();
+  app.add_option("--init", args->options.init,
+                 "Stage track: the stage-1 checkpoint to start from (default OUT/sceneflow.pt); ablations go to a new --out")
+      ->check(CLI::ExistingFile);
   app.add_flag("--resume", args->options.resume, "Continue from DIR/<stage>.pt and its optimiser state");
   app.add_option("--steps", args->options.steps, "Optimiser steps (default: the config's)");
   app.add_option("--seed", args->options.seed, "Initialisation and data seed")->capture_default_str();
   app.add_option("--val-scenes", args->options.val_scenes, "Validation scenes at the end")->capture_default_str();
   app.add_option("--log-every", args->options.log_every, "Steps per progress line")->capture_default_str();
-  app.add_flag("--single-appearance", args->single_appearance, "Ablation: only the current appearance");
-  app.add_flag("--no-motion-prior", args->no_motion_prior, "Ablation: no motion prior");
-  app.add_flag("--no-smooth", args->no_smooth, "Ablation: no smoothness loss");
-  app.add_flag("--full-decoding", args->full_decoding, "Decode every point (no selective decoding)");
+  app.add_flag("--single-appearance", args->options.ablations.single_appearance, "Ablation: only the current appearance");
+  app.add_flag("--no-motion-prior", args->options.ablations.no_motion_prior, "Ablation: no motion prior");
+  app.add_flag("--no-smooth", args->options.ablations.no_smoothness, "Ablation: no smoothness loss");
+  app.add_flag("--full-decoding", args->options.ablations.full_decoding, "Decode every point (no selective decoding)");
   app.callback([args] { RunTrain(*args); });
 }
 

@@ -36,10 +36,27 @@ struct FrameCloud {
 };
 FrameCloud MakeFrameCloud(const FrameData& frame, const Camera& camera, int num_points, uint64_t seed);
 
+// The paper's ablations and the selective-decoding switch, applied on top of a config. The
+// first three change only stage 2 (fusion and its losses), so a stage-2 ablation starts from an
+// ordinary stage-1 checkpoint.
+struct Ablations {
+  bool single_appearance = false;
+  bool no_motion_prior = false;
+  bool no_smoothness = false;
+  bool full_decoding = false;
+  bool Any() const { return single_appearance || no_motion_prior || no_smoothness || full_decoding; }
+  void ApplyTo(TrackerConfig& config) const;
+};
+
 struct TrainOptions {
   std::string stage = "sceneflow";  // "sceneflow" (stage 1) or "track" (stage 2)
-  TrackerConfig config;
+  TrackerConfig config;             // stage 1 (stage 2 and --resume read the folder's config.json)
+  Ablations ablations;              // applied to whichever config the stage starts from
   std::filesystem::path out_dir;
+  // Stage 2: the stage-1 weights to start from (default out_dir/sceneflow.pt). From another folder
+  // (an ablation beside the main model), that folder's config.json plus `ablations` becomes
+  // out_dir/config.json, so inference from out_dir/track.pt uses the ablated model.
+  std::filesystem::path init;
   bool resume = false;
   int steps = -1;         // -1: the config's sceneflow_steps / track_steps
   uint64_t seed = 0;      // model initialisation and data sampling

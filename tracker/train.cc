@@ -361,6 +361,13 @@ nlohmann::json ReadJsonOr(const std::filesystem::path& path, nlohmann::json fall
 
 }  // namespace
 
+void Ablations::ApplyTo(TrackerConfig& config) const {
+  if (single_appearance) config.multi_appearance = false;
+  if (no_motion_prior) config.use_motion_prior = false;
+  if (no_smoothness) config.w_smooth = 0;
+  if (full_decoding) config.selective_decoding = false;
+}
+
 void TrainOptions::Validate() const {
   LT3D_CHECK_INPUT(stage == "sceneflow" || stage == "track", InvalidArgument,
                    "train: --stage must be 'sceneflow' or 'track', not '{}'", stage);
@@ -379,11 +386,25 @@ TrainSummary Train(const TrainOptions& options) {
   std::filesystem::create_directories(dir);
   TrackerConfig config = options.config;
   const auto config_path = dir / "config.json";
-  if (stage2 || options.resume) {
+  const auto init = options.init.empty() ? dir / "sceneflow.pt" : options.init;
+  const bool init_elsewhere = stage2 && !options.resume &&
+                              std::filesystem::weakly_canonical(init.parent_path()) != std::filesystem::weakly_canonical(dir);
+  if (init_elsewhere) {
+    const auto init_config = init.parent_path() / "config.json";
+    LT3D_CHECK_INPUT(std::filesystem::exists(init_config), IoError, "train: {} missing (the config of --init {})",
+                     init_config.string(), init.string());
+    config = ReadFolderConfig(init.parent_path());
+    options.ablations.ApplyTo(config);
+    WriteFileAtomic(config_path, config.ToJson().dump(2) + "\n");
+  } else if (stage2 || options.resume) {
     LT3D_CHECK_INPUT(std::filesystem::exists(config_path), IoError,
                      "train: {} missing (stage 'track' and --resume continue an existing folder)", config_path.string());
+    LT3D_CHECK_INPUT(!options.ablations.Any() || options.resume, InvalidArgument,
+                     "train: ablation switches for stage 'track' need --init STAGE1.pt and a new --out folder "
+                     "(they would change the config of {})", config_path.string());
     config = ReadFolderConfig(dir);
   } else {
+    options.ablations.ApplyTo(config);
     WriteFileAtomic(config_path, config.ToJson().dump(2) + "\n");
   }
   const int total_steps = options.steps >= 0 ? options.steps : (stage2 ? config.track_steps : config.sceneflow_steps);
@@ -404,7 +425,6 @@ TrainSummary Train(const TrainOptions& options) {
     step = sidecar.value("step", 0);
     last_loss = sidecar.value("last_loss", 0.0);
   } else if (stage2) {
-    const auto init = dir / "sceneflow.pt";
     LT3D_CHECK_INPUT(std::filesystem::exists(init), IoError, "train: stage 'track' needs {} (run stage 'sceneflow' first)", init.string());
     LoadModule(net, init);
   }

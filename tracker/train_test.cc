@@ -1,0 +1,114 @@
+// Tests of training: checkpoints and their sidecars, resume equal to an uninterrupted run, and the
+// stage-2 ablation switches reaching the config that inference uses.
+#include <unistd.h>
+
+#include <filesystem>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+#include <torch/torch.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/parallel.h"
+#include "tracker/internal.h"
+#include "tracker/tracker.h"
+
+namespace lt3d::tracker {
+namespace {
+
+namespace fs = std::filesystem;
+
+TrainOptions TinyOptions(const fs::path& dir, const std::string& stage, int steps) {
+  TrainOptions options;
+  options.stage = stage;
+  options.out_dir = dir;
+  options.steps = steps;
+  options.val_scenes = 0;
+  options.log_every = 1;
+  options.checkpoint_every = 1000;
+  TrackerConfig& c = options.config;
+  c.num_points = 200;
+  c.voxel_base = 0.3;
+  c.channels = {8, 16};
+  c.k = 6;
+  c.query_dim = 16;
+  c.cost_dim = 8;
+  c.pcf_heads = 2;
+  c.train_width = 48;
+  c.train_height = 48;
+  c.clip_frames = 3;
+  c.train_queries = 12;
+  c.sceneflow_points = 24;
+  c.samples_per_scene = 2;
+  return options;
+}
+
+fs::path Scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("lt3d_train_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::vector<torch::Tensor> Weights(const fs::path& checkpoint) {
+  TrackerNet net(ReadFolderConfig(checkpoint.parent_path()));
+  LoadModule(net, checkpoint);
+  return net->parameters();
+}
+
+nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadFileBytes(path)); }
+
+}  // namespace
+
+TEST_CASE("train_resume_equals_an_uninterrupted_run", "[tracker]") {
+  SetNumThreads(1);  // LibTorch's CPU reductions are bit-stable on one thread
+  const fs::path a = Scratch("a"), b = Scratch("b");
+  Train(TinyOptions(a, "sceneflow", 3));
+  Train(TinyOptions(b, "sceneflow", 2));
+  TrainOptions resume = TinyOptions(b, "sceneflow", 3);
+  resume.resume = true;
+  const TrainSummary summary = Train(resume);
+  CHECK(summary.steps == 3);
+  CHECK(ReadJson(b / "sceneflow.json").at("step") == 3);
+  CHECK(ReadJson(b / "train_log.json").at("sceneflow").size() == 3);  // 2 entries + 1 after resuming
+  const auto wa = Weights(a / "sceneflow.pt"), wb = Weights(b / "sceneflow.pt");
+  REQUIRE(wa.size() == wb.size());
+  REQUIRE(!wa.empty());
+  for (size_t i = 0; i < wa.size(); ++i) CHECK(torch::equal(wa[i], wb[i]));
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST_CASE("stage2_ablation_switches_reach_the_inference_config", "[tracker]") {
+  SetNumThreads(1);
+  const fs::path main = Scratch("main"), ablation = Scratch("single");
+  Train(TinyOptions(main, "sceneflow", 1));
+
+  // Into the stage-1 folder itself: refused (it would rewrite the main model's config).
+  TrainOptions in_place = TinyOptions(main, "track", 1);
+  in_place.ablations.single_appearance = true;
+  CHECK_THROWS_AS(Train(in_place), InvalidArgument);
+  CHECK(!fs::exists(main / "track.pt"));
+
+  TrainOptions options = TinyOptions(ablation, "track", 1);
+  options.init = main / "sceneflow.pt";
+  options.ablations.single_appearance = true;
+  options.ablations.no_smoothness = true;
+  Train(options);
+  const TrackerConfig written = TrackerConfig::FromJson(ReadJson(ablation / "config.json"));
+  CHECK_FALSE(written.multi_appearance);
+  CHECK(written.w_smooth == 0);
+  CHECK(written.use_motion_prior);
+  CHECK(written.num_points == 200);  // the rest comes from the stage-1 folder, not the preset
+  CHECK(ReadJson(ablation / "track.json").at("config").at("multi_appearance") == false);
+
+  TrackOptions track;
+  track.checkpoint = ablation / "track.pt";
+  const Tracker tracker(track);
+  CHECK_FALSE(tracker.Config().multi_appearance);
+  CHECK(tracker.Config().w_smooth == 0);
+  fs::remove_all(main);
+  fs::remove_all(ablation);
+}
+
+}  // namespace lt3d::tracker
