@@ -382,8 +382,11 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     std::map<std::string, std::unique_ptr<tracker::Tracker>> trackers;
     for (const auto& m : tracker_methods) {
       tracker::TrackOptions to;
-      to.checkpoint = TrackerCheckpoint(options);
       to.chain = m == "chain-model";
+      // Chaining is the stage-1 network (sceneflow.pt beside track.pt): stage 2 also retrains
+      // the stage-1 query pipeline, so chaining track.pt would be neither baseline.
+      to.checkpoint = TrackerCheckpoint(options);
+      if (to.chain) to.checkpoint = to.checkpoint.parent_path() / "sceneflow.pt";
       trackers[m] = std::make_unique<tracker::Tracker>(to);
     }
 #endif
@@ -484,7 +487,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                          by_role["flyingthings"].size(), options.EffectiveSceneFlowIterations())});
   }
   result.stages.push_back({"3D tracker", !tracker_methods.empty(),
-                           tracker_methods.empty() ? tracker_absent : "tracker and chain-model, checkpoint " + tracker_checkpoint});
+                           tracker_methods.empty() ? tracker_absent : "tracker (checkpoint " + tracker_checkpoint + ") and chain-model (sceneflow.pt beside it)"});
 
   // 4. Tables.
   TableContext ctx;
