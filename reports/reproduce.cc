@@ -355,7 +355,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   std::string tracker_absent, tracker_checkpoint;
 #ifdef LT3D_HAVE_TRACKER
   if (!options.run_tracker) {
-    tracker_absent = "not run by default (CPU inference at about 0.8 frames/s); run lt3d reproduce --tracker";
+    tracker_absent = "not run by default (CPU inference at about 1.5 frames/s); run lt3d reproduce --tracker";
   } else {
     if (options.retrain) Retrain(options);
     const fs::path checkpoint = TrackerCheckpoint(options);
