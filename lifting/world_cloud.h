@@ -6,7 +6,9 @@
 // Conventions (formats.md section 0): planar z-depth in metres, x_in_cam = z * K^-1 [u, v, 1]^T,
 // x_in_world = world_from_cam * x_in_cam, with the frame's own camera. A pixel has a point when
 // its depth is finite and positive; points are in row-major pixel order. Back-projection is done
-// in double and rounded to float once, so a cloud is the same bits on any thread count.
+// in double and rounded to float once, the same operations on the AVX2 and the scalar path, so a
+// cloud is the same bits on any thread count and any x86-64 CPU. Clouds are written with
+// streaming stores (around the caches): a consumer reads them from memory.
 #pragma once
 
 #include <cstddef>

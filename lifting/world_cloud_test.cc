@@ -85,7 +85,10 @@ TEST_CASE("world_cloud: BackProjectFrame agrees with the per-pixel formula") {
     CHECK(cloud.frame == trial);
     BackProjectFrame(frame, cam, trial, everything, &reused);
     CHECK(SameBits(reused, cloud));
-    size_t n = 0;
+    const Rigid3 world_from_cam = cam.WorldFromCam();
+    const Eigen::Matrix3d R = world_from_cam.rotation.toRotationMatrix();
+    const Intrinsics& K = cam.intrinsics;
+    size_t n = 0, exact = 0;
     double max_rel_err = 0;
     for (int y = 0; y < H; ++y) {
       for (int x = 0; x < W; ++x) {
@@ -99,6 +102,16 @@ TEST_CASE("world_cloud: BackProjectFrame agrees with the per-pixel formula") {
         const double scale =
             1 + (expected - cam.CentreInWorld()).norm() + cam.CentreInWorld().norm();
         max_rel_err = std::max(max_rel_err, (got - expected).norm() / scale);
+        // The kernel's own arithmetic, one pixel at a time: the SIMD rows give the same bits.
+        bool same = true;
+        for (int c = 0; c < 3; ++c) {
+          const double column = (x - K.cx) / K.fx * R(c, 0);
+          const double row = (y - K.cy) / K.fy * R(c, 1) + R(c, 2);
+          const float coordinate =
+              static_cast<float>(z * (column + row) + world_from_cam.translation[c]);
+          same = same && std::memcmp(&coordinate, &cloud.xyz_in_world[3 * n + c], 4) == 0;
+        }
+        exact += same;
         const cv::Vec3b rgb = frame.rgb.at<cv::Vec3b>(y, x);
         for (int c = 0; c < 3; ++c) CHECK(cloud.rgb[3 * n + c] == rgb[c]);
         ++n;
@@ -115,6 +128,7 @@ TEST_CASE("world_cloud: BackProjectFrame agrees with the per-pixel formula") {
     // Double arithmetic rounded to float once: half a float ulp (2^-24 = 6e-8) of the terms.
     INFO("max relative error " << max_rel_err);
     CHECK(max_rel_err < 1e-7);
+    CHECK(exact == n);
 
     // Leaving arrays out leaves the others as they were.
     WorldCloud expected_default = cloud;
