@@ -1,19 +1,22 @@
 // PointOdyssey frame -> world point cloud throughput (lifting/world_cloud.h), on a sequence the
 // synthetic PointOdyssey writer wrote into a temporary folder: the odyssey preset at the
 // release's 960x540 (JPEG rgb + 16-bit PNG depth per frame; masks and normals not loaded).
-//   codec only    cv::imdecode of each frame's JPEG and PNG from memory, serial, thread CPU time:
-//                 the per-core codec cost, and the codec-bound rate on T threads, T / that cost
 //   naive serial  for each frame: seq.Frame(t), then world_from_cam * Unproject per pixel, the
-//                 way a direct port of the numpy code reads (the reference)
-//   serial        for each frame: seq.Frame(t), then BackProjectFrame (the pipeline's kernel)
-//                 into one reused cloud
-//   pipeline      RunWorldCloudPipeline on T threads
-// Rates are frames over wall time, the best of R runs each; on a shared machine the cores the
-// pipeline got and its rate from CPU time on T free cores are printed too. Printed: frames/s of
-// each, the pipeline's share of the codec-bound rate (issue 3 asks for >= 70% on 2 cores), the
-// share of the pipeline's CPU time spent loading frames (file read + decode) and in the codecs
-// alone, and pipeline / naive serial. Exits 1 when the pipeline and the naive reference disagree.
-// Usage: lt3d_bench_world_cloud [frames = 200] [threads = 2] [repeats = 3] [width = 960]
+//                 way a direct port of the numpy code reads (the reference), 1 thread
+//   serial        for each frame: seq.Frame(t), then BackProjectFrame into one reused cloud
+//   codec only    cv::imdecode of each frame's JPEG and PNG from memory, on 1 and on T threads
+//   pipeline      RunWorldCloudPipeline on T threads with a consumer that does nothing (one more,
+//                 untimed run checks the clouds against the naive reference). The clouds are
+//                 written around the caches, so a consumer that reads them pays for it.
+// The machine this runs on is shared, so the main figures come from CPU time (thread CPU time
+// of each stage, time spent descheduled not counted): the codec-bound rate on T cores is
+// T / (codec CPU per frame), the pipeline's rate on T free cores T / (pipeline CPU per frame),
+// and their ratio, which issue 3 wants >= 70% on 2 cores, is also the codecs' share of the
+// pipeline's CPU time. Codec only and pipeline alternate for R rounds so that both see the same
+// load; the median round is printed, with the spread. Wall-clock rates are printed too, with the
+// cores the pipeline got and the load average. Exits 1 when the pipeline and the naive
+// reference disagree.
+// Usage: lt3d_bench_world_cloud [frames = 200] [threads = 2] [rounds = 5] [width = 960]
 //        [height = 540]
 #include <unistd.h>
 
@@ -24,6 +27,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <numeric>
 #include <string>
 #include <system_error>
 #include <thread>
@@ -111,18 +115,34 @@ FrameDigest NaiveCloud(const lt3d::FrameData& frame, const lt3d::Camera& cam) {
   return Digest(xyz.data(), xyz.size() / 3);
 }
 
-template <typename Fn>
-double BestWallSeconds(int repeats, Fn&& fn) {
-  double best = 1e30;
-  for (int r = 0; r < repeats; ++r) {
-    const auto start = std::chrono::steady_clock::now();
-    fn();
-    best = std::min(best, Seconds(start));
-  }
-  return best;
+double Median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-int Run(int num_frames, int threads, int repeats, int width, int height) {
+double LoadAverage() {
+  double load[1] = {0};
+  return getloadavg(load, 1) == 1 ? load[0] : -1;
+}
+
+// One round's measurements, per frame.
+struct Round {
+  double codec_cpu = 0;           // codecs alone on 1 thread, CPU seconds
+  double codec_parallel_cpu = 0;  // codecs alone on T threads, CPU seconds summed over threads
+  double codec_parallel_fps = 0;  // codecs alone on T threads, frames per wall second
+  lt3d::WorldCloudPipelineResult pipeline;
+  double pipeline_cores = 0;  // process CPU time over wall time during the pipeline run
+
+  double PipelineCpu() const {
+    const lt3d::WorldCloudPipelineResult& p = pipeline;
+    return (p.load_cpu_seconds + p.backproject_cpu_seconds + p.consume_cpu_seconds) / p.num_frames;
+  }
+  double Ratio() const { return codec_cpu / PipelineCpu(); }
+};
+
+int Run(int num_frames, int threads, int rounds, int width, int height) {
+  const double load_at_start = LoadAverage();
   lt3d::synth::SynthOptions options = lt3d::synth::ParsePreset("odyssey");
   options.seed = 2000000;
   options.num_frames = num_frames;
@@ -140,14 +160,17 @@ int Run(int num_frames, int threads, int repeats, int width, int height) {
   lt3d::PointOdysseyOptions load_options;
   load_options.load_masks = false;
   const lt3d::Sequence seq = lt3d::LoadPointOdysseySequence(seq_dir, load_options);
-  uintmax_t jpeg_bytes = 0, png_bytes = 0;
+  std::vector<std::string> jpegs, pngs;
+  size_t jpeg_bytes = 0, png_bytes = 0;
   for (int t = 0; t < num_frames; ++t) {
-    jpeg_bytes += fs::file_size(seq_dir / "rgbs" / fmt::format("rgb_{:05d}.jpg", t));
-    png_bytes += fs::file_size(seq_dir / "depths" / fmt::format("depth_{:05d}.png", t));
+    jpegs.push_back(lt3d::ReadFileBytes(seq_dir / "rgbs" / fmt::format("rgb_{:05d}.jpg", t)));
+    pngs.push_back(lt3d::ReadFileBytes(seq_dir / "depths" / fmt::format("depth_{:05d}.png", t)));
+    jpeg_bytes += jpegs.back().size();
+    png_bytes += pngs.back().size();
   }
   std::printf(
       "world clouds of %s: %d frames %dx%d (JPEG %.0f kB + 16-bit PNG %.0f kB per frame), written "
-      "in %.1f s; %d threads, best of %d\n",
+      "in %.1f s; %d threads, %d rounds\n",
       seq.name.c_str(),
       num_frames,
       width,
@@ -156,122 +179,158 @@ int Run(int num_frames, int threads, int repeats, int width, int height) {
       png_bytes / 1e3 / num_frames,
       write_seconds,
       threads,
-      repeats);
-
-  // Codec only: decode each frame's files from memory on this thread.
-  double jpeg_cpu = 1e30, png_cpu = 1e30;
-  {
-    std::vector<std::string> jpegs, pngs;
-    for (int t = 0; t < num_frames; ++t) {
-      jpegs.push_back(lt3d::ReadFileBytes(seq_dir / "rgbs" / fmt::format("rgb_{:05d}.jpg", t)));
-      pngs.push_back(lt3d::ReadFileBytes(seq_dir / "depths" / fmt::format("depth_{:05d}.png", t)));
-    }
-    auto decode_all = [](const std::vector<std::string>& files, int flags) {
-      const double start = ThreadCpuSeconds();
-      for (const std::string& bytes : files) {
-        const cv::Mat image = cv::imdecode(
-            cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())),
-            flags);
-        if (image.empty()) throw lt3d::FormatError("bench: a frame did not decode");
-      }
-      return ThreadCpuSeconds() - start;
-    };
-    for (int r = 0; r < repeats; ++r) {
-      jpeg_cpu = std::min(jpeg_cpu, decode_all(jpegs, cv::IMREAD_COLOR));
-      png_cpu = std::min(png_cpu, decode_all(pngs, cv::IMREAD_UNCHANGED));
-    }
-  }
-  const double codec_per_frame = (jpeg_cpu + png_cpu) / num_frames;
-  const double codec_bound_fps = threads / codec_per_frame;
+      rounds);
 
   // Naive serial reference and the serial kernel, on one thread.
   lt3d::SetNumThreads(1);
   std::vector<FrameDigest> naive(num_frames);
-  const double naive_seconds = BestWallSeconds(repeats, [&] {
-    for (int t = 0; t < num_frames; ++t) naive[t] = NaiveCloud(seq.Frame(t), seq.cameras[t]);
-  });
-  const double serial_seconds = BestWallSeconds(repeats, [&] {
+  auto start = std::chrono::steady_clock::now();
+  double cpu0 = ThreadCpuSeconds();
+  for (int t = 0; t < num_frames; ++t) naive[t] = NaiveCloud(seq.Frame(t), seq.cameras[t]);
+  const double naive_cpu = (ThreadCpuSeconds() - cpu0) / num_frames;
+  const double naive_fps = num_frames / Seconds(start);
+  start = std::chrono::steady_clock::now();
+  cpu0 = ThreadCpuSeconds();
+  {
     lt3d::WorldCloud cloud;
     for (int t = 0; t < num_frames; ++t) {
       lt3d::BackProjectFrame(seq.Frame(t), seq.cameras[t], t, {}, &cloud);
       if (cloud.NumPoints() != naive[t].points) throw lt3d::Error("bench: serial kernel differs");
     }
-  });
+  }
+  const double serial_cpu = (ThreadCpuSeconds() - cpu0) / num_frames;
+  const double serial_fps = num_frames / Seconds(start);
 
+  // The check: the pipeline's clouds against the reference.
   lt3d::SetNumThreads(threads);
   std::vector<FrameDigest> piped(num_frames);
-  lt3d::WorldCloudPipelineResult best;
-  double best_cores = 0;  // process CPU time over wall time during the best run
-  for (int r = 0; r < repeats; ++r) {
-    const double cpu0 = ProcessCpuSeconds();
-    const lt3d::WorldCloudPipelineResult result =
-        lt3d::RunWorldCloudPipeline(seq, {}, [&](const lt3d::WorldCloud& cloud) {
-          piped[cloud.frame] = Digest(cloud.xyz_in_world.data(), cloud.NumPoints());
-        });
-    if (r == 0 || result.wall_seconds < best.wall_seconds) {
-      best = result;
-      best_cores = (ProcessCpuSeconds() - cpu0) / result.wall_seconds;
-    }
-  }
-
-  size_t mismatches = 0;
+  lt3d::RunWorldCloudPipeline(seq, {}, [&](const lt3d::WorldCloud& cloud) {
+    piped[cloud.frame] = Digest(cloud.xyz_in_world.data(), cloud.NumPoints());
+  });
+  size_t mismatches = 0, total_points = 0;
   for (int t = 0; t < num_frames; ++t) {
     mismatches += piped[t].Agrees(naive[t]) ? 0 : 1;
+    total_points += naive[t].points;
   }
 
-  const double pipeline_fps = best.FramesPerSecond();
-  const double pipeline_cpu =
-      best.load_cpu_seconds + best.backproject_cpu_seconds + best.consume_cpu_seconds;
-  std::printf("%-34s %9s %10s\n", "", "frames/s", "ms/frame");
-  auto row = [](const char* name, double fps) {
-    std::printf("%-34s %9.1f %10.2f\n", name, fps, 1e3 / fps);
+  auto decode = [&](int t) {
+    const cv::Mat rgb = cv::imdecode(
+        cv::Mat(1, static_cast<int>(jpegs[t].size()), CV_8UC1, jpegs[t].data()), cv::IMREAD_COLOR);
+    const cv::Mat depth =
+        cv::imdecode(cv::Mat(1, static_cast<int>(pngs[t].size()), CV_8UC1, pngs[t].data()),
+                     cv::IMREAD_UNCHANGED);
+    if (rgb.empty() || depth.empty()) throw lt3d::FormatError("bench: a frame did not decode");
   };
-  row("codec only, 1 core (JPEG + PNG)", 1 / codec_per_frame);
-  std::printf("  JPEG %.2f ms + PNG %.2f ms per frame per core\n",
-              1e3 * jpeg_cpu / num_frames,
-              1e3 * png_cpu / num_frames);
-  row(fmt::format("codec-bound rate, {} threads", threads).c_str(), codec_bound_fps);
-  row("naive serial reference, 1 thread", num_frames / naive_seconds);
-  row("serial BackProjectFrame, 1 thread", num_frames / serial_seconds);
-  row(fmt::format("pipeline, {} threads", threads).c_str(), pipeline_fps);
-  std::printf("pipeline: %s\n", best.Summary().c_str());
-  // On a shared machine the threads do not get whole cores: say how much they got, and what the
-  // pipeline's CPU cost per frame gives on T free cores.
-  double load[1] = {0};
-  getloadavg(load, 1);
+  std::vector<Round> measured(rounds);
+  for (Round& round : measured) {
+    lt3d::SetNumThreads(1);
+    cpu0 = ThreadCpuSeconds();
+    for (int t = 0; t < num_frames; ++t) decode(t);
+    round.codec_cpu = (ThreadCpuSeconds() - cpu0) / num_frames;
+
+    lt3d::SetNumThreads(threads);
+    std::vector<double> frame_cpu(num_frames);
+    start = std::chrono::steady_clock::now();
+    lt3d::ParallelFor(0, num_frames, [&](std::ptrdiff_t t) {
+      const double frame_cpu0 = ThreadCpuSeconds();
+      decode(static_cast<int>(t));
+      frame_cpu[t] = ThreadCpuSeconds() - frame_cpu0;
+    });
+    round.codec_parallel_fps = num_frames / Seconds(start);
+    round.codec_parallel_cpu =
+        std::accumulate(frame_cpu.begin(), frame_cpu.end(), 0.0) / num_frames;
+
+    const double process_cpu0 = ProcessCpuSeconds();
+    round.pipeline = lt3d::RunWorldCloudPipeline(seq, {}, [](const lt3d::WorldCloud&) {});
+    round.pipeline_cores = (ProcessCpuSeconds() - process_cpu0) / round.pipeline.wall_seconds;
+    if (round.pipeline.num_points != total_points) throw lt3d::Error("bench: points went missing");
+  }
+  const double load_at_end = LoadAverage();
+
+  auto median_of = [&](auto&& field) {
+    std::vector<double> values;
+    for (const Round& round : measured) values.push_back(field(round));
+    return Median(values);
+  };
+  auto ms = [](double seconds) { return 1e3 * seconds; };
+  const double codec_cpu = median_of([](const Round& r) { return r.codec_cpu; });
+  const double codec_parallel_cpu = median_of([](const Round& r) { return r.codec_parallel_cpu; });
+  const double pipeline_cpu = median_of([](const Round& r) { return r.PipelineCpu(); });
+  const double per_frame = 1.0 / num_frames;
+  const double load_cpu =
+      median_of([&](const Round& r) { return r.pipeline.load_cpu_seconds * per_frame; });
+  const double backproject_cpu =
+      median_of([&](const Round& r) { return r.pipeline.backproject_cpu_seconds * per_frame; });
+  const double consume_cpu =
+      median_of([&](const Round& r) { return r.pipeline.consume_cpu_seconds * per_frame; });
+  std::vector<double> ratios;
+  for (const Round& round : measured) ratios.push_back(round.Ratio());
+  const double ratio = Median(ratios);
+
+  std::printf("load average %.1f at the start, %.1f at the end, on %u cores\n",
+              load_at_start,
+              load_at_end,
+              std::thread::hardware_concurrency());
+  std::printf("CPU time per frame (median of %d rounds):\n", rounds);
+  std::printf("  codecs alone, 1 thread          %6.2f ms (JPEG + PNG)\n", ms(codec_cpu));
+  std::printf("  codecs alone, %d threads         %6.2f ms\n", threads, ms(codec_parallel_cpu));
   std::printf(
-      "pipeline ran on %.2f cores on average (load average %.1f on %u cores); its CPU cost "
-      "(%.2f ms/frame) gives %.1f frames/s on %d free cores\n",
-      best_cores,
-      load[0],
-      std::thread::hardware_concurrency(),
-      1e3 * pipeline_cpu / num_frames,
-      threads * num_frames / pipeline_cpu,
-      threads);
-  std::printf("pipeline / codec-bound rate: %.0f%% (target >= 70%%)\n",
-              100 * pipeline_fps / codec_bound_fps);
+      "  pipeline, %d threads             %6.2f ms: load %.2f (read + decode + conversions), "
+      "back-projection %.2f, consumer %.2f\n",
+      threads,
+      ms(pipeline_cpu),
+      ms(load_cpu),
+      ms(backproject_cpu),
+      ms(consume_cpu));
+  std::printf("  serial BackProjectFrame loop     %6.2f ms, 1 thread\n", ms(serial_cpu));
+  std::printf("  naive serial reference           %6.2f ms, 1 thread\n", ms(naive_cpu));
   std::printf(
-      "pipeline CPU time in loading frames (read + decode + conversion): %.0f%%; in the "
-      "codecs alone: %.0f%%\n",
-      100 * best.LoadShare(),
-      100 * codec_per_frame * num_frames / pipeline_cpu);
-  std::printf("pipeline / naive serial: %.2fx; pipeline / serial kernel: %.2fx\n",
-              pipeline_fps * naive_seconds / num_frames,
-              pipeline_fps * serial_seconds / num_frames);
+      "on %d free cores, from CPU time: codec-bound %.1f frames/s, pipeline %.1f frames/s\n",
+      threads,
+      threads / codec_cpu,
+      threads / pipeline_cpu);
+  std::printf(
+      "pipeline / codec-bound rate (CPU time; = the codecs' share of the pipeline's CPU time): "
+      "%.0f%% (rounds %.0f%% to %.0f%%; against the codecs on %d threads %.0f%%); target >= 70%%\n",
+      100 * ratio,
+      100 * *std::min_element(ratios.begin(), ratios.end()),
+      100 * *std::max_element(ratios.begin(), ratios.end()),
+      threads,
+      100 * codec_parallel_cpu / pipeline_cpu);
+  std::printf("pipeline CPU time in loading frames: %.0f%%; in back-projection: %.0f%%\n",
+              100 * load_cpu / pipeline_cpu,
+              100 * backproject_cpu / pipeline_cpu);
+  std::printf("pipeline / naive serial, CPU time per frame: %.1fx; serial kernel / naive: %.1fx\n",
+              naive_cpu / pipeline_cpu,
+              naive_cpu / serial_cpu);
+  const double pipeline_fps =
+      median_of([](const Round& r) { return r.pipeline.FramesPerSecond(); });
+  std::printf(
+      "wall clock (median round): pipeline %.1f frames/s on %.2f cores, codecs alone on %d "
+      "threads %.1f frames/s (pipeline %.0f%% of it), naive serial %.1f, serial kernel %.1f "
+      "frames/s (pipeline %.1fx naive)\n",
+      pipeline_fps,
+      median_of([](const Round& r) { return r.pipeline_cores; }),
+      threads,
+      median_of([](const Round& r) { return r.codec_parallel_fps; }),
+      100 * median_of(
+                [](const Round& r) { return r.pipeline.FramesPerSecond() / r.codec_parallel_fps; }),
+      naive_fps,
+      serial_fps,
+      pipeline_fps / naive_fps);
   std::printf("pipeline vs naive reference: %zu of %d frames differ\n", mismatches, num_frames);
   return mismatches == 0 ? 0 : 1;
 }
-
 }  // namespace
 
 int main(int argc, char** argv) {
   const int frames = argc > 1 ? std::max(1, std::atoi(argv[1])) : 200;
   const int threads = argc > 2 ? std::max(1, std::atoi(argv[2])) : 2;
-  const int repeats = argc > 3 ? std::max(1, std::atoi(argv[3])) : 3;
+  const int rounds = argc > 3 ? std::max(1, std::atoi(argv[3])) : 5;
   const int width = argc > 4 ? std::atoi(argv[4]) : 960;
   const int height = argc > 5 ? std::atoi(argv[5]) : 540;
   try {
-    return Run(frames, threads, repeats, width, height);
+    return Run(frames, threads, rounds, width, height);
   } catch (const lt3d::Error& e) {
     std::fprintf(stderr, "lt3d_bench_world_cloud: %s\n", e.what());
     return 1;
