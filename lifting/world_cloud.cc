@@ -193,7 +193,7 @@ void BackProjectFrame(const FrameData& frame,
     const float* z = depth.ptr<float>(y);
     const uint8_t* rgb = colour ? frame.rgb.ptr<uint8_t>(y) : nullptr;
     if (CountPoints(z, W) == W) {
-      // Rows without holes, most of them in real data, are written whole.
+      // Rows without holes (every row of the synthetic writer's frames) are written whole.
       DenseRowPoints(g, z, W, xyz + 3 * n);
       if (colour) CopyBytes(rgb_out + 3 * n, rgb, 3 * static_cast<size_t>(W));
       if (index) std::iota(index_out + n, index_out + n + W, y * W);
