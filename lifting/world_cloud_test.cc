@@ -64,8 +64,10 @@ Sequence RandomVideo(int num_frames, int width, int height) {
 }
 
 bool SameBits(const WorldCloud& a, const WorldCloud& b) {
+  // memcmp needs valid pointers even for 0 bytes, and an empty vector's data() may be null.
   auto same = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+    return x.size() == y.size() &&
+           (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
   };
   return a.frame == b.frame && same(a.xyz_in_world, b.xyz_in_world) && same(a.rgb, b.rgb) &&
          same(a.pixel_index, b.pixel_index);
