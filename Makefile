@@ -1,10 +1,14 @@
 # The README's two commands: `make reproduce` (main job) and `make test` (build + all tests).
+# `make sanitize` and `make fuzz` are the other two CI steps (.ci/run).
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 OUT ?= results
+SANITIZE_DIR ?= build-asan
+FUZZ_DIR ?= build-fuzz
+FUZZ_SECONDS ?= 60
 
-.PHONY: setup build test reproduce reproduce-quick golden clean
+.PHONY: setup build test reproduce reproduce-quick golden clean sanitize fuzz
 
 setup:
 	bash scripts/setup.sh
@@ -24,6 +28,14 @@ reproduce-quick: build
 
 clean:
 	rm -rf $(BUILD_DIR)
+
+# The non-LibTorch modules and their tests under AddressSanitizer + UndefinedBehaviorSanitizer.
+sanitize: setup
+	JOBS=$(JOBS) bash scripts/sanitize.sh $(SANITIZE_DIR)
+
+# Every libFuzzer target of fuzz/ for FUZZ_SECONDS each; any finding fails.
+fuzz: setup
+	JOBS=$(JOBS) FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh $(FUZZ_DIR)
 
 # Regenerates the golden bundle CI compares `reproduce --quick` against (commit it with the reason).
 golden: build

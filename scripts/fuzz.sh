@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of fuzz/ with clang (-fsanitize=fuzzer,address,undefined), writes
 # their seed corpora with the project's own writers, and runs each target for FUZZ_SECONDS
-# (default 60). Fails on any finding: a crash, a non-lt3d exception, a leak, a sanitizer report,
-# a hang (an input taking longer than FUZZ_TIMEOUT seconds) or running out of FUZZ_RSS_MB memory.
+# (default 60), JOBS (default 2) targets at a time. Fails on any finding: a crash, a non-lt3d
+# exception, a leak, a sanitizer report, a hang (an input taking longer than FUZZ_TIMEOUT
+# seconds) or running out of FUZZ_RSS_MB memory.
 # The input of a finding is left in ARTIFACTS (default BUILD_DIR/fuzz-artifacts). Leaks inside
 # the third-party libraries listed in fuzz/lsan_suppressions.txt are not findings.
 #
@@ -41,25 +42,42 @@ rm -rf "${seeds}"
 "${build}/fuzz/lt3d_make_seed_corpus" "${seeds}"
 mkdir -p "${artifacts}"
 
-failed=()
-for target in "${targets[@]}"; do
-  corpus="${build}/fuzz-corpus/${target}"
+# Runs one target; its output goes to BUILD_DIR/<target>.log.
+fuzz_one() {
+  local target="$1"
+  local corpus="${build}/fuzz-corpus/${target}"
   mkdir -p "${corpus}"
-  echo "== ${target}: ${seconds} s"
   # The corpus folder comes first so that new coverage accumulates there between runs; the
   # seeds are read only.
-  if ! "${build}/fuzz/${target}" "${corpus}" "${seeds}/${target}" \
-      -max_total_time="${seconds}" -timeout="${timeout}" -rss_limit_mb="${rss_mb}" \
-      -max_len=65536 -print_final_stats=1 -artifact_prefix="${artifacts}/${target}-" \
-      > "${build}/${target}.log" 2>&1; then
-    failed+=("${target}")
-    tail -n 40 "${build}/${target}.log"
-  fi
-  grep -E "^(stat::number_of_executed_units|stat::peak_rss_mb)" "${build}/${target}.log" || true
+  "${build}/fuzz/${target}" "${corpus}" "${seeds}/${target}" \
+    -max_total_time="${seconds}" -timeout="${timeout}" -rss_limit_mb="${rss_mb}" \
+    -max_len=65536 -print_final_stats=1 -artifact_prefix="${artifacts}/${target}-" \
+    > "${build}/${target}.log" 2>&1
+}
+
+# JOBS targets at a time (each libFuzzer run is one process on one core).
+failed=()
+for ((first = 0; first < ${#targets[@]}; first += jobs)); do
+  batch=("${targets[@]:first:jobs}")
+  pids=()
+  for target in "${batch[@]}"; do
+    echo "== ${target}: ${seconds} s"
+    fuzz_one "${target}" &
+    pids+=($!)
+  done
+  for i in "${!batch[@]}"; do
+    target="${batch[$i]}"
+    if ! wait "${pids[$i]}"; then
+      failed+=("${target}")
+      tail -n 40 "${build}/${target}.log"
+    fi
+    echo "-- ${target}: $(grep -E "^stat::(number_of_executed_units|peak_rss_mb)" \
+      "${build}/${target}.log" | tr -s ' ' | tr '\n' ' ')"
+  done
 done
 
 if [ ${#failed[@]} -gt 0 ]; then
   echo "fuzz.sh: findings in: ${failed[*]} (inputs in ${artifacts})"
   exit 1
 fi
-echo "fuzz.sh: no findings in ${#targets[@]} targets, ${seconds} s each"
+echo "fuzz.sh: no findings in ${#targets[@]} targets, ${seconds} s each, ${jobs} at a time"

@@ -19,6 +19,7 @@ PACKAGES=(
   libopenblas0-pthread
   libssl-dev
   chromium
+  clang libclang-rt-dev
 )
 
 missing=()
