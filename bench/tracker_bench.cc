@@ -3,8 +3,9 @@
 //        strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase + FIRST + i), the
 //        tracker (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt); inference
 //        frames/s with the videos' 256 queries; compression ratio per level.
-//   lt3d_bench_tracker memory selective|full [STEPS] [DIR]   peak RSS (VmHWM) of STEPS stage-1
-//        training steps with or without selective decoding (one mode per process).
+//   lt3d_bench_tracker memory selective|full [STEPS] [DIR] [POINTS]   peak RSS (VmHWM) of STEPS
+//        stage-1 training steps of the cpu config (POINTS points a frame, default the config's) with
+//        or without selective decoding (one mode per process).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -103,11 +104,12 @@ int Eval(int videos, const std::filesystem::path& dir, int first) {
   return 0;
 }
 
-int Memory(bool selective, int steps, const std::filesystem::path& dir) {
+int Memory(bool selective, int steps, const std::filesystem::path& dir, int points) {
   using namespace lt3d;
   tracker::TrainOptions options;
   options.config = tracker::TrackerConfig::Preset("cpu");
   options.config.selective_decoding = selective;
+  if (points > 0) options.config.num_points = points;
   options.steps = steps;
   options.val_scenes = 0;
   options.log_every = steps;
@@ -115,8 +117,8 @@ int Memory(bool selective, int steps, const std::filesystem::path& dir) {
   options.out_dir = dir;
   const long before = PeakRssKib();
   const tracker::TrainSummary summary = tracker::Train(options);
-  std::printf("tracker memory (%s decoding): %d stage-1 steps, %.2f s/step, peak RSS %.1f MiB (before training %.1f MiB)\n",
-              selective ? "selective" : "full", summary.steps, summary.seconds / summary.steps, PeakRssKib() / 1024.0,
+  std::printf("tracker memory (%s decoding, %d points): %d stage-1 steps, %.2f s/step, peak RSS %.1f MiB (before training %.1f MiB)\n",
+              selective ? "selective" : "full", options.config.num_points, summary.steps, summary.seconds / summary.steps, PeakRssKib() / 1024.0,
               before / 1024.0);
   std::filesystem::remove_all(dir);
   return 0;
@@ -138,9 +140,9 @@ int main(int argc, char** argv) {
     }
     if (mode == "memory" && argc > 2) {
       return Memory(std::string(argv[2]) == "selective", argc > 3 ? std::stoi(argv[3]) : 10,
-                    argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory");
+                    argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR] [POINTS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());
