@@ -76,6 +76,7 @@ PointMatrix SubsetRows(const PointMatrix& points, int max_points, SplitMix64* rn
 NeuralFlowStats FitByAdam(const std::vector<torch::Tensor>& parameters,
                           const NeuralFlowOptions& options,
                           const std::function<torch::Tensor()>& loss) {
+  SingleThreadedBlas();
   torch::set_num_threads(NumThreads());
   torch::optim::Adam adam(parameters, torch::optim::AdamOptions(options.learning_rate));
   std::vector<torch::Tensor> best;

@@ -28,7 +28,8 @@ lt3d_add_library(NAME core
     hdf5::hdf5
     PkgConfig::LIBZIP
     ZLIB::ZLIB
-    Threads::Threads)
+    Threads::Threads
+    ${CMAKE_DL_LIBS})
 
 # The HDF5 readers' regression inputs once made libhdf5 loop forever: a hang must fail.
 lt3d_add_test(MODULE core

@@ -1,5 +1,7 @@
 #include "core/parallel.h"
 
+#include <dlfcn.h>
+
 #include <exception>
 #include <memory>
 #include <vector>
@@ -16,7 +18,18 @@ std::unique_ptr<tbb::global_control> g_control;
 int g_threads = 0;
 }  // namespace
 
+void SingleThreadedBlas() {
+  static const bool done = [] {
+    using SetThreads = void (*)(int);
+    // Present when a BLAS that is OpenBLAS is loaded (LibTorch's, through libblas.so.3).
+    if (void* f = dlsym(RTLD_DEFAULT, "openblas_set_num_threads")) reinterpret_cast<SetThreads>(f)(1);
+    return true;
+  }();
+  (void)done;
+}
+
 int SetNumThreads(int n) {
+  SingleThreadedBlas();
   const int hw = tbb::info::default_concurrency();
   g_threads = n > 0 ? n : hw;
   g_control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,

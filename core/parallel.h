@@ -11,6 +11,14 @@ namespace lt3d {
 int SetNumThreads(int n);
 int NumThreads();
 
+// Keeps OpenBLAS (Debian's libopenblas0-pthread, where LibTorch's BLAS calls land) on the calling
+// thread. Its pthread pool busy-waits in sched_yield after every call: measured behind a
+// one-thread `lt3d train`, the pool kept the second core 100% busy (mostly system time), and the
+// tracker's inference beside it ran at 2.8 instead of 4.3 frames/s. lt3d's matrix products are
+// small, and its parallelism is TBB's and LibTorch's. Called by SetNumThreads and by the LibTorch
+// entry points; harmless without OpenBLAS.
+void SingleThreadedBlas();
+
 // Calls fn(i) for i in [begin, end) in parallel.
 void ParallelFor(std::ptrdiff_t begin, std::ptrdiff_t end, const std::function<void(std::ptrdiff_t)>& fn);
 

@@ -1,13 +1,17 @@
 // Tests of the tracker network: deterministic geometry against brute-force references, output
 // shapes, gradient flow to every parameter group, permutation invariance of the point input,
 // selective vs full decoding.
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <map>
 #include <numeric>
 
-#include <catch2/catch.hpp>
+// LibTorch first: c10 defines its own CHECK (an abort, not a Catch assertion), and Catch's must win.
 #include <torch/torch.h>
+#include <catch2/catch.hpp>
 
+#include "core/parallel.h"
 #include "tracker/config.h"
 #include "tracker/model.h"
 
@@ -196,4 +200,23 @@ TEST_CASE("selective_decoding_matches_full_decoding", "[tracker]") {
   for (size_t i = 0; i < full.size(); ++i) REQUIRE(torch::allclose(selective[i], full[i], 1e-5, 1e-6));
 }
 
+}  // namespace lt3d::tracker
+
+namespace lt3d::tracker {
+namespace {
+
+// LibTorch's BLAS calls land in Debian's OpenBLAS (setup.sh installs libopenblas0-pthread), whose
+// thread pool busy-waits a core between calls unless it is kept at one thread.
+TEST_CASE("SingleThreadedBlas leaves OpenBLAS with one thread", "[tracker]") {
+  using GetThreads = int (*)();
+  void* get = dlsym(RTLD_DEFAULT, "openblas_get_num_threads");
+  REQUIRE(get != nullptr);  // LibTorch here runs on OpenBLAS
+  SingleThreadedBlas();
+  CHECK(reinterpret_cast<GetThreads>(get)() == 1);
+  // A product after it still runs (on the calling thread).
+  const torch::Tensor a = torch::ones({64, 64});
+  CHECK(a.matmul(a).sum().item<float>() == 64.f * 64.f * 64.f);
+}
+
+}  // namespace
 }  // namespace lt3d::tracker

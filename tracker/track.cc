@@ -98,6 +98,7 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
   const auto checkpoint = options.checkpoint.empty() ? DefaultCheckpoint() : options.checkpoint;
   impl_->config = ReadFolderConfig(checkpoint.parent_path());
   if (options.num_points > 0) impl_->config.num_points = options.num_points;
+  SingleThreadedBlas();
   torch::set_num_threads(NumThreads());
   impl_->device = PickDevice();
   impl_->net = TrackerNet(impl_->config);

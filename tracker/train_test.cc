@@ -4,9 +4,10 @@
 
 #include <filesystem>
 
+// LibTorch first: c10 defines its own CHECK (an abort, not a Catch assertion), and Catch's must win.
+#include <torch/torch.h>
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
-#include <torch/torch.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
