@@ -26,7 +26,10 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--methods-3d", options->methods_3d, "3D methods")->delimiter(',')->capture_default_str();
   app.add_option("--checkpoint", options->checkpoint, "Tracker checkpoint (default: the shipped models/cpu/track.pt)");
   app.add_flag("--retrain", options->retrain, "Retrain the cpu tracker model into OUT/model and use it");
-  app.add_flag("--tracker", options->run_tracker, "Also run the 3D tracker and its chained stage 1 (slow on CPU)");
+  app.add_flag("--no-tracker{false}", options->run_tracker,
+               "Leave out the 3D tracker, its stage 1 (chained and per pair) and its ablations");
+  app.add_option("--ablations", options->ablations_dir,
+                 "Folder of the ablation checkpoints (default: ablations/ beside the checkpoint)");
   app.add_flag("--sceneflow", options->run_sceneflow, "Also fit NSFP/FastNSF to the flyingthings pairs (slow on CPU)");
   app.add_option("--sceneflow-estimators", options->sceneflow_estimators, "Neural scene-flow estimators")
       ->delimiter(',')

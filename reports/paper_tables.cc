@@ -200,9 +200,10 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       t.rows.push_back(MakeRow(m == "nsfp" ? "Neural Scene Flow Prior (lt3d)" : "Fast Neural Scene Flow (lt3d)", "", {},
                                m, "flyingthings", cols, s, ctx));
     }
-    t.rows.push_back(MakeRow("lt3d tracker, stage 1 (scene flow)", "", {}, "", "flyingthings", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing("the stage-1 network's per-pair flow is not scored by reproduce yet"));
-    t.notes.push_back("The neural estimators are fitted per pair with the iteration budget named in reproduce.json.");
+    t.rows.push_back(MakeRow("lt3d tracker, stage 1 (scene flow, cpu model)", "", {}, "tracker-stage1", "flyingthings",
+                             cols, s, ctx));
+    t.notes.push_back("The neural estimators are fitted per pair with the iteration budget named in reproduce.json; the "
+                      "tracker's stage 1 (trained on kubric-like scenes only) takes every pc1 point as a query.");
     tables.push_back(t);
   }
 

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <numeric>
 
 #include <fmt/format.h>
 
@@ -12,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/hdf5_io.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "lifting/depth_sampling.h"
 #include "lifting/lift.h"
@@ -53,6 +55,14 @@ std::string ReproduceOptions::Validate() const {
   }
   if (sceneflow_iterations <= 0) return "scene-flow iterations must be positive";
   return EffectiveSuite().Validate();
+}
+
+const std::vector<TrackerAblation>& TrackerAblations() {
+  static const std::vector<TrackerAblation> list = {
+      {"tracker-no-motion-prior", "no-motion-prior", "--no-motion-prior"},
+      {"tracker-single-appearance", "single-appearance", "--single-appearance"},
+      {"tracker-no-smoothness", "no-smoothness", "--no-smooth"}};
+  return list;
 }
 
 namespace {
@@ -154,15 +164,56 @@ void Retrain(const ReproduceOptions& o) {
   }
 }
 
-int RunTrackerMethod(const std::string& method, tracker::Tracker& tr, const DataEntry& d, const ReproduceOptions& o) {
-  const fs::path path = PredictionPath(o.out_dir, method, d);
-  if (!o.force && fs::exists(path)) return 0;
-  const Sequence seq = ReadSequenceHdf5(d.path);
-  Prediction pred = tr.Track(seq);
-  pred.method = method;
+struct TrackerJob {
+  std::string method;
+  fs::path checkpoint;
+  bool chain = false;
+  DataEntry data;
+};
+
+fs::path StatsPath(const fs::path& out, const std::string& method, const DataEntry& d) {
+  return out / "stats" / method / d.role / (d.name + ".json");
+}
+
+// One (method, video) of the tracker with its own Tracker and LibTorch on the calling thread only,
+// so jobs run side by side with the bits of a 1-thread run. The stats file is written first and
+// the prediction last: a prediction that exists marks a complete job.
+int RunTrackerJob(const TrackerJob& job, const ReproduceOptions& o) {
+  const fs::path path = PredictionPath(o.out_dir, job.method, job.data);
+  const fs::path stats_path = StatsPath(o.out_dir, job.method, job.data);
+  if (!o.force && fs::exists(path) && fs::exists(stats_path)) return 0;
+  tracker::TrackOptions to;
+  to.checkpoint = job.checkpoint;
+  to.chain = job.chain;
+  to.threads = 1;
+  tracker::Tracker tr(to);
+  const Sequence seq = ReadSequenceHdf5(job.data.path);
+  tracker::TrackStats stats;
+  Prediction pred = tr.Track(seq, &stats);
+  pred.method = job.method;
+  const nlohmann::json j = {{"checkpoint", job.checkpoint.string()},
+                            {"frames", stats.frames},
+                            {"seconds", stats.seconds},
+                            {"compression_ratio_per_level", stats.compression_ratio}};
+  WriteFileAtomic(stats_path, j.dump(2) + "\n");
   Hdf5WriteOptions wo;
   wo.query_mode = seq.query_mode;
-  WritePredictionHdf5(path, pred, d.name, wo);
+  WritePredictionHdf5(path, pred, job.data.name, wo);
+  return 1;
+}
+
+// The stage-1 network's flow for every pair of one flyingthings file (method "tracker-stage1").
+int RunTrackerSceneFlow(const fs::path& checkpoint, const DataEntry& d, const ReproduceOptions& o) {
+  const fs::path path = PredictionPath(o.out_dir, "tracker-stage1", d);
+  if (!o.force && fs::exists(path)) return 0;
+  tracker::TrackOptions to;
+  to.checkpoint = checkpoint;
+  to.chain = true;
+  to.threads = 1;
+  tracker::Tracker tr(to);
+  std::vector<SceneFlowPair> pairs = ReadSceneFlowPairsHdf5(d.path);
+  for (auto& pair : pairs) pair.flow = tr.SceneFlow(pair);
+  WriteSceneFlowPairsHdf5(path, pairs);
   return 1;
 }
 #endif
@@ -350,46 +401,65 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) methods.push_back(t + "+" + in);
   }
   for (const auto& m : options.methods_3d) methods.push_back(m);
-  // The tracker's methods, or why they do not run.
+  // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey: the
+  // tracker only (the paper's PointOdyssey table has no other).
   std::vector<std::string> tracker_methods;
   std::string tracker_absent, tracker_checkpoint;
+  std::map<std::string, std::string> ablation_absent;
+  fs::path stage1_checkpoint;
 #ifdef LT3D_HAVE_TRACKER
-  if (!options.run_tracker) {
-    tracker_absent = "not run by default (CPU inference at about 1.5 frames/s); run lt3d reproduce --tracker";
+  std::vector<TrackerJob> tracker_jobs;
+  if (!options.EffectiveRunTracker()) {
+    tracker_absent = options.quick ? "--quick runs no LibTorch method (its golden results must not depend on LibTorch's CPU kernels)"
+                                   : "not run (--no-tracker)";
   } else {
     if (options.retrain) Retrain(options);
     const fs::path checkpoint = TrackerCheckpoint(options);
-    if (fs::exists(checkpoint)) {
-      tracker_methods = {"chain-model", "tracker"};
-      tracker_checkpoint = checkpoint.string();
+    stage1_checkpoint = checkpoint.parent_path() / "sceneflow.pt";
+    if (!fs::exists(checkpoint) || !fs::exists(stage1_checkpoint)) {
+      tracker_absent = fmt::format("no checkpoint at {} (with sceneflow.pt beside it); train one: lt3d reproduce --retrain",
+                                   checkpoint.string());
     } else {
-      tracker_absent = fmt::format("no checkpoint at {} (train one: lt3d reproduce --retrain)", checkpoint.string());
+      tracker_checkpoint = checkpoint.string();
+      tracker_methods = {"chain-model", "tracker"};
+      std::map<std::string, fs::path> checkpoints = {{"chain-model", stage1_checkpoint}, {"tracker", checkpoint}};
+      const fs::path ablations = options.ablations_dir.empty() ? checkpoint.parent_path() / "ablations" : options.ablations_dir;
+      for (const auto& a : TrackerAblations()) {
+        const fs::path ck = ablations / a.folder / "track.pt";
+        if (fs::exists(ck)) {
+          tracker_methods.push_back(a.method);
+          checkpoints[a.method] = ck;
+        } else {
+          ablation_absent[a.method] = fmt::format("no ablation checkpoint at {} (lt3d train --stage track --init {} --out {} {})",
+                                                  ck.string(), stage1_checkpoint.string(), (ablations / a.folder).string(),
+                                                  a.train_switch);
+        }
+      }
+      for (const auto& d : by_role["kubric"]) {
+        for (const auto& m : tracker_methods) tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d});
+      }
+      for (const auto& d : by_role["odyssey"]) tracker_jobs.push_back({"tracker", checkpoint, false, d});
     }
   }
 #else
   tracker_absent = "this build has no LibTorch (configured with -DLT3D_WITH_TORCH=OFF)";
 #endif
+  if (tracker_methods.empty()) {
+    for (const auto& a : TrackerAblations()) ablation_absent[a.method] = tracker_absent;
+  }
   for (const auto& m : tracker_methods) methods.push_back(m);
+  // Which roles a method has predictions for.
+  auto runs_on = [&](const std::string& method, const std::string& role) {
+    const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
+    return !is_tracker || role == "kubric" || method == "tracker";
+  };
   {
     long jobs = 0;
     for (const auto& role : track_roles) {
-      jobs += static_cast<long>(by_role[role].size() *
-                                (options.trackers_2d.size() + options.methods_3d.size() + tracker_methods.size()));
+      jobs += static_cast<long>(by_role[role].size() * (options.trackers_2d.size() + options.methods_3d.size()));
     }
     Progress progress("methods", jobs);
     int written = 0;
-#ifdef LT3D_HAVE_TRACKER
-    std::map<std::string, std::unique_ptr<tracker::Tracker>> trackers;
-    for (const auto& m : tracker_methods) {
-      tracker::TrackOptions to;
-      to.chain = m == "chain-model";
-      // Chaining is the stage-1 network (sceneflow.pt beside track.pt): stage 2 also retrains
-      // the stage-1 query pipeline, so chaining track.pt would be neither baseline.
-      to.checkpoint = TrackerCheckpoint(options);
-      if (to.chain) to.checkpoint = to.checkpoint.parent_path() / "sceneflow.pt";
-      trackers[m] = std::make_unique<tracker::Tracker>(to);
-    }
-#endif
     for (const auto& role : track_roles) {
       for (const auto& d : by_role[role]) {
         for (const auto& t : options.trackers_2d) {
@@ -400,19 +470,51 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
           written += Run3dMethod(m, d, options);
           progress.Tick();
         }
-#ifdef LT3D_HAVE_TRACKER
-        for (const auto& m : tracker_methods) {
-          written += RunTrackerMethod(m, *trackers[m], d, options);
-          progress.Tick();
-        }
-#endif
       }
     }
     progress.Finish();
     result.stages.push_back({"methods", true,
                              fmt::format("{} methods x {} videos ({} predictions computed, the rest cached)",
-                                         methods.size(), by_role["kubric"].size() + by_role["odyssey"].size(), written)});
+                                         methods.size() - tracker_methods.size(),
+                                         by_role["kubric"].size() + by_role["odyssey"].size(), written)});
   }
+#ifdef LT3D_HAVE_TRACKER
+  if (!tracker_jobs.empty()) {
+    Progress progress("3D tracker", static_cast<long>(tracker_jobs.size()));
+    std::vector<int> written(tracker_jobs.size(), 0);
+    ParallelForRethrow(static_cast<int>(tracker_jobs.size()), [&](int i) {
+      written[i] = RunTrackerJob(tracker_jobs[i], options);
+      progress.Tick();
+    });
+    progress.Finish();
+    // The compression ratio per kubric video (the selective-decoding table) and the speed.
+    std::vector<metrics::MetricMap> per_video;
+    double frames = 0, seconds = 0;
+    for (const auto& job : tracker_jobs) {
+      const nlohmann::json j = nlohmann::json::parse(ReadFileBytes(StatsPath(out, job.method, job.data)));
+      frames += j.at("frames").get<double>();
+      seconds += j.at("seconds").get<double>();
+      if (job.method != "tracker" || job.data.role != "kubric") continue;
+      const auto ratios = j.at("compression_ratio_per_level").get<std::vector<double>>();
+      metrics::MetricMap values;
+      for (size_t l = 0; l < ratios.size(); ++l) values[fmt::format("compression_ratio_level{}", l + 1)] = ratios[l];
+      per_video.push_back(values);
+    }
+    metrics::AggregateOptions ao;
+    ao.bootstrap_resamples = options.bootstrap_resamples;
+    ao.seed = options.seed;
+    if (!per_video.empty()) {
+      result.summaries["tracker"]["kubric"]["tracker_bench"] = ToSummaries(metrics::AggregateVideos(per_video, {}, ao));
+    }
+    result.stages.push_back(
+        {"3D tracker", true,
+         fmt::format("{} on kubric{}: {} jobs ({} computed, the rest cached), one per core; "
+                     "{:.2f} frames/s per job (forward + backward passes, as recorded when computed); checkpoint {}",
+                     fmt::join(tracker_methods, ", "), by_role["odyssey"].empty() ? "" : ", tracker on odyssey", tracker_jobs.size(), std::accumulate(written.begin(), written.end(), 0),
+                     seconds > 0 ? frames / seconds : 0.0, tracker_checkpoint)});
+  }
+#endif
+  if (tracker_methods.empty()) result.stages.push_back({"3D tracker", false, tracker_absent});
 
   // 3. Metrics.
   std::string per_video_csv = "method,role,video,family,metric,value\n";
@@ -421,7 +523,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& method : methods) {
       for (const auto& role : track_roles) {
         progress.Tick();
-        if (by_role[role].empty()) continue;
+        if (by_role[role].empty() || !runs_on(method, role)) continue;
         EvalOptions eo;
         eo.gt_spec = "hdf5:" + (out / "data" / role).string();
         eo.pred = out / "predictions" / method / role;
@@ -457,37 +559,68 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     progress.Finish();
     result.stages.push_back({"metrics", true, fmt::format("seed3d, tapvid2d, tapvid3d, novel view on kubric; seed3d windows and pips2 on odyssey; per method under {}", (out / "metrics").string())});
   }
-  // 3b. Scene flow on the flyingthings pairs.
+  // 3b. Scene flow on the flyingthings pairs: the tracker's stage 1, and the neural estimators.
   std::vector<std::string> sceneflow_run;
+  const std::vector<DataEntry>& flyingthings = by_role["flyingthings"];
+  // Scored file by file (a scene-flow evaluation takes one GT file), aggregated over every pair.
+  auto score_sceneflow = [&](const std::string& method) {
+    std::vector<metrics::MetricMap> per_pair;
+    for (const auto& d : flyingthings) {
+      EvalOptions eo;
+      eo.gt_spec = "hdf5:" + d.path.string();
+      eo.pred = PredictionPath(out, method, d);
+      eo.families = {MetricFamily::kSceneFlow};
+      eo.bootstrap_resamples = 0;
+      eo.out = out / "metrics" / method / "flyingthings" / (d.name + ".json");
+      const EvalResult er = Evaluate(eo);
+      for (const auto& v : er.videos) {
+        auto f = v.families.find("sceneflow");
+        if (f == v.families.end()) continue;
+        per_pair.push_back(f->second);
+        for (const auto& [name, value] : f->second) {
+          per_video_csv += fmt::format("{},flyingthings,{},sceneflow,{},{}\n", method, v.video, name,
+                                       std::isfinite(value) ? fmt::format("{:.17g}", value) : std::string());
+        }
+      }
+    }
+    metrics::AggregateOptions ao;
+    ao.bootstrap_resamples = options.bootstrap_resamples;
+    ao.seed = options.seed;
+    result.summaries[method]["flyingthings"]["sceneflow"] = ToSummaries(metrics::AggregateVideos(per_pair, {}, ao));
+    sceneflow_run.push_back(method);
+  };
+#ifdef LT3D_HAVE_TRACKER
+  if (!tracker_methods.empty() && !flyingthings.empty()) {
+    Progress progress("tracker stage-1 scene flow", static_cast<long>(flyingthings.size()));
+    ParallelForRethrow(static_cast<int>(flyingthings.size()), [&](int i) {
+      RunTrackerSceneFlow(stage1_checkpoint, flyingthings[i], options);
+      progress.Tick();
+    });
+    progress.Finish();
+    score_sceneflow("tracker-stage1");
+  }
+#endif
+  const std::string stage1_note = sceneflow_run.empty() ? "" : "the tracker's stage 1 on every pair; ";
   if (!options.run_sceneflow) {
-    result.stages.push_back({"scene flow", false, "not run by default (about a CPU minute per 100-iteration fit); run lt3d reproduce --sceneflow"});
+    result.stages.push_back({"scene flow", !sceneflow_run.empty(),
+                             stage1_note + "NSFP/FastNSF not run by default (about a CPU minute per 100-iteration fit); "
+                                           "run lt3d reproduce --sceneflow"});
   } else if (!HasNeuralSceneFlow()) {
-    result.stages.push_back({"scene flow", false, "this build has no LibTorch, so no neural scene-flow estimator"});
-  } else if (!by_role["flyingthings"].empty()) {
-    Progress progress("scene flow", static_cast<long>(options.sceneflow_estimators.size() * by_role["flyingthings"].size()));
+    result.stages.push_back({"scene flow", !sceneflow_run.empty(), stage1_note + "this build has no LibTorch, so no neural scene-flow estimator"});
+  } else if (!flyingthings.empty()) {
+    Progress progress("scene flow", static_cast<long>(options.sceneflow_estimators.size() * flyingthings.size()));
     for (const auto& est : options.sceneflow_estimators) {
-      for (const auto& d : by_role["flyingthings"]) {
+      for (const auto& d : flyingthings) {
         RunSceneFlowEstimator(est, d, options);
         progress.Tick();
       }
-      EvalOptions eo;
-      eo.gt_spec = "hdf5:" + (out / "data" / "flyingthings").string();
-      eo.pred = out / "predictions" / est / "flyingthings";
-      eo.families = {MetricFamily::kSceneFlow};
-      eo.bootstrap_resamples = options.bootstrap_resamples;
-      eo.seed = options.seed;
-      eo.out = out / "metrics" / est / "flyingthings" / "results.json";
-      const EvalResult er = Evaluate(eo);
-      for (const auto& f : er.families) result.summaries[est]["flyingthings"][f.family] = ToSummaries(f.aggregate);
-      sceneflow_run.push_back(est);
+      score_sceneflow(est);
     }
     progress.Finish();
     result.stages.push_back({"scene flow", true,
-                             fmt::format("{} on {} flyingthings files, {} iterations per pair", fmt::join(sceneflow_run, ", "),
-                                         by_role["flyingthings"].size(), options.EffectiveSceneFlowIterations())});
+                             fmt::format("{}, {} flyingthings files, {} iterations per neural fit", fmt::join(sceneflow_run, ", "),
+                                         flyingthings.size(), options.EffectiveSceneFlowIterations())});
   }
-  result.stages.push_back({"3D tracker", !tracker_methods.empty(),
-                           tracker_methods.empty() ? tracker_absent : "tracker (checkpoint " + tracker_checkpoint + ") and chain-model (sceneflow.pt beside it)"});
 
   // 4. Tables.
   TableContext ctx;
@@ -497,15 +630,19 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                     suite_options.odyssey_frames);
   ctx.data["flyingthings"] = fmt::format("synthetic flyingthings test split (seeds {}+)", kTestSeedBase);
   for (const auto& [role, v] : by_role) ctx.num_videos[role] = static_cast<int>(v.size());
+  // The scene-flow table's unit is the pair.
+  int num_pairs = 0;
+  for (const auto& d : by_role["flyingthings"]) num_pairs += d.num_tracks;
+  ctx.num_videos["flyingthings"] = num_pairs;
+  ctx.data["flyingthings"] += fmt::format(", {} scenes, pairs scored one by one", by_role["flyingthings"].size());
   ctx.trackers_2d = options.trackers_2d;
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
-  for (const std::string m : {"tracker-no-motion-prior", "tracker-single-appearance", "tracker-no-smoothness"}) {
-    ctx.absent[m] = "ablation checkpoints are trained with lt3d train (see models/README.md), not by reproduce";
-  }
+  for (const auto& [m, why] : ablation_absent) ctx.absent[m] = why;
   if (tracker_methods.empty()) {
     ctx.absent["tracker"] = tracker_absent;
     ctx.absent["chain-model"] = tracker_absent;
+    ctx.absent["tracker-stage1"] = tracker_absent;
   }
   for (const std::string est : {"nsfp", "fastnsf"}) {
     if (std::find(sceneflow_run.begin(), sceneflow_run.end(), est) == sceneflow_run.end()) {
@@ -529,7 +666,9 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     std::vector<std::string> render_methods;
     for (const auto& t : options.trackers_2d) render_methods.push_back(t + "+" + options.interps.front());
     for (const auto& m : options.methods_3d) render_methods.push_back(m);
-    for (const auto& m : tracker_methods) render_methods.push_back(m);
+    for (const auto& m : tracker_methods) {
+      if (m == "chain-model" || m == "tracker") render_methods.push_back(m);
+    }
     for (const auto& m : render_methods) {
       const std::string stem = d.name + "_" + m;
       const fs::path png = out / "renders" / (stem + ".png");

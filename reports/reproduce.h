@@ -36,11 +36,13 @@ struct ReproduceOptions {
   std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
   std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
   std::vector<std::string> methods_3d = {"chain-gt"};
-  // The paper's tracker ("tracker") and its stage-1 network chained ("chain-model"), run on request
-  // when the build has the tracker (LibTorch) and the checkpoint exists (empty: the shipped
-  // models/cpu). Off by default: CPU inference runs at about 0.8 frames/s on 2 cores, so the suite
-  // would take well over the main job's 30-minute budget.
-  bool run_tracker = false;
+  // The paper's tracker ("tracker"), its stage-1 network chained ("chain-model") and run per pair
+  // on the flyingthings pairs ("tracker-stage1"), and the stage-2 ablations whose checkpoints are in
+  // ablations_dir (TrackerAblations()). Run in builds with the tracker (LibTorch) when the
+  // checkpoint exists, one video per core; --quick leaves them out, since its golden results hold
+  // only methods whose numbers do not depend on LibTorch's CPU kernels.
+  bool run_tracker = true;
+  std::filesystem::path ablations_dir;  // empty: <the checkpoint's folder>/ablations
   // Neural scene-flow estimators scored on the flyingthings pairs (builds with LibTorch), and
   // their optimisation budget per pair (the paper's protocol allows 5000 iterations). Off by
   // default: one 100-iteration fit of 8,192 points takes about a CPU minute here.
@@ -56,8 +58,18 @@ struct ReproduceOptions {
   std::string Validate() const;
   SuiteOptions EffectiveSuite() const { return quick ? SuiteOptions::Quick() : suite; }
   // --quick bounds the neural scene-flow fits to 100 iterations per pair.
+  bool EffectiveRunTracker() const { return run_tracker && !quick; }
   int EffectiveSceneFlowIterations() const { return quick ? std::min(100, sceneflow_iterations) : sceneflow_iterations; }
 };
+
+// The stage-2 ablations reproduce scores: method id and the sub-folder of ablations_dir holding its
+// track.pt (what `lt3d train --stage track --init ... --out DIR/<folder> --<switch>` writes).
+struct TrackerAblation {
+  std::string method;  // "tracker-single-appearance", ...
+  std::string folder;  // "single-appearance", ...
+  std::string train_switch;  // "--single-appearance", ...
+};
+const std::vector<TrackerAblation>& TrackerAblations();
 
 struct DataEntry {
   std::string role;

@@ -7,6 +7,7 @@ lt3d_add_test(MODULE cli
     resume_test.cc
     baseline_cli_test.cc
     synth_cli_test.cc
+    reproduce_tracker_test.cc
   DEPS
     lt3d_core
     lt3d_loaders)
@@ -14,7 +15,7 @@ add_dependencies(lt3d_cli_test lt3d)
 target_compile_definitions(lt3d_cli_test PRIVATE LT3D_BIN="$<TARGET_FILE:lt3d>")
 # What the binary under test was built with (baseline_cli_test.cc expects chain-model to run).
 if(TARGET lt3d_tracker)
-  target_compile_definitions(lt3d_cli_test PRIVATE LT3D_HAVE_TRACKER=1)
+  target_compile_definitions(lt3d_cli_test PRIVATE LT3D_HAVE_TRACKER=1 LT3D_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 endif()
 
 # The CI guard of `lt3d reproduce`: the quick suite end to end, its metrics against the golden

@@ -122,7 +122,7 @@ std::vector<std::string> ReproduceArgs(const fs::path& out) {
   return {"--quiet",        "reproduce",      "--out",          out.string(), "--kubric-videos",
           "2",              "--odyssey-videos", "1",            "--odyssey-frames", "48",
           "--flyingthings-scenes", "1",       "--trackers-2d",  "oracle2d,klt", "--interps",
-          "bilinear",       "--bootstrap",    "50"};
+          "bilinear",       "--bootstrap",    "50", "--no-tracker"};
 }
 
 TEST_CASE("lt3d reproduce killed at random moments resumes to the uninterrupted results") {

@@ -51,6 +51,23 @@ void LoadModule(TrackerNet& net, const std::filesystem::path& path) {
   }
 }
 
+namespace {
+
+// Keeps `count` of the ascending `items` (all of them when count <= 0 or there are no more), drawn
+// with `seed`, in ascending order.
+template <typename T>
+void KeepRandomSubset(std::vector<T>& items, int64_t count, uint64_t seed) {
+  if (count <= 0 || static_cast<int64_t>(items.size()) <= count) return;
+  std::mt19937_64 rng(seed);
+  for (int64_t i = 0; i < count; ++i) {
+    std::swap(items[i], items[std::uniform_int_distribution<size_t>(i, items.size() - 1)(rng)]);
+  }
+  items.resize(count);
+  std::sort(items.begin(), items.end());
+}
+
+}  // namespace
+
 FrameCloud MakeFrameCloud(const FrameData& frame, const Camera& camera, int num_points, uint64_t seed) {
   LT3D_CHECK_INPUT(frame.depth.type() == CV_32FC1 && frame.rgb.type() == CV_8UC3 && frame.depth.size() == frame.rgb.size(),
                    InvalidArgument, "frame cloud: expected CV_32FC1 depth and CV_8UC3 rgb of the same size");
@@ -62,14 +79,7 @@ FrameCloud MakeFrameCloud(const FrameData& frame, const Camera& camera, int num_
       if (std::isfinite(row[u]) && row[u] > 0) pixels.push_back(v * width + u);
     }
   }
-  if (num_points > 0 && static_cast<int>(pixels.size()) > num_points) {
-    std::mt19937_64 rng(seed);
-    for (int i = 0; i < num_points; ++i) {
-      std::swap(pixels[i], pixels[std::uniform_int_distribution<size_t>(i, pixels.size() - 1)(rng)]);
-    }
-    pixels.resize(num_points);
-    std::sort(pixels.begin(), pixels.end());
-  }
+  KeepRandomSubset(pixels, num_points, seed);
   const Rigid3 world_from_cam = camera.cam_from_world.Inverse();
   FrameCloud cloud;
   cloud.xyz.resize(pixels.size(), 3);
@@ -99,7 +109,7 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
   impl_->config = ReadFolderConfig(checkpoint.parent_path());
   if (options.num_points > 0) impl_->config.num_points = options.num_points;
   SingleThreadedBlas();
-  torch::set_num_threads(NumThreads());
+  torch::set_num_threads(options.threads > 0 ? options.threads : NumThreads());
   impl_->device = PickDevice();
   impl_->net = TrackerNet(impl_->config);
   LoadModule(impl_->net, checkpoint);
@@ -111,8 +121,39 @@ Tracker::~Tracker() = default;
 
 const TrackerConfig& Tracker::Config() const { return impl_->config; }
 
+PointMatrix Tracker::SceneFlow(const SceneFlowPair& pair) {
+  LT3D_CHECK_INPUT(pair.pc1.rows() > 0 && pair.pc2.rows() > 0, InvalidArgument, "scene flow {}: an empty point cloud",
+                   pair.name);
+  LT3D_CHECK_INPUT(pair.rgb1.rows() == pair.pc1.rows() && pair.rgb2.rows() == pair.pc2.rows(), InvalidArgument,
+                   "scene flow {}: the tracker needs the colours of both clouds (rgb1, rgb2)", pair.name);
+  if (impl_->options.threads > 0) torch::set_num_threads(impl_->options.threads);
+  torch::NoGradGuard no_grad;
+  TrackerNet& net = impl_->net;
+  const torch::Device device = impl_->device;
+  auto encode = [&](const PointMatrix& xyz, const PointMatrix& rgb, uint64_t seed) {
+    std::vector<int64_t> rows(xyz.rows());
+    std::iota(rows.begin(), rows.end(), 0);
+    KeepRandomSubset(rows, impl_->config.num_points, seed);
+    PointMatrix x(rows.size(), 3), c(rows.size(), 3);
+    for (size_t i = 0; i < rows.size(); ++i) {
+      x.row(i) = xyz.row(rows[i]);
+      c.row(i) = rgb.row(rows[i]);
+    }
+    return net->Encode(ToTensor(x).to(device), ToTensor(c).to(device));
+  };
+  FramePyramid f1 = encode(pair.pc1, pair.rgb1, synth::DeriveSeed(0, 0x7063));
+  FramePyramid f2 = encode(pair.pc2, pair.rgb2, synth::DeriveSeed(1, 0x7063));
+  const QueryState state = net->NewState(ToTensor(pair.pc1).to(device));
+  const StepOutput out = net->Step(f1, f2, state, /*fusion=*/false, nullptr);
+  const torch::Tensor flow = out.motion[0].to(torch::kCPU).contiguous();
+  PointMatrix result(pair.pc1.rows(), 3);
+  std::copy_n(flow.data_ptr<float>(), result.size(), result.data());
+  return result;
+}
+
 Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
   LT3D_CHECK_INPUT(sequence.gt.has_value(), InvalidArgument, "track {}: the sequence has no queries (GT tracks)", sequence.name);
+  if (impl_->options.threads > 0) torch::set_num_threads(impl_->options.threads);
   torch::NoGradGuard no_grad;
   const auto start = std::chrono::steady_clock::now();
   const TrackSet& gt = *sequence.gt;

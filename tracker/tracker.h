@@ -86,6 +86,9 @@ struct TrackOptions {
   // chaining" baseline); occlusion is not predicted then.
   bool chain = false;
   int num_points = 0;  // 0: the config's
+  // LibTorch intra-op threads of this tracker's calls, set in the calling thread (0: NumThreads()).
+  // 1 lets several trackers run side by side in a parallel loop, each with the bits of a 1-thread run.
+  int threads = 0;
   bool progress = false;
 };
 
@@ -110,6 +113,11 @@ class Tracker {
   // Queries from sequence.gt (query_frame, query_xyz). Output in the world frame; occluded =
   // occlusion probability > 0.5 (occlusion_score holds the probability).
   Prediction Track(const Sequence& sequence, TrackStats* stats = nullptr);
+  // One step of the network without memory or motion prior (the stage-1 scene-flow estimate):
+  // the flow of every pc1 point, in pc1's frame and units. Both clouds need their colours (rgb1,
+  // rgb2); each is subsampled to the config's num_points (deterministically) for the backbone,
+  // while every pc1 point is a query.
+  PointMatrix SceneFlow(const SceneFlowPair& pair);
   const TrackerConfig& Config() const;
 
  private:

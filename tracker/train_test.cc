@@ -112,4 +112,34 @@ TEST_CASE("stage2_ablation_switches_reach_the_inference_config", "[tracker]") {
   fs::remove_all(ablation);
 }
 
+
+TEST_CASE("scene_flow_of_the_stage1_network_on_a_pair", "[tracker]") {
+  SetNumThreads(1);
+  const fs::path dir = Scratch("pair");
+  Train(TinyOptions(dir, "sceneflow", 1));
+  SceneFlowPair pair;
+  pair.name = "translated";
+  torch::manual_seed(3);
+  const torch::Tensor pc = torch::rand({350, 3}) * 2.0;  // more points than num_points (200): subsampled
+  const torch::Tensor colour = torch::rand({350, 3});
+  pair.pc1 = Eigen::Map<const PointMatrix>(pc.data_ptr<float>(), 350, 3);
+  pair.pc2 = pair.pc1.rowwise() + Eigen::RowVector3f(0.05f, 0.f, 0.f);
+  pair.rgb1 = Eigen::Map<const PointMatrix>(colour.data_ptr<float>(), 350, 3);
+  pair.rgb2 = pair.rgb1;
+  TrackOptions options;
+  options.checkpoint = dir / "sceneflow.pt";
+  options.chain = true;
+  options.threads = 1;
+  Tracker tracker(options);
+  const PointMatrix flow = tracker.SceneFlow(pair);
+  REQUIRE(flow.rows() == 350);
+  CHECK(flow.allFinite());
+  CHECK(flow != PointMatrix::Zero(350, 3));  // the residual heads are live, not a zero stub
+  CHECK(tracker.SceneFlow(pair) == flow);     // deterministic
+  SceneFlowPair grey = pair;
+  grey.rgb2.resize(0, 3);
+  CHECK_THROWS_AS(tracker.SceneFlow(grey), InvalidArgument);
+  fs::remove_all(dir);
+}
+
 }  // namespace lt3d::tracker
