@@ -24,6 +24,10 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--trackers-2d", options->trackers_2d, "2D trackers lifted to 3D")->delimiter(',')->capture_default_str();
   app.add_option("--interps", options->interps, "Depth sampling of 2D tracks")->delimiter(',')->capture_default_str();
   app.add_option("--methods-3d", options->methods_3d, "3D methods")->delimiter(',')->capture_default_str();
+  auto external = std::make_shared<std::vector<std::string>>();
+  app.add_option("--external", *external,
+                 "External 2D predictions, lifted like the 2D trackers: NAME=DIR[:pixel|raster|normalized], DIR holding "
+                 "<video>.npz or <video>.h5 per video (tapir, cotracker, pips fill the paper's rows); repeatable");
   app.add_option("--checkpoint", options->checkpoint, "Tracker checkpoint (default: the shipped models/cpu/track.pt)");
   app.add_flag("--retrain", options->retrain, "Retrain the cpu tracker model into OUT/model and use it");
   app.add_flag("--no-tracker{false}", options->run_tracker,
@@ -39,8 +43,9 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--bootstrap", options->bootstrap_resamples, "Bootstrap resamples for the 95% intervals")
       ->capture_default_str();
   app.add_option("--seed", options->seed, "Seed of the bootstrap")->capture_default_str();
-  app.callback([options, out]() {
+  app.callback([options, out, external]() {
     options->out_dir = *out;
+    for (const auto& text : *external) options->external.push_back(reports::ExternalPredictions::Parse(text));
     const auto result = reports::RunReproduce(*options);
     std::printf("%s", result.Summary().c_str());
   });

@@ -64,14 +64,12 @@ Table MakeTable(const std::string& id, const std::string& title, const std::stri
   return t;
 }
 
-const std::string kExternal =
-    "external predictions not given (score them with `lt3d baseline external --pred2d FILE`)";
-
 }  // namespace
 
 std::string MethodLabel(const std::string& id) {
   static const std::map<std::string, std::string> trackers = {
-      {"oracle2d", "Oracle 2D + noise"}, {"klt", "KLT"}, {"dis", "DIS flow chaining"}};
+      {"oracle2d", "Oracle 2D + noise"}, {"klt", "KLT"},         {"dis", "DIS flow chaining"},
+      {"tapir", "TAPIR (external)"},      {"cotracker", "CoTracker (external)"}, {"pips", "PIPS++ (external)"}};
   static const std::map<std::string, std::string> fixed = {
       {"chain-gt", "Chaining GT flow + noise (oracle)"},
       {"chain-model", "Scene-flow chaining (stage-1 model)"},
@@ -97,10 +95,9 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                                             {{"delta_avg", "3D δavg"}, "seed3d"},
                                             {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
     Table t = MakeTable("kubric3d", "3D Kubric", "kubric", cols, ctx);
-    t.rows.push_back(MakeRow("TAPIR, lifted (bilinear)", "TAPIR", {96.5, 46.9, 3.8}, "", "kubric", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
-    t.rows.push_back(MakeRow("CoTracker, lifted (bilinear)", "CoTracker", {92.5, 57.8, 8.7}, "", "kubric", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow("TAPIR, lifted (bilinear)", "TAPIR", {96.5, 46.9, 3.8}, "tapir+bilinear", "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow("CoTracker, lifted (bilinear)", "CoTracker", {92.5, 57.8, 8.7}, "cotracker+bilinear", "kubric",
+                             cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("chain-model"), "Scene flow chaining", {kNone, 45.6, 5.6}, "chain-model",
                              "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {93.4, 73.8, 44.4}, "tracker", "kubric", cols, s, ctx));
@@ -119,15 +116,12 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                                             {{"delta_avg", "3D δavg"}, "seed3d"},
                                             {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
     Table t = MakeTable("interp", "Interpolation ablation (depth sampling of 2D tracks)", "kubric", cols, ctx);
-    const std::vector<std::tuple<std::string, std::string, Values>> paper = {
-        {"CoTracker, bilinear (BI)", "CoTracker BI", {92.5, 57.8, 8.7}},
-        {"CoTracker, nearest (NI)", "CoTracker NI", {92.5, 58.7, 9.7}},
-        {"TAPIR, bilinear (BI)", "TAPIR BI", {96.5, 46.9, 3.8}},
-        {"TAPIR, nearest (NI)", "TAPIR NI", {96.5, 47.8, 4.4}}};
-    for (const auto& [label, pm, values] : paper) {
-      t.rows.push_back(MakeRow(label, pm, values, "", "kubric", cols, s, ctx));
-      t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
-    }
+    const std::vector<std::tuple<std::string, std::string, Values, std::string>> paper = {
+        {"CoTracker, bilinear (BI)", "CoTracker BI", {92.5, 57.8, 8.7}, "cotracker+bilinear"},
+        {"CoTracker, nearest (NI)", "CoTracker NI", {92.5, 58.7, 9.7}, "cotracker+nearest"},
+        {"TAPIR, bilinear (BI)", "TAPIR BI", {96.5, 46.9, 3.8}, "tapir+bilinear"},
+        {"TAPIR, nearest (NI)", "TAPIR NI", {96.5, 47.8, 4.4}, "tapir+nearest"}};
+    for (const auto& [label, pm, values, id] : paper) t.rows.push_back(MakeRow(label, pm, values, id, "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {93.4, 73.1, 44.0}, "tracker", "kubric", cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {
       for (const auto& in : ctx.interps) {
@@ -147,8 +141,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       cols.push_back({{"delta_avg_" + w, "δavg " + w}, "odyssey_windows"});
     }
     Table t = MakeTable("odyssey3d", "3D PointOdyssey (first 128 / 512 frames, full sequence)", "odyssey", cols, ctx);
-    t.rows.push_back(MakeRow("PIPS++, lifted", "PIPS++", {64.4, 35.0, 39.7, 26.4, 16.0, 14.0}, "", "odyssey", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow("PIPS++, lifted", "PIPS++", {64.4, 35.0, 39.7, 26.4, 16.0, 14.0}, "pips+bilinear", "odyssey",
+                             cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {91.0, 65.1, 82.6, 52.0, 68.5, 35.0}, "tracker",
                              "odyssey", cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {
@@ -167,10 +161,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                                             {{"average_jaccard", "AJ"}, "tapvid2d"},
                                             {{"delta_avg_occluded_2d", "2D δavg occ"}, "tapvid2d_occluded"}};
     Table t = MakeTable("kubric2d", "2D Kubric (TAP-Vid metrics, 256x256)", "kubric", cols, ctx);
-    t.rows.push_back(MakeRow("TAPIR", "TAPIR", {96.5, 92.9, 86.1, 36.8}, "", "kubric", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
-    t.rows.push_back(MakeRow("CoTracker", "CoTracker", {92.5, 93.9, 84.5, 66.0}, "", "kubric", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow("TAPIR", "TAPIR", {96.5, 92.9, 86.1, 36.8}, "tapir+bilinear", "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow("CoTracker", "CoTracker", {92.5, 93.9, 84.5, 66.0}, "cotracker+bilinear", "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("chain-model"), "Scene flow chaining", {kNone, 77.0, kNone, 25.8},
                              "chain-model", "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {93.4, 87.8, 75.4, 61.2}, "tracker", "kubric", cols, s, ctx));
@@ -215,9 +207,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     }
     Table t = MakeTable("novelview", "Novel view: 2D δavg with the camera rotated about the world z-axis", "kubric",
                         cols, ctx);
-    t.rows.push_back(MakeRow("CoTracker, lifted", "CoTracker", {93.8, 87.1, 81.2, 74.4, 65.4, 52.4, 43.8}, "",
-                             "kubric", cols, s, ctx));
-    t.rows.back().harness.assign(cols.size(), Cell::Missing(kExternal));
+    t.rows.push_back(MakeRow("CoTracker, lifted", "CoTracker", {93.8, 87.1, 81.2, 74.4, 65.4, 52.4, 43.8},
+                             "cotracker+bilinear", "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {87.8, 87.5, 86.3, 84.0, 79.2, 68.6, 62.5}, "tracker",
                              "kubric", cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {

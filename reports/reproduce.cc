@@ -5,9 +5,11 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <set>
 
 #include <fmt/format.h>
 
+#include "baselines/external2d.h"
 #include "baselines/neural_flow.h"
 #include "baselines/registry.h"
 #include "core/atomic_file.h"
@@ -49,12 +51,48 @@ std::string ReproduceOptions::Validate() const {
     if (info.lifts_2d) return fmt::format("'{}' is a 2D tracker, not a 3D method", m);
     if (!info.unavailable.empty()) return info.unavailable;
   }
+  for (size_t i = 0; i < external.size(); ++i) {
+    const ExternalPredictions& e = external[i];
+    const bool plain = !e.name.empty() && std::all_of(e.name.begin(), e.name.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+    });
+    if (!plain) return fmt::format("external name '{}': use lower-case letters, digits, '-' and '_'", e.name);
+    const auto known = Baselines();
+    const bool builtin = std::any_of(known.begin(), known.end(), [&](const BaselineInfo& b) { return b.name == e.name; });
+    if (builtin || std::find(trackers_2d.begin(), trackers_2d.end(), e.name) != trackers_2d.end()) {
+      return fmt::format("external name '{}' is the name of a built-in method", e.name);
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (external[j].name == e.name) return fmt::format("external name '{}' given twice", e.name);
+    }
+    std::error_code error;
+    if (!fs::is_directory(e.dir, error)) return fmt::format("external {}: {} is not a folder", e.name, e.dir.string());
+  }
   if (bootstrap_resamples < 0) return "bootstrap resamples must be >= 0";
   for (const auto& e : sceneflow_estimators) {
     if (e != "nsfp" && e != "fastnsf") return fmt::format("unknown scene-flow estimator '{}' (nsfp, fastnsf)", e);
   }
   if (sceneflow_iterations <= 0) return "scene-flow iterations must be positive";
   return EffectiveSuite().Validate();
+}
+
+ExternalPredictions ExternalPredictions::Parse(const std::string& text) {
+  const auto eq = text.find('=');
+  LT3D_CHECK_INPUT(eq != std::string::npos && eq > 0 && eq + 1 < text.size(), InvalidArgument,
+                   "--external '{}': expected NAME=DIR or NAME=DIR:COORDS (COORDS pixel, raster or normalized)", text);
+  ExternalPredictions e;
+  e.name = text.substr(0, eq);
+  std::string dir = text.substr(eq + 1);
+  const auto colon = dir.rfind(':');
+  if (colon != std::string::npos) {
+    const std::string coords = dir.substr(colon + 1);
+    if (coords == "pixel" || coords == "raster" || coords == "normalized") {
+      e.coords = coords;
+      dir = dir.substr(0, colon);
+    }
+  }
+  e.dir = dir;
+  return e;
 }
 
 const std::vector<TrackerAblation>& TrackerAblations() {
@@ -105,16 +143,17 @@ fs::path PredictionPath(const fs::path& out, const std::string& method, const Da
 
 // Runs one 2D tracker on one video and lifts it with every interpolation (one 2D run, several
 // liftings). Returns the number of prediction files written.
-int Run2dTracker(const std::string& tracker, const DataEntry& d, const ReproduceOptions& o) {
+int Run2dTracker(const std::string& tracker, const DataEntry& d, const ReproduceOptions& o,
+                 const BaselineOptions& base = BaselineOptions{}, const std::string& baseline = "") {
   std::vector<std::string> todo;
   for (const auto& in : o.interps) {
     if (o.force || !fs::exists(PredictionPath(o.out_dir, tracker + "+" + in, d))) todo.push_back(in);
   }
   if (todo.empty()) return 0;
   const Sequence seq = ReadSequenceHdf5(d.path);
-  BaselineOptions bo;
+  BaselineOptions bo = base;
   bo.lift.sampling.interp = ParseInterp(todo.front());
-  const BaselineResult first = RunBaseline(tracker, seq, bo);
+  const BaselineResult first = RunBaseline(baseline.empty() ? tracker : baseline, seq, bo);
   for (const auto& in : todo) {
     const std::string id = tracker + "+" + in;
     Prediction pred;
@@ -383,6 +422,51 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
 
   // 1. Data.
   const auto suite = SyntheticTestSuite(options.EffectiveSuite());
+  // External 2D predictions, matched to the suite before any work: per role, a file for every
+  // video or for none.
+  const std::vector<std::string> track_roles = {"kubric", "odyssey"};
+  std::map<std::string, std::vector<std::string>> names_by_role;
+  for (const auto& entry : suite) names_by_role[entry.role].push_back(entry.options.SequenceName());
+  struct ExternalRun {
+    const ExternalPredictions* spec;
+    std::map<std::string, fs::path> file_of;  // video name -> its file
+  };
+  std::vector<ExternalRun> externals;
+  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
+  for (const auto& e : options.external) {
+    ExternalRun run{&e, {}};
+    std::set<std::string> roles;
+    std::string example;
+    for (const auto& role : track_roles) {
+      std::vector<std::string> missing;
+      const std::vector<std::string>& names = names_by_role[role];
+      for (const auto& name : names) {
+        if (example.empty()) example = name;
+        fs::path file;
+        for (const char* ext : {".npz", ".h5"}) {
+          if (fs::is_regular_file(e.dir / (name + ext))) {
+            file = e.dir / (name + ext);
+            break;
+          }
+        }
+        if (file.empty()) {
+          missing.push_back(name);
+        } else {
+          run.file_of[name] = file;
+        }
+      }
+      if (missing.size() == names.size()) continue;
+      LT3D_CHECK_INPUT(missing.empty(), InvalidArgument,
+                       "external {}: {} has files for {} of the {} {} videos ({}.npz or .h5 is missing)", e.name,
+                       e.dir.string(), names.size() - missing.size(), names.size(), role, missing.front());
+      roles.insert(role);
+    }
+    LT3D_CHECK_INPUT(!roles.empty(), InvalidArgument,
+                     "external {}: {} holds no file of this suite's videos (expected <video>.npz or <video>.h5, e.g. {}.npz)",
+                     e.name, e.dir.string(), example);
+    for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = roles;
+    externals.push_back(std::move(run));
+  }
   {
     Progress progress("synthetic data", static_cast<long>(suite.size()));
     for (const auto& entry : suite) {
@@ -393,7 +477,6 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   result.stages.push_back({"synthetic data", true, fmt::format("{} test files under {}", suite.size(), (out / "data").string())});
   std::map<std::string, std::vector<DataEntry>> by_role;
   for (const auto& d : result.data) by_role[d.role].push_back(d);
-  const std::vector<std::string> track_roles = {"kubric", "odyssey"};
 
   // 2. Methods.
   std::vector<std::string> methods;
@@ -401,6 +484,9 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) methods.push_back(t + "+" + in);
   }
   for (const auto& m : options.methods_3d) methods.push_back(m);
+  for (const auto& e : externals) {
+    for (const auto& in : options.interps) methods.push_back(e.spec->name + "+" + in);
+  }
   // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey: the
   // tracker only (the paper's PointOdyssey table has no other).
   std::vector<std::string> tracker_methods;
@@ -435,10 +521,11 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                                   a.train_switch);
         }
       }
+      // The long videos first, so that they do not end up last on one core.
+      for (const auto& d : by_role["odyssey"]) tracker_jobs.push_back({"tracker", checkpoint, false, d});
       for (const auto& d : by_role["kubric"]) {
         for (const auto& m : tracker_methods) tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d});
       }
-      for (const auto& d : by_role["odyssey"]) tracker_jobs.push_back({"tracker", checkpoint, false, d});
     }
   }
 #else
@@ -450,6 +537,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   for (const auto& m : tracker_methods) methods.push_back(m);
   // Which roles a method has predictions for.
   auto runs_on = [&](const std::string& method, const std::string& role) {
+    auto restricted = restricted_roles.find(method);
+    if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
     const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
     return !is_tracker || role == "kubric" || method == "tracker";
   };
@@ -458,6 +547,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& role : track_roles) {
       jobs += static_cast<long>(by_role[role].size() * (options.trackers_2d.size() + options.methods_3d.size()));
     }
+    for (const auto& e : externals) jobs += static_cast<long>(e.file_of.size());
     Progress progress("methods", jobs);
     int written = 0;
     for (const auto& role : track_roles) {
@@ -468,6 +558,15 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         }
         for (const auto& m : options.methods_3d) {
           written += Run3dMethod(m, d, options);
+          progress.Tick();
+        }
+        for (const auto& e : externals) {
+          auto file = e.file_of.find(d.name);
+          if (file == e.file_of.end()) continue;
+          BaselineOptions bo;
+          bo.pred2d = file->second;
+          bo.coords = ParseCoordConvention(e.spec->coords);
+          written += Run2dTracker(e.spec->name, d, options, bo, "external");
           progress.Tick();
         }
       }
@@ -636,6 +735,18 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   ctx.num_videos["flyingthings"] = num_pairs;
   ctx.data["flyingthings"] += fmt::format(", {} scenes, pairs scored one by one", by_role["flyingthings"].size());
   ctx.trackers_2d = options.trackers_2d;
+  // The paper's external trackers fill their own rows; other external names get rows like the
+  // built-in 2D trackers.
+  for (const std::string name : {"tapir", "cotracker", "pips"}) {
+    for (const auto& in : {"bilinear", "nearest", "edge-aware"}) {
+      ctx.absent[name + "+" + in] = fmt::format(
+          "external predictions not given (lt3d reproduce --external {}=DIR, a <video>.npz per video)", name);
+    }
+  }
+  for (const auto& e : options.external) {
+    for (const auto& in : options.interps) ctx.absent.erase(e.name + "+" + in);
+    if (e.name != "tapir" && e.name != "cotracker" && e.name != "pips") ctx.trackers_2d.push_back(e.name);
+  }
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
   for (const auto& [m, why] : ablation_absent) ctx.absent[m] = why;

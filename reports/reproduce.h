@@ -27,6 +27,19 @@
 
 namespace lt3d::reports {
 
+// Externally computed 2D predictions (TAPIR, CoTracker, PIPS++, ...), lifted like the built-in 2D
+// trackers. `dir` holds one file per video, named after it: <video>.npz (the TAPIR / CoTracker
+// layouts of baselines/external2d.h) or <video>.h5 (an lt3d prediction), e.g.
+// kubric_seed2000000.npz. Named tapir, cotracker or pips, they fill the paper's rows of those
+// trackers; any other name gets rows of its own.
+struct ExternalPredictions {
+  std::string name;
+  std::filesystem::path dir;
+  std::string coords = "pixel";  // of .npz files: pixel, raster or normalized
+  // "NAME=DIR" or "NAME=DIR:COORDS"; InvalidArgument naming the expected form otherwise.
+  static ExternalPredictions Parse(const std::string& text);
+};
+
 struct ReproduceOptions {
   std::filesystem::path out_dir = "results";
   bool quick = false;  // the reduced CI suite (SuiteOptions::Quick())
@@ -36,6 +49,7 @@ struct ReproduceOptions {
   std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
   std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
   std::vector<std::string> methods_3d = {"chain-gt"};
+  std::vector<ExternalPredictions> external;  // each lifted with every interpolation
   // The paper's tracker ("tracker"), its stage-1 network chained ("chain-model") and run per pair
   // on the flyingthings pairs ("tracker-stage1"), and the stage-2 ablations whose checkpoints are in
   // ablations_dir (TrackerAblations()). Run in builds with the tracker (LibTorch) when the
