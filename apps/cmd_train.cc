@@ -40,6 +40,10 @@ void SetupTrain(CLI::App& app) {
   app.add_option("--seed", args->options.seed, "Initialisation and data seed")->capture_default_str();
   app.add_option("--val-scenes", args->options.val_scenes, "Validation scenes at the end")->capture_default_str();
   app.add_option("--log-every", args->options.log_every, "Steps per progress line")->capture_default_str();
+  app.add_option("--scene-pool", args->options.scene_pool,
+                 "Train on the first N scenes only (a diagnostic of fitting vs generalising; 0 = a new scene every "
+                 "samples_per_scene samples)")
+      ->capture_default_str();
   app.add_flag("--single-appearance", args->options.ablations.single_appearance, "Ablation: only the current appearance");
   app.add_flag("--no-motion-prior", args->options.ablations.no_motion_prior, "Ablation: no motion prior");
   app.add_flag("--no-smooth", args->options.ablations.no_smoothness, "Ablation: no smoothness loss");

@@ -61,6 +61,9 @@ struct TrainOptions {
   int steps = -1;         // -1: the config's sceneflow_steps / track_steps
   uint64_t seed = 0;      // model initialisation and data sampling
   int val_scenes = 2;     // validation scenes (val seed range) at the end of training
+  // > 0: draw the training samples from the first scene_pool scenes only (a diagnostic: can the
+  // network fit a few scenes, as opposed to generalising to new ones?).
+  int scene_pool = 0;
   int log_every = 10;
   int checkpoint_every = 100;
 

@@ -373,8 +373,8 @@ void TrainOptions::Validate() const {
                    "train: --stage must be 'sceneflow' or 'track', not '{}'", stage);
   LT3D_CHECK_INPUT(!out_dir.empty(), InvalidArgument, "train: --out is required");
   LT3D_CHECK_INPUT(steps >= -1, InvalidArgument, "train: --steps must be >= 0");
-  LT3D_CHECK_INPUT(val_scenes >= 0 && log_every >= 1 && checkpoint_every >= 1, InvalidArgument,
-                   "train: val_scenes >= 0, log_every >= 1 and checkpoint_every >= 1 expected");
+  LT3D_CHECK_INPUT(val_scenes >= 0 && log_every >= 1 && checkpoint_every >= 1 && scene_pool >= 0, InvalidArgument,
+                   "train: val_scenes >= 0, log_every >= 1, checkpoint_every >= 1 and scene_pool >= 0 expected");
   config.Validate();
 }
 
@@ -454,6 +454,7 @@ TrainSummary Train(const TrainOptions& options) {
     sidecar["data_seed"] = options.seed;
     sidecar["train_seed_base"] = reports::kTrainSeedBase;
     sidecar["step"] = step;
+    if (options.scene_pool > 0) sidecar["scene_pool"] = options.scene_pool;
     sidecar["last_loss"] = loss;
     if (!validation.is_null()) sidecar["validation"] = validation;
     WriteFileAtomic(sidecar_path, sidecar.dump(2) + "\n");
@@ -473,7 +474,8 @@ TrainSummary Train(const TrainOptions& options) {
     optimizer.zero_grad();
     for (int b = 0; b < config.batch; ++b) {
       const int64_t sample = static_cast<int64_t>(step) * config.batch + b;
-      const int64_t index = sample / config.samples_per_scene;
+      int64_t index = sample / config.samples_per_scene;
+      if (options.scene_pool > 0) index %= options.scene_pool;
       if (index != scene_index) {
         const uint64_t seed = reports::kTrainSeedBase + (options.seed * 100003u + static_cast<uint64_t>(index)) % reports::kValSeedBase;
         scene = std::make_unique<Scene>(MakeScene(seed, config));
