@@ -78,6 +78,8 @@ NeuralFlowStats FitByAdam(const std::vector<torch::Tensor>& parameters,
                           const std::function<torch::Tensor()>& loss) {
   SingleThreadedBlas();
   torch::set_num_threads(NumThreads());
+  // Denormal floats flushed to zero (this thread): they slowed the tracker's training 3.6x.
+  at::globalContext().setFlushDenormal(true);
   torch::optim::Adam adam(parameters, torch::optim::AdamOptions(options.learning_rate));
   std::vector<torch::Tensor> best;
   for (const torch::Tensor& p : parameters) best.push_back(p.detach().clone());

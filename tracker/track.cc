@@ -31,6 +31,12 @@ TrackerConfig ReadFolderConfig(const std::filesystem::path& dir) {
   return TrackerConfig::Load((dir / "config.json").string());
 }
 
+void SetUpCpuThread(int threads) {
+  SingleThreadedBlas();
+  if (threads > 0) torch::set_num_threads(threads);
+  at::globalContext().setFlushDenormal(true);
+}
+
 void SaveModule(const TrackerNet& net, const std::filesystem::path& path) {
   AtomicFile file(path);
   try {
@@ -108,8 +114,7 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
   const auto checkpoint = options.checkpoint.empty() ? DefaultCheckpoint() : options.checkpoint;
   impl_->config = ReadFolderConfig(checkpoint.parent_path());
   if (options.num_points > 0) impl_->config.num_points = options.num_points;
-  SingleThreadedBlas();
-  torch::set_num_threads(options.threads > 0 ? options.threads : NumThreads());
+  SetUpCpuThread(options.threads > 0 ? options.threads : NumThreads());
   impl_->device = PickDevice();
   impl_->net = TrackerNet(impl_->config);
   LoadModule(impl_->net, checkpoint);
@@ -126,7 +131,7 @@ PointMatrix Tracker::SceneFlow(const SceneFlowPair& pair) {
                    pair.name);
   LT3D_CHECK_INPUT(pair.rgb1.rows() == pair.pc1.rows() && pair.rgb2.rows() == pair.pc2.rows(), InvalidArgument,
                    "scene flow {}: the tracker needs the colours of both clouds (rgb1, rgb2)", pair.name);
-  if (impl_->options.threads > 0) torch::set_num_threads(impl_->options.threads);
+  SetUpCpuThread(impl_->options.threads);  // this call's thread may not be the constructor's
   torch::NoGradGuard no_grad;
   TrackerNet& net = impl_->net;
   const torch::Device device = impl_->device;
@@ -153,7 +158,7 @@ PointMatrix Tracker::SceneFlow(const SceneFlowPair& pair) {
 
 Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
   LT3D_CHECK_INPUT(sequence.gt.has_value(), InvalidArgument, "track {}: the sequence has no queries (GT tracks)", sequence.name);
-  if (impl_->options.threads > 0) torch::set_num_threads(impl_->options.threads);
+  SetUpCpuThread(impl_->options.threads);  // this call's thread may not be the constructor's
   torch::NoGradGuard no_grad;
   const auto start = std::chrono::steady_clock::now();
   const TrackSet& gt = *sequence.gt;

@@ -380,8 +380,7 @@ void TrainOptions::Validate() const {
 
 TrainSummary Train(const TrainOptions& options) {
   options.Validate();
-  SingleThreadedBlas();
-  torch::set_num_threads(NumThreads());
+  SetUpCpuThread(NumThreads());
   const bool stage2 = options.stage == "track";
   const auto& dir = options.out_dir;
   std::filesystem::create_directories(dir);

@@ -142,4 +142,32 @@ TEST_CASE("scene_flow_of_the_stage1_network_on_a_pair", "[tracker]") {
   fs::remove_all(dir);
 }
 
+TEST_CASE("SetUpCpuThread flushes denormal floats to zero on the calling thread", "[tracker]") {
+  const float tiny = 1e-39f;  // denormal (below FLT_MIN, 1.18e-38)
+  SetUpCpuThread(1);
+  CHECK((torch::full({16}, tiny) * 2.0f).sum().item<float>() == 0.f);
+  CHECK((torch::full({16}, 1e-30f) * 2.0f).sum().item<float>() > 0.f);  // normal values are untouched
+}
+
+TEST_CASE("train_scene_pool_is_checked_and_recorded", "[tracker]") {
+  SetNumThreads(1);
+  const fs::path dir = Scratch("pool");
+  TrainOptions bad = TinyOptions(dir, "sceneflow", 1);
+  bad.scene_pool = -1;
+  CHECK_THROWS_AS(Train(bad), InvalidArgument);
+  TrainOptions pool = TinyOptions(dir, "sceneflow", 2);
+  pool.scene_pool = 1;
+  Train(pool);
+  CHECK(ReadJson(dir / "sceneflow.json").at("scene_pool") == 1);
+  // With one scene and 2 samples per scene, steps 1 and 2 (samples 0 and 1) share the scene of
+  // an ordinary run, so the weights equal it; the pool only changes which scene comes later.
+  const fs::path plain = Scratch("pool_plain");
+  Train(TinyOptions(plain, "sceneflow", 2));
+  const auto wa = Weights(dir / "sceneflow.pt"), wb = Weights(plain / "sceneflow.pt");
+  REQUIRE(wa.size() == wb.size());
+  for (size_t i = 0; i < wa.size(); ++i) CHECK(torch::equal(wa[i], wb[i]));
+  fs::remove_all(dir);
+  fs::remove_all(plain);
+}
+
 }  // namespace lt3d::tracker
