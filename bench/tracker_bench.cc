@@ -6,6 +6,10 @@
 //   lt3d_bench_tracker memory selective|full [STEPS] [DIR] [POINTS]   peak RSS (VmHWM) of STEPS
 //        stage-1 training steps of the cpu config (POINTS points a frame, default the config's) with
 //        or without selective decoding (one mode per process).
+//   lt3d_bench_tracker cloud [SCENES] [POINTS]   median nearest-neighbour spacing of the clouds
+//        against the median per-frame motion of moving GT points, on training scenes.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -104,6 +108,55 @@ int Eval(int videos, const std::filesystem::path& dir, int first) {
   return 0;
 }
 
+// The scale of the cpu config's input against the motion it must see: the median distance from a
+// cloud point to its nearest neighbour (the clouds inference builds, num_points a frame) and the
+// median per-frame motion of the GT track points that move (> 1 cm), on `scenes` training scenes.
+int Cloud(int scenes, int points) {
+  using namespace lt3d;
+  const tracker::TrackerConfig config = tracker::TrackerConfig::Preset("cpu");
+  const int n = points > 0 ? points : config.num_points;
+  std::vector<double> spacing, motion;
+  long moving = 0, visible = 0;
+  for (int s = 0; s < scenes; ++s) {
+    synth::SynthOptions options = synth::ParsePreset("kubric");
+    options.seed = reports::kTrainSeedBase + s;
+    options.width = config.train_width;
+    options.height = config.train_height;
+    const Sequence seq = synth::GenerateSequence(options);
+    for (int t = 0; t + 1 < seq.NumFrames(); t += 6) {
+      const tracker::FrameCloud cloud = tracker::MakeFrameCloud(seq.Frame(t), seq.cameras[t], n, 7 + t);
+      for (Eigen::Index i = 0; i < cloud.xyz.rows(); ++i) {
+        double best = 1e30;
+        for (Eigen::Index j = 0; j < cloud.xyz.rows(); ++j) {
+          if (j != i) best = std::min(best, static_cast<double>((cloud.xyz.row(i) - cloud.xyz.row(j)).squaredNorm()));
+        }
+        spacing.push_back(std::sqrt(best));
+      }
+    }
+    const TrackSet& gt = *seq.gt;
+    for (int q = 0; q < gt.num_tracks; ++q) {
+      for (int t = 0; t + 1 < gt.num_frames; ++t) {
+        if (gt.Occluded(q, t) || gt.Occluded(q, t + 1)) continue;
+        ++visible;
+        const double d = (gt.Xyz(q, t + 1) - gt.Xyz(q, t)).norm();
+        if (d > 0.01) {
+          ++moving;
+          motion.push_back(d);
+        }
+      }
+    }
+  }
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  std::printf("tracker cloud: %d train scenes, %d points a frame (%dx%d): median nearest-neighbour distance %.3f m; "
+              "%.1f%% of visible GT track steps move > 1 cm, median motion %.3f m a frame\n",
+              scenes, n, config.train_width, config.train_height, median(spacing), 100.0 * moving / visible,
+              median(motion));
+  return 0;
+}
+
 int Memory(bool selective, int steps, const std::filesystem::path& dir, int points) {
   using namespace lt3d;
   tracker::TrainOptions options;
@@ -138,11 +191,12 @@ int main(int argc, char** argv) {
                   argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
                   argc > 4 ? std::stoi(argv[4]) : 0);
     }
+    if (mode == "cloud") return Cloud(argc > 2 ? std::stoi(argv[2]) : 4, argc > 3 ? std::stoi(argv[3]) : 0);
     if (mode == "memory" && argc > 2) {
       return Memory(std::string(argv[2]) == "selective", argc > 3 ? std::stoi(argv[3]) : 10,
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR] [POINTS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR] [POINTS] | cloud [SCENES] [POINTS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

@@ -189,6 +189,9 @@ Terms SceneFlowSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng)
   // Diagnostics (not optimised): level-0 track error, and that of predicting no motion at all.
   terms["track_l0"] = MaskedL1(q0 + out.motion[0].slice(0, n_sf), q1, valid1).detach();
   terms["track_static"] = MaskedL1(q0, q1, valid1);
+  const torch::Tensor all_sf = torch::ones({n_sf}, sf_xyz.options());
+  terms["sf_l0"] = MaskedL1(out.motion[0].slice(0, 0, n_sf), sf_flow, all_sf).detach();
+  terms["sf_static"] = MaskedL1(torch::zeros_like(sf_flow), sf_flow, all_sf);
   return terms;
 }
 
