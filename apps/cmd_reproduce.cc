@@ -11,6 +11,12 @@ void SetupReproduce(CLI::App& app) {
   auto options = std::make_shared<reports::ReproduceOptions>();
   auto out = std::make_shared<std::string>("results");
   app.add_option("--out", *out, "Output folder (data cache, results, report)")->capture_default_str();
+  app.add_option("--suite", options->suites,
+                 "Data: synthetic, and/or real datasets under the data root that take their role's tables: kubric "
+                 "(validation split), pointodyssey (test split)")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--root", options->data_root, "Data root of the real datasets (default $LT3D_DATA_ROOT, else ~/lt3d_data)");
   app.add_flag("--quick", options->quick, "Reduced suite for CI (a few minutes)");
   app.add_flag("--force", options->force, "Recompute cached outputs");
   app.add_option("--kubric-videos", options->suite.kubric_videos, "Synthetic Kubric test videos")

@@ -12,7 +12,7 @@ lt3d_add_library(NAME reports
     lt3d_synth
     nlohmann_json::nlohmann_json)
 target_sources(lt3d_reports PRIVATE evaluate.cc lift_command.cc model_baselines.cc)
-target_link_libraries(lt3d_reports PUBLIC lt3d_loaders lt3d_lifting lt3d_metrics lt3d_baselines)
+target_link_libraries(lt3d_reports PUBLIC lt3d_loaders lt3d_data_manifest lt3d_lifting lt3d_metrics lt3d_baselines)
 # The tracker's methods run in reproduce when the build has LibTorch (LT3D_HAVE_TRACKER).
 if(TARGET lt3d_tracker)
   target_link_libraries(lt3d_reports PUBLIC lt3d_tracker)

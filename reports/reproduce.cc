@@ -17,8 +17,10 @@
 #include "core/hdf5_io.h"
 #include "core/parallel.h"
 #include "core/progress.h"
+#include "data_manifest/manifest.h"
 #include "lifting/depth_sampling.h"
 #include "lifting/lift.h"
+#include "loaders/data_spec.h"
 #include "metrics/aggregate.h"
 #include "metrics/seed3d.h"
 #include "reports/evaluate.h"
@@ -33,8 +35,29 @@
 namespace lt3d::reports {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The real datasets reproduce can run on: manifest name -> (role, split).
+const std::map<std::string, std::pair<std::string, std::string>>& RealSuites() {
+  static const std::map<std::string, std::pair<std::string, std::string>> suites = {
+      {"kubric", {"kubric", "validation"}}, {"pointodyssey", {"odyssey", "test"}}};
+  return suites;
+}
+
+}  // namespace
+
 std::string ReproduceOptions::Validate() const {
   if (out_dir.empty()) return "the output folder must not be empty";
+  if (suites.empty()) return "--suite: name at least one of synthetic, kubric, pointodyssey";
+  for (size_t i = 0; i < suites.size(); ++i) {
+    if (suites[i] != "synthetic" && RealSuites().count(suites[i]) == 0) {
+      return fmt::format("--suite {}: not one of synthetic, kubric, pointodyssey (the datasets that fill the paper's "
+                         "tables; score others with lt3d eval)", suites[i]);
+    }
+    if (std::find(suites.begin(), suites.begin() + i, suites[i]) != suites.begin() + i) {
+      return fmt::format("--suite {} given twice", suites[i]);
+    }
+  }
   if (interps.empty()) return "at least one depth interpolation is needed";
   for (const auto& i : interps) {
     if (i != "bilinear" && i != "nearest" && i != "edge-aware") {
@@ -420,13 +443,66 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   ReproduceResult result;
   const fs::path& out = options.out_dir;
 
-  // 1. Data.
-  const auto suite = SyntheticTestSuite(options.EffectiveSuite());
-  // External 2D predictions, matched to the suite before any work: per role, a file for every
-  // video or for none.
+  // 1. Data: the synthetic suite less the roles real datasets take, then the real datasets.
+  std::map<std::string, std::string> real_of_role;  // role -> real dataset
+  for (const auto& name : options.suites) {
+    if (name != "synthetic") real_of_role[RealSuites().at(name).first] = name;
+  }
+  std::vector<SuiteEntry> suite;
+  if (std::find(options.suites.begin(), options.suites.end(), "synthetic") != options.suites.end()) {
+    for (auto& entry : SyntheticTestSuite(options.EffectiveSuite())) {
+      if (real_of_role.count(entry.role) == 0) suite.push_back(std::move(entry));
+    }
+  }
+  {
+    Progress progress("synthetic data", static_cast<long>(suite.size()));
+    for (const auto& entry : suite) {
+      result.data.push_back(MakeData(entry, out / "data", options.force));
+      progress.Tick();
+    }
+  }
+  result.stages.push_back({"synthetic data", !suite.empty(), fmt::format("{} test files under {}", suite.size(), (out / "data").string())});
+  std::map<std::string, std::string> real_description;  // role -> the tables' data line
+  const fs::path data_root = DataRoot(options.data_root);
+  for (const auto& [role, name] : real_of_role) {
+    const data_manifest::Manifest& manifest = data_manifest::FindManifest(name);
+    const std::string split = RealSuites().at(name).second;
+    const data_manifest::DatasetStatus status = data_manifest::CheckDataset(manifest, data_root);
+    LT3D_CHECK_INPUT(status.present, IoError, "reproduce --suite {}: not found under the data root {} (expected {})", name,
+                     data_root.string(), (data_root / manifest.root).string());
+    data_manifest::ConvertOptions co;
+    co.out_dir = out / "data" / "real" / name;
+    co.show_progress = !IsQuiet();
+    const data_manifest::ConvertResult converted = data_manifest::ConvertDataset(manifest, data_root, co);
+    std::vector<fs::path> files;
+    for (const auto& path : converted.outputs) {
+      if (path.parent_path().filename() == split) files.push_back(path);
+    }
+    std::sort(files.begin(), files.end());
+    LT3D_CHECK_INPUT(!files.empty(), IoError, "reproduce --suite {}: no video of its {} split under {}", name, split,
+                     (data_root / manifest.root).string());
+    for (const auto& path : files) {
+      DataEntry d;
+      d.role = role;
+      d.name = ReadHdf5Header(path).name;  // "<split>/<video>": the name lt3d eval matches predictions by
+      d.path = path;
+      const TrackSet gt = ReadTrackSetHdf5(path);
+      d.num_frames = gt.num_frames;
+      d.num_tracks = gt.num_tracks;
+      d.cached = converted.converted == 0;
+      result.data.push_back(d);
+    }
+    real_description[role] = fmt::format("real {} ({} split under {})", name, split, (data_root / manifest.root).string());
+    result.stages.push_back({"real data", true, fmt::format("{}: {} {} videos as the {} role ({} converted now)", name,
+                                                            files.size(), split, role, converted.converted)});
+  }
+  std::map<std::string, std::vector<DataEntry>> by_role;
+  for (const auto& d : result.data) by_role[d.role].push_back(d);
   const std::vector<std::string> track_roles = {"kubric", "odyssey"};
+  // External 2D predictions, matched to the videos before any method runs: per role, a file for
+  // every video or for none.
   std::map<std::string, std::vector<std::string>> names_by_role;
-  for (const auto& entry : suite) names_by_role[entry.role].push_back(entry.options.SequenceName());
+  for (const auto& d : result.data) names_by_role[d.role].push_back(d.name);
   struct ExternalRun {
     const ExternalPredictions* spec;
     std::map<std::string, fs::path> file_of;  // video name -> its file
@@ -467,16 +543,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = roles;
     externals.push_back(std::move(run));
   }
-  {
-    Progress progress("synthetic data", static_cast<long>(suite.size()));
-    for (const auto& entry : suite) {
-      result.data.push_back(MakeData(entry, out / "data", options.force));
-      progress.Tick();
-    }
-  }
-  result.stages.push_back({"synthetic data", true, fmt::format("{} test files under {}", suite.size(), (out / "data").string())});
-  std::map<std::string, std::vector<DataEntry>> by_role;
-  for (const auto& d : result.data) by_role[d.role].push_back(d);
+
 
   // 2. Methods.
   std::vector<std::string> methods;
@@ -624,7 +691,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         progress.Tick();
         if (by_role[role].empty() || !runs_on(method, role)) continue;
         EvalOptions eo;
-        eo.gt_spec = "hdf5:" + (out / "data" / role).string();
+        eo.gt_spec = "hdf5:" + by_role[role].front().path.parent_path().string();  // the role's folder
         eo.pred = out / "predictions" / method / role;
         eo.families = role == "kubric" ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid2d,
                                                                    MetricFamily::kTapvid3d, MetricFamily::kNovelView}
@@ -728,6 +795,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   ctx.data["odyssey"] = fmt::format("synthetic odyssey test split (seeds {}+, {} frames, 480x270)", kTestSeedBase,
                                     suite_options.odyssey_frames);
   ctx.data["flyingthings"] = fmt::format("synthetic flyingthings test split (seeds {}+)", kTestSeedBase);
+  for (const auto& [role, text] : real_description) ctx.data[role] = text;
   for (const auto& [role, v] : by_role) ctx.num_videos[role] = static_cast<int>(v.size());
   // The scene-flow table's unit is the pair.
   int num_pairs = 0;
@@ -781,7 +849,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
       if (m == "chain-model" || m == "tracker") render_methods.push_back(m);
     }
     for (const auto& m : render_methods) {
-      const std::string stem = d.name + "_" + m;
+      std::string stem = d.name + "_" + m;
+      std::replace(stem.begin(), stem.end(), '/', '_');
       const fs::path png = out / "renders" / (stem + ".png");
       const fs::path mp4 = out / "renders" / (stem + ".mp4");
       if (options.force || !fs::exists(png) || !fs::exists(mp4)) {

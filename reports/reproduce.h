@@ -42,6 +42,13 @@ struct ExternalPredictions {
 
 struct ReproduceOptions {
   std::filesystem::path out_dir = "results";
+  // Where the videos come from: "synthetic" (the embedded suite) and real datasets under the data
+  // root, by their data_manifest names, in the role whose tables they fill: "kubric" (its
+  // validation split, the one TapVid-Kubric evaluates) takes the kubric role, "pointodyssey" (its
+  // test split) the odyssey role. A real dataset replaces the synthetic videos of its role; its
+  // videos are converted once to canonical HDF5 under DIR/data/real/<name>.
+  std::vector<std::string> suites = {"synthetic"};
+  std::string data_root;  // empty: loaders' DataRoot() ($LT3D_DATA_ROOT, else ~/lt3d_data)
   bool quick = false;  // the reduced CI suite (SuiteOptions::Quick())
   SuiteOptions suite;  // used when quick is false
   bool force = false;  // recompute cached outputs
