@@ -108,10 +108,13 @@ ExternalPredictions ExternalPredictions::Parse(const std::string& text) {
   std::string dir = text.substr(eq + 1);
   const auto colon = dir.rfind(':');
   if (colon != std::string::npos) {
-    const std::string coords = dir.substr(colon + 1);
-    if (coords == "pixel" || coords == "raster" || coords == "normalized") {
-      e.coords = coords;
-      dir = dir.substr(0, colon);
+    // A suffix naming a convention (else the colon belongs to the folder's path).
+    for (CoordConvention c : {CoordConvention::kPixel, CoordConvention::kRaster, CoordConvention::kNormalized}) {
+      if (dir.substr(colon + 1) == CoordConventionName(c)) {
+        e.coords = c;
+        dir = dir.substr(0, colon);
+        break;
+      }
     }
   }
   e.dir = dir;
@@ -632,7 +635,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
           if (file == e.file_of.end()) continue;
           BaselineOptions bo;
           bo.pred2d = file->second;
-          bo.coords = ParseCoordConvention(e.spec->coords);
+          bo.coords = e.spec->coords;
           written += Run2dTracker(e.spec->name, d, options, bo, "external");
           progress.Tick();
         }

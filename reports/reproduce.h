@@ -22,6 +22,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "baselines/external2d.h"
 #include "reports/suite.h"
 #include "reports/tables.h"
 
@@ -35,7 +36,7 @@ namespace lt3d::reports {
 struct ExternalPredictions {
   std::string name;
   std::filesystem::path dir;
-  std::string coords = "pixel";  // of .npz files: pixel, raster or normalized
+  CoordConvention coords = CoordConvention::kPixel;  // of .npz files (baselines/external2d.h)
   // "NAME=DIR" or "NAME=DIR:COORDS"; InvalidArgument naming the expected form otherwise.
   static ExternalPredictions Parse(const std::string& text);
 };

@@ -159,13 +159,27 @@ TEST_CASE("train_scene_pool_is_checked_and_recorded", "[tracker]") {
   pool.scene_pool = 1;
   Train(pool);
   CHECK(ReadJson(dir / "sceneflow.json").at("scene_pool") == 1);
-  // With one scene and 2 samples per scene, steps 1 and 2 (samples 0 and 1) share the scene of
-  // an ordinary run, so the weights equal it; the pool only changes which scene comes later.
+  // 2 samples per scene: the first two steps are scene 0 either way, so a pooled and an ordinary
+  // run agree; after them the ordinary run moves on to scene 1 while the pool stays on scene 0.
   const fs::path plain = Scratch("pool_plain");
   Train(TinyOptions(plain, "sceneflow", 2));
-  const auto wa = Weights(dir / "sceneflow.pt"), wb = Weights(plain / "sceneflow.pt");
-  REQUIRE(wa.size() == wb.size());
-  for (size_t i = 0; i < wa.size(); ++i) CHECK(torch::equal(wa[i], wb[i]));
+  auto same = [](const fs::path& a, const fs::path& b) {
+    const auto wa = Weights(a), wb = Weights(b);
+    REQUIRE(wa.size() == wb.size());
+    for (size_t i = 0; i < wa.size(); ++i) {
+      if (!torch::equal(wa[i], wb[i])) return false;
+    }
+    return true;
+  };
+  CHECK(same(dir / "sceneflow.pt", plain / "sceneflow.pt"));
+  const fs::path pooled4 = Scratch("pool4"), plain4 = Scratch("plain4");
+  TrainOptions pool4 = TinyOptions(pooled4, "sceneflow", 4);
+  pool4.scene_pool = 1;
+  Train(pool4);
+  Train(TinyOptions(plain4, "sceneflow", 4));
+  CHECK_FALSE(same(pooled4 / "sceneflow.pt", plain4 / "sceneflow.pt"));
+  fs::remove_all(pooled4);
+  fs::remove_all(plain4);
   fs::remove_all(dir);
   fs::remove_all(plain);
 }
