@@ -8,6 +8,9 @@
 //        or without selective decoding (one mode per process).
 //   lt3d_bench_tracker cloud [SCENES] [POINTS]   median nearest-neighbour spacing of the clouds
 //        against the median per-frame motion of moving GT points, on training scenes.
+//   lt3d_bench_tracker translation global|object [STEPS] [SCENES] [RADIUS]   the stage-1 network
+//        fitted to clouds moved by a known vector (tracker::RunTranslationProbe): level-0 error over
+//        the error of predicting no motion, per 20 steps.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -157,6 +160,26 @@ int Cloud(int scenes, int points) {
   return 0;
 }
 
+int Translation(bool object, int steps, int scenes, double radius) {
+  lt3d::tracker::TranslationProbeOptions options;
+  options.object = object;
+  options.steps = steps;
+  options.scenes = scenes;
+  options.radius_m = radius;
+  const lt3d::tracker::TranslationProbeResult r = lt3d::tracker::RunTranslationProbe(options);
+  std::printf("tracker translation probe (%s, %d scenes, radius %.2f m): level-0 error / error of no motion\n",
+              object ? "object: points within 1 m move" : "global: the whole cloud moves", scenes, radius);
+  for (size_t i = 0; i < r.step.size(); ++i) {
+    std::printf("  step %4d  error %.4f m  no motion %.4f m  ratio %.3f\n", r.step[i], r.error_m[i], r.static_error_m[i],
+                r.error_m[i] / r.static_error_m[i]);
+  }
+  const size_t last = std::min<size_t>(5, r.step.size());
+  double e = 0, z = 0;
+  for (size_t i = r.step.size() - last; i < r.step.size(); ++i) e += r.error_m[i], z += r.static_error_m[i];
+  std::printf("  ratio over the last %zu windows %.3f; %.2f s/step\n", last, e / z, r.seconds / steps);
+  return 0;
+}
+
 int Memory(bool selective, int steps, const std::filesystem::path& dir, int points) {
   using namespace lt3d;
   tracker::TrainOptions options;
@@ -192,11 +215,15 @@ int main(int argc, char** argv) {
                   argc > 4 ? std::stoi(argv[4]) : 0);
     }
     if (mode == "cloud") return Cloud(argc > 2 ? std::stoi(argv[2]) : 4, argc > 3 ? std::stoi(argv[3]) : 0);
+    if (mode == "translation" && argc > 2) {
+      return Translation(std::string(argv[2]) == "object", argc > 3 ? std::stoi(argv[3]) : 400,
+                         argc > 4 ? std::stoi(argv[4]) : 4, argc > 5 ? std::stod(argv[5]) : 0.3);
+    }
     if (mode == "memory" && argc > 2) {
       return Memory(std::string(argv[2]) == "selective", argc > 3 ? std::stoi(argv[3]) : 10,
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR] [POINTS] | cloud [SCENES] [POINTS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | memory selective|full [STEPS] [DIR] [POINTS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

@@ -3,7 +3,7 @@
 set(CMAKE_FIND_PACKAGE_TARGETS_GLOBAL ON)
 find_package(Torch REQUIRED)
 lt3d_add_library(NAME tracker
-  SRCS config.cc model.cc train.cc track.cc
+  SRCS config.cc model.cc probe.cc train.cc track.cc
   DEPS lt3d_core lt3d_synth lt3d_metrics nlohmann_json::nlohmann_json ${TORCH_LIBRARIES})
 # apps/cmd_train.cc and apps/cmd_track.cc compile their commands only where this is defined.
 target_compile_definitions(lt3d_tracker PUBLIC LT3D_HAVE_TRACKER=1)

@@ -31,6 +31,26 @@ torch::Tensor Gather(const torch::Tensor& feats, const torch::Tensor& nbr) {
   return feats.index_select(0, nbr.reshape({-1})).view({nbr.size(0), nbr.size(1), feats.size(1)});
 }
 
+// Every Linear layer: Kaiming-normal weights for LeakyReLU(0.1) and zero biases, so activations
+// keep their spread through the deep backbone. LibTorch's default (Kaiming-uniform with a = sqrt(5),
+// uniform biases) shrinks the variance about threefold per layer while the biases stay: measured
+// at init, the level-3 encoder features varied by 0.0006 across a cloud's points against a mean
+// magnitude of 0.089, so every point looked alike and the cost volume could match nothing.
+// The flow head's output layer starts 10x smaller and the fusion output at zero (stage 2 then
+// starts from the stage-1 solution).
+void InitWeights(torch::nn::Module& root) {
+  torch::NoGradGuard no_grad;
+  for (const auto& item : root.named_modules(/*name_prefix=*/"", /*include_self=*/false)) {
+    auto* linear = item.value()->as<torch::nn::Linear>();
+    if (!linear) continue;
+    torch::nn::init::kaiming_normal_(linear->weight, 0.1, torch::kFanIn, torch::kLeakyReLU);
+    linear->bias.zero_();
+    const std::string& key = item.key();
+    if (key.size() >= 8 && key.compare(key.size() - 8, 8, "flow_out") == 0) linear->weight.mul_(0.1);
+    if (key.size() >= 8 && key.compare(key.size() - 8, 8, "fu_fuse2") == 0) linear->weight.zero_();
+  }
+}
+
 }  // namespace
 
 GridSubsampleResult GridSubsample(const torch::Tensor& points, double voxel) {
@@ -184,7 +204,7 @@ FramePyramid BackboneImpl::Encode(const torch::Tensor& points, const torch::Tens
     const double voxel = config.Voxel(l + 1);
     torch::Tensor x;
     if (l == 0) {
-      x = Leaky(stem(colours));
+      x = Leaky(stem(colours - 0.5));  // centred: colour contrast, not brightness
     } else {
       const torch::Tensor nbr = Knn(p.points[l], p.points[l - 1], config.k);
       x = down[l - 1](p.enc[l - 1], nbr, Relative(p.points[l - 1], nbr, p.points[l], voxel));
@@ -228,6 +248,10 @@ QueryLevelImpl::QueryLevelImpl(const TrackerConfig& cfg, int channels, int lvl)
   cost_r = register_module("cost_r", torch::nn::Linear(3, c));
   cost_2 = register_module("cost_2", torch::nn::Linear(c, c));
   cost_weight = register_module("cost_weight", WeightNet(c));
+  corr_p = register_module("corr_p", torch::nn::Linear(channels, c));
+  cost_e = register_module("cost_e", torch::nn::Linear(4, c));
+  corr_log_temp = register_parameter("corr_log_temp", torch::full({1}, std::log(10.0)));
+  corr_gain = register_parameter("corr_gain", torch::zeros({1}));
   direct1 = register_module("direct1", torch::nn::Linear(c + d, d));
   direct2 = register_module("direct2", torch::nn::Linear(d, d));
   prior1 = register_module("fu_prior1", torch::nn::Linear(3 * config.motion_history, d));
@@ -237,12 +261,6 @@ QueryLevelImpl::QueryLevelImpl(const TrackerConfig& cfg, int channels, int lvl)
   query_proj = register_module("fu_query_proj", torch::nn::Linear(2 * d, d));
   fuse1 = register_module("fu_fuse1", torch::nn::Linear(d, d));
   fuse2 = register_module("fu_fuse2", torch::nn::Linear(d, d));
-  // The fusion output starts at zero, so stage 2 starts from the stage-1 solution.
-  {
-    torch::NoGradGuard no_grad;
-    fuse2->weight.zero_();
-    fuse2->bias.zero_();
-  }
   token_e = register_parameter("fu_token_e", torch::randn({d}) * 0.02);
   token_query = register_parameter("fu_token_query", torch::randn({d}) * 0.02);
   for (int i = 0; i < config.fusion_layers; ++i) {
@@ -261,11 +279,6 @@ QueryLevelImpl::QueryLevelImpl(const TrackerConfig& cfg, int channels, int lvl)
   flow_out = register_module("flow_out", torch::nn::Linear(d, 3));
   occ1 = register_module("occ1", torch::nn::Linear(d, d / 2));
   occ2 = register_module("occ2", torch::nn::Linear(d / 2, 1));
-  {
-    torch::NoGradGuard no_grad;
-    flow_out->weight.mul_(0.1);
-    flow_out->bias.zero_();
-  }
 }
 
 TrackerNetImpl::TrackerNetImpl(const TrackerConfig& cfg) : config(cfg) {
@@ -274,6 +287,7 @@ TrackerNetImpl::TrackerNetImpl(const TrackerConfig& cfg) : config(cfg) {
   for (int l = 0; l < config.NumLevels(); ++l) {
     levels.push_back(register_module("level" + std::to_string(l), QueryLevel(config, config.channels[l], l)));
   }
+  InitWeights(*this);
   ring_size = 1;
   for (int o : config.memory_offsets) ring_size = std::max(ring_size, o + 1);
 }
@@ -288,8 +302,9 @@ QueryState TrackerNetImpl::NewState(const torch::Tensor& positions) const {
   QueryState s;
   s.position = positions;
   s.motions = torch::zeros({m, config.motion_history, 3}, options);
-  s.appearance0 = torch::zeros({m, config.NumLevels(), config.query_dim}, options);
-  s.ring = torch::zeros({m, ring_size, config.NumLevels(), config.query_dim}, options);
+  const int64_t width = config.query_dim + config.cost_dim;
+  s.appearance0 = torch::zeros({m, config.NumLevels(), width}, options);
+  s.ring = torch::zeros({m, ring_size, config.NumLevels(), width}, options);
   s.age = torch::zeros({m}, options.dtype(torch::kLong));
   return s;
 }
@@ -318,20 +333,27 @@ StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryS
     const torch::Tensor nbr0 = Knn(q, f0.points[l], k);
     const auto [u0, inv0] = UniqueInverse(nbr0);
     const torch::Tensor feats0 = backbone->Decode(f0, l, u0).index_select(0, inv0).view({m, k, channels});
-    const torch::Tensor fq = Leaky(lev.query_mlp(Leaky(lev.query_conv(feats0, Relative(f0.points[l], nbr0, q, voxel)))));
-    current[l] = fq;
+    const torch::Tensor rel0 = Relative(f0.points[l], nbr0, q, voxel);
+    const torch::Tensor fq = Leaky(lev.query_mlp(Leaky(lev.query_conv(feats0, rel0))));
+    // Correlation key: f^D interpolated at q (inverse distance over its neighbours), projected
+    // and normalised; the same projection is applied to the neighbours in T+1.
+    const torch::Tensor idw = 1.0 / (rel0.norm(2, 2, true) + 1e-2);                // [M,K,1]
+    const torch::Tensor interp = (feats0 * idw).sum(1) / idw.sum(1);               // [M,C_l]
+    const torch::Tensor key = torch::nn::functional::normalize(
+        lev.corr_p(interp), torch::nn::functional::NormalizeFuncOptions().dim(-1));
+    current[l] = torch::cat({fq, key}, 1);
     // Appearances: {t0, T-6, T-2, T}, clipped to t0 and deduplicated through the mask.
-    torch::Tensor slots = fq.unsqueeze(1);
+    torch::Tensor slots = current[l].unsqueeze(1);
     torch::Tensor valid = torch::ones({m, 1}, options.dtype(torch::kBool));
     if (fusion && config.multi_appearance) {
-      std::vector<torch::Tensor> list = {torch::where(first, fq, s.appearance0.select(1, l))};
+      std::vector<torch::Tensor> list = {torch::where(first, current[l], s.appearance0.select(1, l))};
       std::vector<torch::Tensor> masks = {torch::ones({m}, options.dtype(torch::kBool))};
       for (int o : config.memory_offsets) {
         const torch::Tensor slot = torch::remainder(s.age - o, ring_size);
         list.push_back(s.ring.index({rows, slot, l}));
         masks.push_back(s.age > o);
       }
-      list.push_back(fq);
+      list.push_back(current[l]);
       masks.push_back(s.age > 0);
       slots = torch::stack(list, 1);
       valid = torch::stack(masks, 1);
@@ -342,8 +364,20 @@ StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryS
     const auto [u1, inv1] = UniqueInverse(nbr1);
     const torch::Tensor feats1 = backbone->Decode(f1, l, u1).index_select(0, inv1).view({m, k, channels});
     const torch::Tensor rel1 = Relative(f1.points[l], nbr1, warped, voxel);
+    const torch::Tensor slot_keys = slots.slice(2, d);
+    slots = slots.slice(2, 0, d);
     const torch::Tensor h = Leaky(lev.cost_q(slots).unsqueeze(2) + (lev.cost_p(feats1) + lev.cost_r(rel1)).unsqueeze(1));
-    const torch::Tensor cost = (Leaky(lev.cost_2(h)) * lev.cost_weight(rel1).unsqueeze(1)).sum(2) / static_cast<double>(k);
+    torch::Tensor matched;  // [M,3] expected rel of the current appearance (voxel units)
+    torch::Tensor cost = (Leaky(lev.cost_2(h)) * lev.cost_weight(rel1).unsqueeze(1)).sum(2) / static_cast<double>(k);
+    {
+      const torch::Tensor keys1 = torch::nn::functional::normalize(
+          lev.corr_p(feats1), torch::nn::functional::NormalizeFuncOptions().dim(-1));  // [M,K,C]
+      const torch::Tensor corr = torch::einsum("mac,mkc->mak", {slot_keys, keys1}) * lev.corr_log_temp.exp();
+      const torch::Tensor att = torch::softmax(corr, -1);                    // [M,A,K]
+      const torch::Tensor expected = torch::einsum("mak,mkx->max", {att, rel1});  // [M,A,3]
+      cost = cost + lev.cost_e(torch::cat({expected, std::get<0>(att.max(-1, true))}, -1));
+      matched = expected.select(1, expected.size(1) - 1);
+    }
     const int64_t a = slots.size(1);
     torch::Tensor chat = Leaky(lev.direct2(Leaky(lev.direct1(torch::cat({cost.select(1, a - 1), fq}, 1)))));
     if (fusion) {
@@ -368,7 +402,7 @@ StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryS
     }
     // Flow head: residual on the level l+1 motion; occlusion logit.
     const torch::Tensor head = Leaky(lev.flow2(Leaky(lev.flow1(torch::cat({chat, head_up, fq}, 1)))));
-    const torch::Tensor motion = motion_up + lev.flow_out(head) * voxel;
+    const torch::Tensor motion = motion_up + (lev.flow_out(head) + lev.corr_gain * matched) * voxel;
     out.motion[l] = motion;
     out.occlusion[l] = lev.occ2(Leaky(lev.occ1(chat))).squeeze(-1);
     motion_up = motion;

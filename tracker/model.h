@@ -105,6 +105,7 @@ TORCH_MODULE(Backbone);
 struct QueryState {
   torch::Tensor position;     // [M,3] q_T
   torch::Tensor motions;      // [M,H,3] last H level-0 motions, oldest first (zeros at start)
+  // An appearance is the query feature (query_dim) followed by its correlation key (cost_dim).
   torch::Tensor appearance0;  // [M,L,D] appearance at the query frame t0
   torch::Tensor ring;         // [M,R,L,D] appearances of the last R frames (slot = T mod R)
   torch::Tensor age;          // [M] int64, T - t0
@@ -125,6 +126,14 @@ struct QueryLevelImpl : torch::nn::Module {
   // Cost volume: MLP([f^q, f^D_{T+1,j}, rel_j]) summed with WeightNet(rel_j) weights.
   torch::nn::Linear cost_q{nullptr}, cost_p{nullptr}, cost_r{nullptr}, cost_2{nullptr};
   WeightNet cost_weight{nullptr};
+  // Correlation read-out added to each appearance's cost: a softmax over the neighbours j of the
+  // cosine similarity, times exp(corr_log_temp), between corr_p of the query's interpolated f^D
+  // (its key, kept with its appearance) and corr_p(f^D_{T+1,j}); the expected rel_j under it and
+  // its peak go through cost_e.
+  torch::nn::Linear corr_p{nullptr}, cost_e{nullptr};
+  torch::Tensor corr_log_temp;
+  // Gain (starts at 0) of the current appearance's expected rel added straight to the motion.
+  torch::Tensor corr_gain;
   // Stage-1 head input from the current appearance's cost volume.
   torch::nn::Linear direct1{nullptr}, direct2{nullptr};
   // Motion prior MLP + GroupNorm.

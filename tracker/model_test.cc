@@ -200,6 +200,52 @@ TEST_CASE("selective_decoding_matches_full_decoding", "[tracker]") {
   for (size_t i = 0; i < full.size(); ++i) REQUIRE(torch::allclose(selective[i], full[i], 1e-5, 1e-6));
 }
 
+// With LibTorch's default initialisation the backbone's features hardly varied across a cloud
+// (level 3: spread 0.0006 against a magnitude of 0.089 on a synthetic scene), so no point could be
+// told from its neighbours and the cost volume matched nothing; InitWeights keeps the spread.
+TEST_CASE("initial_backbone_features_vary_across_points", "[tracker]") {
+  torch::manual_seed(3);
+  TrackerNet net(TrackerConfig::Preset("cpu"));
+  torch::NoGradGuard no_grad;
+  const torch::Tensor cloud = torch::rand({2048, 3}) * 8.0;
+  const torch::Tensor colours = torch::rand({2048, 3});
+  const FramePyramid pyramid = net->Encode(cloud, colours);
+  for (size_t l = 0; l < pyramid.enc.size(); ++l) {
+    const double spread = pyramid.enc[l].std(0).mean().item<double>();
+    const double magnitude = pyramid.enc[l].abs().mean().item<double>();
+    INFO("level " << l << ": spread " << spread << ", magnitude " << magnitude);
+    CHECK(spread > 0.3 * magnitude);
+  }
+}
+
+// The correlation read-out: for a cloud and its translated copy, the expected rel of the
+// cosine-similarity softmax points along the translation at initialisation already. Every other
+// motion output is switched off (flow_out zero, corr_gain 1 at level 0 and 0 above), so the
+// motion is level 0's read-out alone.
+TEST_CASE("correlation_read_out_follows_a_translation", "[tracker]") {
+  torch::manual_seed(5);
+  TrackerNet net(SmallConfig());
+  torch::NoGradGuard no_grad;
+  for (auto& level : net->levels) {
+    level->flow_out->weight.zero_();
+    level->corr_gain.fill_(level->level == 0 ? 1.0 : 0.0);
+  }
+  const torch::Tensor cloud = Cloud(net->config.num_points, 11), colours = torch::rand({net->config.num_points, 3});
+  const torch::Tensor shift = torch::tensor({0.08f, -0.05f, 0.03f});
+  FramePyramid f0 = net->Encode(cloud, colours), f1 = net->Encode(cloud + shift, colours);
+  const torch::Tensor queries = cloud;
+  const int64_t m = queries.size(0);
+  const StepOutput out = net->Step(f0, f1, net->NewState(queries), false, nullptr);
+  const torch::Tensor cosine = torch::cosine_similarity(out.motion[0], shift.view({1, 3}).expand({m, 3}), 1);
+  INFO("mean cosine " << cosine.mean().item<double>());
+  // Random directions would give 0 +- 0.035 over these 300 queries.
+  CHECK(cosine.mean().item<double>() > 0.15);
+  // Without the read-out nothing moves.
+  for (auto& level : net->levels) level->corr_gain.zero_();
+  const StepOutput off = net->Step(f0, f1, net->NewState(queries), false, nullptr);
+  CHECK(off.motion[0].abs().max().item<double>() == 0.0);
+}
+
 }  // namespace lt3d::tracker
 
 namespace lt3d::tracker {

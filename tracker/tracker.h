@@ -83,6 +83,31 @@ struct TrainSummary {
 // kValSeedBase + i. Test seeds are never used.
 TrainSummary Train(const TrainOptions& options);
 
+// A diagnostic of the stage-1 network alone: can it learn a known displacement? Frames are
+// clouds (num_points, world frame) of the first `scenes` training scenes (every 8th frame); each
+// step moves one of them by a random vector of length radius_m * U(0.2, 1), either whole
+// (`object` false: a rigid translation of an identical cloud) or only its points within 1 m of a
+// random point (a patch that tears away), and fits the motion of 256 queries (half on moved points)
+// with the stage-1 L1 loss over levels (Adam, config lr). The numbers behind the fix of the cpu
+// model that learned no motion (models/cpu/README.md).
+struct TranslationProbeOptions {
+  bool object = false;
+  int steps = 400;
+  int scenes = 4;
+  double radius_m = 0.3;
+  uint64_t seed = 0;
+  int log_every = 20;
+};
+
+struct TranslationProbeResult {
+  // Per window of log_every steps: the last step, the mean L1 error of the level-0 motion and the
+  // mean L1 norm of the true motion (the error of predicting none).
+  std::vector<int> step;
+  std::vector<double> error_m, static_error_m;
+  double seconds = 0;
+};
+TranslationProbeResult RunTranslationProbe(const TranslationProbeOptions& options);
+
 struct TrackOptions {
   std::filesystem::path checkpoint;  // a <stage>.pt; empty: DefaultCheckpoint()
   // Chain the network frame to frame without memory or motion prior (the stage-1 "scene flow

@@ -2,6 +2,7 @@
 // stage-2 ablation switches reaching the config that inference uses.
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 
 // LibTorch first: c10 defines its own CHECK (an abort, not a Catch assertion), and Catch's must win.
@@ -184,4 +185,30 @@ TEST_CASE("train_scene_pool_is_checked_and_recorded", "[tracker]") {
   fs::remove_all(plain);
 }
 
+}  // namespace lt3d::tracker
+
+namespace lt3d::tracker {
+namespace {
+
+TEST_CASE("translation_probe_reports_windows_of_error_and_no_motion_error", "[tracker]") {
+  TranslationProbeOptions options;
+  options.steps = 3;
+  options.scenes = 1;
+  options.log_every = 2;
+  options.object = true;
+  const TranslationProbeResult r = RunTranslationProbe(options);
+  REQUIRE(r.step == std::vector<int>{2, 3});
+  REQUIRE(r.error_m.size() == 2);
+  for (size_t i = 0; i < 2; ++i) {
+    CHECK(std::isfinite(r.error_m[i]));
+    CHECK(r.error_m[i] > 0);
+    // Half the queries sit on moved points, each moved by 0.06-0.3 m: L1 norms of that size.
+    CHECK(r.static_error_m[i] > 0.01);
+    CHECK(r.static_error_m[i] < 0.3 * std::sqrt(3.0));
+  }
+  options.radius_m = 0;
+  CHECK_THROWS_AS(RunTranslationProbe(options), InvalidArgument);
+}
+
+}  // namespace
 }  // namespace lt3d::tracker
