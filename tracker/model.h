@@ -2,6 +2,9 @@
 // PointConv / PointConvFormer point U-Net backbone with selective decoding, and the per-level
 // query pipeline (query features, per-appearance point-to-patch cost volume around the warped
 // query, motion prior, cross-attention fusion, coarse-to-fine flow head, occlusion head).
+// Beyond tracker.md: each appearance's cost also carries a correlation read-out (QueryLevelImpl),
+// and every Linear layer is initialised by InitWeights (model.cc); without them the cpu model
+// learned no motion (models/cpu/README.md).
 //
 // Conventions: point clouds are [N,3] float tensors in one metric frame (the world frame in
 // training and inference), features [N,C]. Levels are 0-based in code (level 0 = the paper's
