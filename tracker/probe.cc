@@ -25,13 +25,8 @@ TranslationProbeResult RunTranslationProbe(const TranslationProbeOptions& option
     synth_options.height = config.train_height;
     const Sequence seq = synth::GenerateSequence(synth_options);
     for (int t = 0; t < seq.NumFrames(); t += 8) {
-      const FrameCloud cloud = MakeFrameCloud(seq.Frame(t), seq.cameras[t], config.num_points, 7 + t);
-      const Rigid3 world_from_cam = seq.cameras[t].cam_from_world.Inverse();
-      PointMatrix in_world(cloud.xyz.rows(), 3);
-      for (Eigen::Index i = 0; i < cloud.xyz.rows(); ++i) {
-        in_world.row(i) = (world_from_cam * cloud.xyz.row(i).transpose().cast<double>()).cast<float>().transpose();
-      }
-      xyz.push_back(ToTensor(in_world));
+      const FrameCloud cloud = MakeFrameCloud(seq.Frame(t), seq.cameras[t], config.num_points, 7 + t);  // world frame
+      xyz.push_back(ToTensor(cloud.xyz));
       rgb.push_back(ToTensor(cloud.rgb));
     }
   }
@@ -43,8 +38,9 @@ TranslationProbeResult RunTranslationProbe(const TranslationProbeOptions& option
   double window_error = 0, window_static = 0;
   const auto start = std::chrono::steady_clock::now();
   for (int step = 1; step <= options.steps; ++step) {
-    const torch::Tensor& p0 = xyz[std::uniform_int_distribution<size_t>(0, xyz.size() - 1)(rng)];
-    const torch::Tensor& c0 = rgb[&p0 - xyz.data()];
+    const size_t frame = std::uniform_int_distribution<size_t>(0, xyz.size() - 1)(rng);
+    const torch::Tensor& p0 = xyz[frame];
+    const torch::Tensor& c0 = rgb[frame];
     const int64_t n = p0.size(0);
     torch::Tensor d = torch::tensor({normal(rng), normal(rng), normal(rng)});
     d = d / d.norm() * options.radius_m * std::uniform_real_distribution<double>(0.2, 1.0)(rng);
