@@ -1,5 +1,6 @@
 # The README's two commands: `make reproduce` (main job) and `make test` (build + all tests).
-# `make sanitize` and `make fuzz` are the other two CI steps (.ci/run).
+# `make sanitize` and `make fuzz` are the other two CI steps (.ci/run); `make python` installs the
+# Python package into a virtual environment (README, "The library from Python").
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
@@ -7,8 +8,10 @@ OUT ?= results
 SANITIZE_DIR ?= build-asan
 FUZZ_DIR ?= build-fuzz
 FUZZ_SECONDS ?= 60
+PYTHON ?= /usr/bin/python3
+VENV ?= .venv
 
-.PHONY: setup build test reproduce reproduce-quick golden clean sanitize fuzz
+.PHONY: setup build test pytest python reproduce reproduce-quick golden clean sanitize fuzz
 
 setup:
 	bash scripts/setup.sh
@@ -19,6 +22,16 @@ build: setup
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+	bash scripts/pytest.sh $(BUILD_DIR)
+
+# The Python package's tests alone, against the extension in $(BUILD_DIR)/python.
+pytest:
+	bash scripts/pytest.sh $(BUILD_DIR)
+
+# `pip install .` into a venv that sees Debian's numpy and setuptools: no download.
+python: setup
+	$(PYTHON) -m venv --system-site-packages $(VENV)
+	$(VENV)/bin/pip install --no-build-isolation --no-index .
 
 reproduce: build
 	$(BUILD_DIR)/apps/lt3d reproduce --out $(OUT)

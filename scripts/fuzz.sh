@@ -30,7 +30,7 @@ CC="${CC:-clang}" CXX="${CXX:-clang++}" cmake -S "${root}" -B "${build}" \
   -DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link \
   -DCMAKE_C_FLAGS=-fsanitize=fuzzer-no-link \
   -DLT3D_SANITIZE=address,undefined \
-  -DLT3D_WITH_TORCH=OFF -DLT3D_BUILD_BENCH=OFF -DLT3D_BUILD_FUZZ=ON \
+  -DLT3D_WITH_TORCH=OFF -DLT3D_BUILD_BENCH=OFF -DLT3D_BUILD_PYTHON=OFF -DLT3D_BUILD_FUZZ=ON \
   -DLT3D_BUILD_TESTS=ON  # (tests are configured, not built: loaders/ needs them configured)
 cmake --build "${build}" -j"${jobs}" --target "${targets[@]}" lt3d_make_seed_corpus
 

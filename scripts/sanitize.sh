@@ -31,6 +31,7 @@ cmake -S "${root}" -B "${build}" \
   -DLT3D_SANITIZE=address,undefined \
   -DLT3D_WITH_TORCH=OFF \
   -DLT3D_BUILD_BENCH=OFF \
+  -DLT3D_BUILD_PYTHON=OFF \
   -DLT3D_BUILD_FUZZ=OFF
 cmake --build "${build}" -j"${jobs}"
 ctest --test-dir "${build}" --output-on-failure -j"${jobs}" ${exclude:+-E "${exclude}"}

@@ -1,0 +1,158 @@
+#include "python/array_args.h"
+
+#include <cmath>
+#include <functional>
+
+#include <fmt/format.h>
+#include <tbb/task_arena.h>
+
+namespace lt3d::python {
+
+namespace {
+
+py::module_ Numpy() { return py::module_::import("numpy"); }
+
+char Kind(const py::array& array) { return array.dtype().kind(); }
+
+std::string DtypeName(const py::array& array) { return py::str(array.dtype()).cast<std::string>(); }
+
+}  // namespace
+
+std::string ShapeString(const py::array& array) {
+  std::string out = "(";
+  for (py::ssize_t k = 0; k < array.ndim(); ++k) {
+    if (k > 0) out += ", ";
+    out += std::to_string(array.shape(k));
+  }
+  if (array.ndim() == 1) out += ",";
+  return out + ")";
+}
+
+int64_t ShapeChecker::Size(const std::string& name) const {
+  auto it = sizes_.find(name);
+  return it == sizes_.end() ? -1 : it->second;
+}
+
+std::string ShapeChecker::Describe(const std::vector<Axis>& shape) const {
+  std::string names = "(", sizes = "(";
+  bool all_known = true;
+  for (size_t k = 0; k < shape.size(); ++k) {
+    const std::string sep = k > 0 ? ", " : "";
+    const int64_t size = shape[k].name.empty() ? shape[k].size : Size(shape[k].name);
+    names += sep + (shape[k].name.empty() ? std::to_string(shape[k].size) : shape[k].name);
+    sizes += sep + (size >= 0 ? std::to_string(size) : shape[k].name);
+    all_known = all_known && size >= 0;
+  }
+  const std::string tail = shape.size() == 1 ? ",)" : ")";
+  names += tail;
+  sizes += tail;
+  // Only add the bound sizes when they say more than the names.
+  return names == sizes ? names : names + " = " + sizes;
+}
+
+py::array ShapeChecker::Check(py::handle object, const char* arg, const std::vector<Axis>& shape) {
+  if (object.is_none()) throw py::type_error(fmt::format("{}: expected an array, got None", arg));
+  py::array array;
+  try {
+    array = Numpy().attr("asarray")(object);
+  } catch (py::error_already_set& e) {
+    throw py::type_error(fmt::format("{}: cannot be read as an array ({})", arg, e.what()));
+  }
+  const std::string expected = Describe(shape);
+  if (array.ndim() != static_cast<py::ssize_t>(shape.size())) {
+    throw py::value_error(fmt::format("{}: shape {} found, expected {} ({} axes, not {})",
+                                      arg,
+                                      ShapeString(array),
+                                      expected,
+                                      shape.size(),
+                                      array.ndim()));
+  }
+  // Bind the new names only once every fixed or bound axis matched, so the message of a
+  // mismatch describes the shape expected before this argument.
+  std::map<std::string, int64_t> new_names;
+  for (size_t k = 0; k < shape.size(); ++k) {
+    const int64_t found = array.shape(static_cast<py::ssize_t>(k));
+    int64_t want = shape[k].size;
+    if (!shape[k].name.empty()) {
+      want = Size(shape[k].name);
+      auto it = new_names.find(shape[k].name);
+      if (want < 0 && it != new_names.end()) want = it->second;
+      if (want < 0) {
+        new_names[shape[k].name] = found;
+        continue;
+      }
+    }
+    if (found != want) {
+      throw py::value_error(
+          fmt::format("{}: shape {} found, expected {}", arg, ShapeString(array), expected));
+    }
+  }
+  for (const auto& [name, size] : new_names) sizes_[name] = size;
+  return array;
+}
+
+void RequireReal(const py::array& array, const char* arg) {
+  const auto itemsize = array.dtype().itemsize();
+  if (Kind(array) != 'f' || (itemsize != 4 && itemsize != 8)) {
+    throw py::type_error(
+        fmt::format("{}: dtype {} found, expected float32 or float64", arg, DtypeName(array)));
+  }
+}
+
+bool IsDouble(const py::array& array) { return array.dtype().itemsize() == 8; }
+
+py::array_t<uint8_t, py::array::c_style> ReadFlags(const py::array& array, const char* arg) {
+  const char kind = Kind(array);
+  if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f') {
+    throw py::type_error(fmt::format(
+        "{}: dtype {} found, expected bool, an integer or a floating type", arg, DtypeName(array)));
+  }
+  py::array as_bool = kind == 'b' ? array : py::array(Numpy().attr("not_equal")(array, 0));
+  // numpy's bool is one byte holding 0 or 1: a contiguous bool array is read in place.
+  py::array contiguous = Numpy().attr("ascontiguousarray")(as_bool);
+  return py::array_t<uint8_t, py::array::c_style>::ensure(contiguous.attr("view")("uint8"));
+}
+
+std::vector<int32_t> ReadFrameIndices(const py::array& array, const char* arg, int64_t num_frames) {
+  const char kind = Kind(array);
+  if (kind != 'i' && kind != 'u' && kind != 'f') {
+    throw py::type_error(fmt::format(
+        "{}: dtype {} found, expected an integer or a floating type", arg, DtypeName(array)));
+  }
+  const auto values = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(array);
+  std::vector<int32_t> out(static_cast<size_t>(values.size()));
+  const double* data = values.data();
+  for (size_t k = 0; k < out.size(); ++k) {
+    const double q = std::round(data[k]);
+    if (!(q >= 0 && q < static_cast<double>(num_frames))) {
+      throw py::value_error(fmt::format(
+          "{}: frame index {} (entry {}) outside [0, {})", arg, data[k], k, num_frames));
+    }
+    out[k] = static_cast<int32_t>(q);
+  }
+  return out;
+}
+
+py::array Transposed(const py::array& array, const std::vector<int>& axes) {
+  return Numpy().attr("transpose")(array, py::cast(axes));
+}
+
+py::array_t<double> ToArray(const std::vector<double>& values,
+                            const std::vector<py::ssize_t>& shape) {
+  py::array_t<double> out(shape);
+  std::copy(values.begin(), values.end(), out.mutable_data());
+  return out;
+}
+
+void RunReleased(int threads, const std::function<void()>& fn) {
+  if (threads < 0) throw py::value_error(fmt::format("threads: {} found, expected >= 0", threads));
+  py::gil_scoped_release release;
+  if (threads == 0) {
+    fn();
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute(fn);
+}
+
+}  // namespace lt3d::python
