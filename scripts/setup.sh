@@ -20,6 +20,9 @@ PACKAGES=(
   libssl-dev
   chromium
   clang libclang-rt-dev
+  pybind11-dev python3-pybind11 python3-dev
+  python3-numpy python3-pytest
+  python3-setuptools python3-wheel python3-venv
 )
 
 missing=()

@@ -137,7 +137,9 @@ class Results:
             raise KeyError(f"{self.path}: no methods/{method}/{role}/{family}/{name}") from error
 
     def flat(self) -> Dict[str, float]:
-        """The numbers ``lt3d compare`` compares, by slash-separated key (NaN for null)."""
+        """The numbers ``lt3d compare`` compares (reports/compare.h): each summary's mean by its
+        slash-separated path (``method/role/family/metric`` for reproduce, ``family/metric``
+        for eval), its video count under the same key plus ``#videos``; NaN for null."""
         return dict(_lt3d.flatten_results(json.dumps(self.data)))
 
     def __repr__(self) -> str:

@@ -131,6 +131,8 @@ def test_bad_values_raise_value_error():
     args = tapvid3d_args()
     args["intrinsics_params"] = np.array([0.0, 100.0, 64.0, 64.0])
     expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**args), "focal")
+    # The same error raised inside a one-thread arena, without the GIL, reaches Python too.
+    expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**args, threads=1), "focal")
     expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**tapvid3d_args(),
                                                                       threads=-1), "threads")
     expect(ValueError, lambda: lt3d.metrics.seed3d(**seed3d_args(), survival_threshold_m=-1.0),
