@@ -1,6 +1,8 @@
 """setuptools shell of `pip install .` (pyproject.toml): builds the CMake target lt3d_python
 (python/CMakeLists.txt) for the interpreter running pip, and packages python/lt3d with it.
 
+The CMake tree is build-pip/ at the repository root ($LT3D_PIP_BUILD_DIR overrides it), one level
+deep like the Makefile's build/, so that ccache (with CCACHE_BASEDIR) reuses build/'s objects.
 Extra CMake arguments come from $CMAKE_ARGS (e.g. -DLT3D_WITH_TORCH=ON; off by default, as the
 Python package does not use the tracker), the build parallelism from $LT3D_JOBS (default: 2)."""
 
@@ -21,7 +23,7 @@ class CMakeBuild(build_ext):
     """Builds lt3d._lt3d with CMake instead of setuptools' compiler calls."""
 
     def build_extension(self, ext):
-        build_dir = pathlib.Path(self.build_temp).resolve() / "cmake"
+        build_dir = pathlib.Path(os.environ.get("LT3D_PIP_BUILD_DIR", ROOT / "build-pip")).resolve()
         configure = [
             "cmake", "-S", str(ROOT), "-B", str(build_dir), "-DCMAKE_BUILD_TYPE=Release",
             "-DLT3D_WITH_TORCH=OFF", "-DLT3D_BUILD_TESTS=OFF", "-DLT3D_BUILD_BENCH=OFF",

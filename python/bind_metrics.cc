@@ -274,8 +274,11 @@ py::dict ComputeTapvid3dMetrics(py::handle gt_occluded,
   const py::array intr = batched && intr_array.ndim() == 2
                              ? shapes.Check(intr_array, "intrinsics_params", {"b", 4})
                              : shapes.Check(intr_array, "intrinsics_params", {4});
-  RequireReal(intr, "intrinsics_params");
-  const auto intr_values = ReadReal<double>(intr, "intrinsics_params");
+  // Integer intrinsics are exact in float64 (the reference accepts any numeric array here).
+  const char intr_kind = intr.dtype().kind();
+  if (intr_kind != 'f' && intr_kind != 'i' && intr_kind != 'u') RequireReal(intr, "intrinsics_params");
+  const auto intr_values =
+      py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(intr);
   for (int64_t v = 0; v < call.b; ++v) {
     const double* k = intr_values.data() + (intr.ndim() == 2 ? 4 * v : 0);
     call.intrinsics.insert(call.intrinsics.end(), k, k + 4);

@@ -18,6 +18,7 @@ if ! ls "${build}"/python/lt3d/_lt3d*.so > /dev/null 2>&1; then
 fi
 export PYTHONPATH="${build}/python${PYTHONPATH:+:${PYTHONPATH}}"
 export PYTHONDONTWRITEBYTECODE=1
+export LT3D_BIN="${LT3D_BIN:-${build}/apps/lt3d}"  # test_evaluate.py compares with `lt3d eval`
 status=0
 "${python}" -m pytest -q -p no:cacheprovider "${root}/python/tests" "$@" || status=$?
 if [ "${status}" -eq 5 ]; then

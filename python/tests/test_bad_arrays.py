@@ -73,6 +73,9 @@ def test_wrong_length_names_argument_and_shapes():
     expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**args),
            "pred_occluded", "(6, 4) found", "expected (n, t) = (6, 5)")
     args = tapvid3d_args()
+    as_int = dict(args, intrinsics_params=np.array([100, 100, 64, 64]))  # integers are exact
+    assert lt3d.tapvid3d.compute_tapvid3d_metrics(**as_int)["average_jaccard"].tobytes() == \
+        lt3d.tapvid3d.compute_tapvid3d_metrics(**args)["average_jaccard"].tobytes()
     args["intrinsics_params"] = np.array([100.0, 100.0, 64.0])
     expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**args),
            "intrinsics_params", "(3,) found", "expected (4,)")

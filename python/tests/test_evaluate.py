@@ -116,9 +116,11 @@ def test_load_results_of_a_reproduce_bundle(tmp_path):
 def test_evaluate_equals_the_cli(scene, tmp_path):
     # `lt3d eval` and lt3d.evaluate make the same results.json (the binary is built beside the
     # extension: BUILD_DIR/apps/lt3d).
-    binary = pathlib.Path(lt3d.__file__).resolve().parents[2] / "apps" / "lt3d"
+    # The binary beside the extension (BUILD_DIR/apps/lt3d), or $LT3D_BIN (scripts/pytest.sh).
+    binary = pathlib.Path(os.environ.get(
+        "LT3D_BIN", pathlib.Path(lt3d.__file__).resolve().parents[2] / "apps" / "lt3d"))
     if not binary.exists():
-        pytest.fail(f"{binary}: the lt3d binary is not built (build the target lt3d)")
+        pytest.fail(f"{binary}: the lt3d binary is not built (build the target lt3d, or set LT3D_BIN)")
     cli_out = tmp_path / "cli.json"
     subprocess.run([str(binary), "-q", "eval", "--gt", scene["spec"], "--pred", str(scene["pred"]),
                     "--metrics", "seed3d,tapvid3d", "--bootstrap", "50", "--out", str(cli_out)],
