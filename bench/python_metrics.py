@@ -5,8 +5,9 @@
     PYTHONPATH=build/python /usr/bin/python3 bench/python_metrics.py [--tracks 1024] [--frames 300]
 
 Prints, for TAPVid-3D (median scaling) and TAP-Vid 2D ('first' queries), the median time of
-each implementation over --repeats calls and the speed-up; checks first that both give the same
-numbers (to 1e-9). Target (issue 16): >= 40x for TAPVid-3D with median scaling, one thread.
+each implementation and the median of the per-round speed-ups over --repeats rounds, each round
+one call of each side back to back (so that load from other processes hits both alike); checks
+first that both give the same numbers (to 1e-9). Target (issue 16): >= 40x for TAPVid-3D with median scaling, one thread.
 The numpy side runs single-threaded too when numpy's BLAS honours OMP/OPENBLAS_NUM_THREADS
 (the formulas use no BLAS call anyway).
 """
@@ -74,13 +75,21 @@ def numpy_tapvid2d_first(query_frame, gt_occ, gt, pred_occ, pred):
                                    np.sum(visible & mask), within, tp, fp)
 
 
-def median_seconds(fn, repeats):
-    times = []
+def seconds(fn):
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def alternating_rounds(fast, slow, repeats):
+    """(median fast time, median slow time, median of the per-round slow / fast ratios)."""
+    fast_times, slow_times, ratios = [], [], []
     for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        a, b = seconds(fast), seconds(slow)
+        fast_times.append(a)
+        slow_times.append(b)
+        ratios.append(b / a)
+    return statistics.median(fast_times), statistics.median(slow_times), statistics.median(ratios)
 
 
 def check_same(name, lt3d_result, numpy_result):
@@ -114,8 +123,7 @@ def main():
         return numpy_tapvid3d_median(gt_occ, gt, pred_occ, pred, intrinsics)
 
     check_same("tapvid3d", run_lt3d_3d(), run_numpy_3d())
-    lt3d_3d = median_seconds(run_lt3d_3d, args.repeats)
-    numpy_3d = median_seconds(run_numpy_3d, args.repeats)
+    result_3d = alternating_rounds(run_lt3d_3d, run_numpy_3d, args.repeats)
 
     gt2 = rng.uniform(0, 256, (n, t, 2))
     pred2 = gt2 + rng.normal(0, 3, gt2.shape)
@@ -132,15 +140,14 @@ def main():
         return numpy_tapvid2d_first(query_frame, gt_occ, gt2, pred_occ, pred2)
 
     check_same("tapvid2d", run_lt3d_2d(), run_numpy_2d())
-    lt3d_2d = median_seconds(run_lt3d_2d, args.repeats)
-    numpy_2d = median_seconds(run_numpy_2d, args.repeats)
+    result_2d = alternating_rounds(run_lt3d_2d, run_numpy_2d, args.repeats)
 
-    print(f"{n} tracks x {t} frames, float64, one thread, median of {args.repeats} calls")
+    print(f"{n} tracks x {t} frames, float64, one thread, medians of {args.repeats} rounds")
     print(f"{'metric':<28} {'lt3d ms':>9} {'numpy ms':>9} {'speed-up':>9}")
-    for name, a, b in (("tapvid3d (median scaling)", lt3d_3d, numpy_3d),
-                       ("tapvid2d (first)", lt3d_2d, numpy_2d)):
-        print(f"{name:<28} {a * 1e3:9.2f} {b * 1e3:9.2f} {b / a:8.1f}x")
-    target = numpy_3d / lt3d_3d >= 40
+    for name, (a, b, ratio) in (("tapvid3d (median scaling)", result_3d),
+                                ("tapvid2d (first)", result_2d)):
+        print(f"{name:<28} {a * 1e3:9.2f} {b * 1e3:9.2f} {ratio:8.1f}x")
+    target = result_3d[2] >= 40
     print(f"target >= 40x for tapvid3d median: {'met' if target else 'NOT met'}")
 
 
