@@ -113,57 +113,78 @@ std::vector<Real>& ScratchBuffer(int which) {
   return buffers[which];
 }
 
-// Median selection by a radix histogram: for positive IEEE numbers the bit pattern orders like
-// the value, so a histogram of the bits below the sign (exponent and leading mantissa) locates the
-// bins of the two middle ranks, and only the values in those bins are selected. Two streaming
-// passes over contiguous values instead of a full selection; the histogram has 4 lanes (see
-// kHistogramLanes) of 2048 bins, 32 KiB, so that it stays in L1.
+// Median selection by radix histograms: for positive IEEE numbers the bit pattern orders like the
+// value, so a histogram of the 11 bits below the sign locates the bins of the two middle ranks,
+// and only the values in those bins are kept. When both ranks fall in one bin, that bin's values
+// share those bits and are histogrammed again on the next 11 bits, and so on, so that the final
+// selection runs over few values: for doubles the first 11 bits are the exponent alone, and every
+// squared norm of an octave would otherwise reach std::nth_element. The histogram has 4 lanes
+// (see kHistogramLanes) of 2048 bins, 32 KiB, so that it stays in L1. The selection is exact at
+// every level, so the median is the same number whatever the levels do.
 constexpr int kRadixBits = 11;
 constexpr int kRadixLanes = 4;
+// Below this many candidates a further histogram costs more than it saves.
+constexpr size_t kRadixMinRefine = 4096;
 
 template <typename Real>
-uint32_t RadixBin(Real x) {
+uint32_t RadixBin(Real x, int shift) {
   using U = typename UintOf<Real>::Type;
   U bits;
   std::memcpy(&bits, &x, sizeof(U));
-  return static_cast<uint32_t>(bits >> (sizeof(U) * 8 - 1 - kRadixBits)) & ((1u << kRadixBits) - 1);
+  return static_cast<uint32_t>(bits >> shift) & ((1u << kRadixBits) - 1);
 }
 
 // numpy's median of sqrt(values[0..n)), n > 0, values positive and not NaN.
 template <typename Real>
 double MedianOfRoots(const Real* values, size_t n) {
+  using U = typename UintOf<Real>::Type;
   constexpr size_t kBins = size_t{1} << kRadixBits;
-  std::vector<uint32_t> lanes(kRadixLanes * kBins, 0);
-  for (size_t k = 0; k < n; ++k) ++lanes[(k % kRadixLanes) * kBins + RadixBin(values[k])];
-  const size_t rank_hi = n / 2, rank_lo = n % 2 ? rank_hi : rank_hi - 1;
-  size_t before = 0, before_lo = 0;
-  uint32_t bin_lo = 0, bin_hi = 0;
-  bool found_lo = false;
-  for (uint32_t b = 0; b < kBins; ++b) {
-    size_t count = 0;
-    for (int lane = 0; lane < kRadixLanes; ++lane) count += lanes[lane * kBins + b];
-    if (!found_lo && before + count > rank_lo) {
-      bin_lo = b;
-      before_lo = before;
-      found_lo = true;
-    }
-    if (before + count > rank_hi) {
-      bin_hi = b;
-      break;
-    }
-    before += count;
-  }
-  // Branch-free compaction of the middle bins' values (membership is random per value).
+  // Ranks of the two middle values among the current candidates.
+  size_t rank_hi = n / 2, rank_lo = n % 2 ? rank_hi : rank_hi - 1;
   std::vector<Real>& middle = ScratchBuffer<Real>(2);
   if (middle.size() < n) middle.resize(n);
-  size_t m = 0;
-  const uint32_t width = bin_hi - bin_lo;
-  for (size_t k = 0; k < n; ++k) {
-    middle[m] = values[k];
-    m += RadixBin(values[k]) - bin_lo <= width;
+  std::vector<uint32_t> lanes(kRadixLanes * kBins);
+  const Real* candidates = values;
+  size_t count = n;
+  for (int shift = static_cast<int>(sizeof(U)) * 8 - 1 - kRadixBits; shift >= 0;
+       shift -= kRadixBits) {
+    std::fill(lanes.begin(), lanes.end(), 0);
+    for (size_t k = 0; k < count; ++k)
+      ++lanes[(k % kRadixLanes) * kBins + RadixBin(candidates[k], shift)];
+    size_t before = 0, before_lo = 0;
+    uint32_t bin_lo = 0, bin_hi = 0;
+    bool found_lo = false;
+    for (uint32_t b = 0; b < kBins; ++b) {
+      size_t in_bin = 0;
+      for (int lane = 0; lane < kRadixLanes; ++lane) in_bin += lanes[lane * kBins + b];
+      if (!found_lo && before + in_bin > rank_lo) {
+        bin_lo = b;
+        before_lo = before;
+        found_lo = true;
+      }
+      if (before + in_bin > rank_hi) {
+        bin_hi = b;
+        break;
+      }
+      before += in_bin;
+    }
+    // Branch-free compaction of the middle bins' values (membership is random per value); in
+    // place from the second level on, as the write index never passes the read index.
+    size_t m = 0;
+    const uint32_t width = bin_hi - bin_lo;
+    for (size_t k = 0; k < count; ++k) {
+      const Real v = candidates[k];
+      middle[m] = v;
+      m += RadixBin(v, shift) - bin_lo <= width;
+    }
+    candidates = middle.data();
+    count = m;
+    rank_lo -= before_lo;
+    rank_hi -= before_lo;
+    if (bin_lo != bin_hi || count < kRadixMinRefine) break;
   }
-  const auto hi_it = middle.begin() + static_cast<std::ptrdiff_t>(rank_hi - before_lo);
-  std::nth_element(middle.begin(), hi_it, middle.begin() + static_cast<std::ptrdiff_t>(m));
+  const auto hi_it = middle.begin() + static_cast<std::ptrdiff_t>(rank_hi);
+  std::nth_element(middle.begin(), hi_it, middle.begin() + static_cast<std::ptrdiff_t>(count));
   const double hi = std::sqrt(static_cast<double>(*hi_it));
   // For an even count the lower middle value is the largest of those nth_element put before.
   const double lo = rank_lo == rank_hi
