@@ -6,7 +6,8 @@
 
 Prints, for TAPVid-3D (median scaling) and TAP-Vid 2D ('first' queries), the median time of
 each implementation and the median of the per-round speed-ups over --repeats rounds, each round
-one call of each side back to back (so that load from other processes hits both alike); checks
+one call of each side back to back (so that load from other processes hits both alike), timed
+as this thread's CPU time; checks
 first that both give the same numbers (to 1e-9). Target (issue 16): >= 40x for TAPVid-3D with median scaling, one thread.
 The numpy side runs single-threaded too when numpy's BLAS honours OMP/OPENBLAS_NUM_THREADS
 (the formulas use no BLAS call anyway).
@@ -76,9 +77,11 @@ def numpy_tapvid2d_first(query_frame, gt_occ, gt, pred_occ, pred):
 
 
 def seconds(fn):
-    start = time.perf_counter()
+    # CPU time of this thread, where both sides run (lt3d's one-thread arena runs its work on the
+    # calling thread): on a shared machine, time spent preempted is not counted.
+    start = time.thread_time()
     fn()
-    return time.perf_counter() - start
+    return time.thread_time() - start
 
 
 def alternating_rounds(fast, slow, repeats):
