@@ -1,9 +1,11 @@
 #include "python/array_args.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
 #include <fmt/format.h>
+#include <tbb/info.h>
 #include <tbb/task_arena.h>
 
 namespace lt3d::python {
@@ -146,6 +148,9 @@ py::array_t<double> ToArray(const std::vector<double>& values,
 
 void RunReleased(int threads, const std::function<void()>& fn) {
   if (threads < 0) throw py::value_error(fmt::format("threads: {} found, expected >= 0", threads));
+  // More threads than TBB's workers cannot run (an arena of a million slots crashed the
+  // interpreter): clamp to the cores.
+  threads = std::min(threads, tbb::info::default_concurrency());
   py::gil_scoped_release release;
   if (threads == 0) {
     fn();

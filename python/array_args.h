@@ -75,7 +75,8 @@ py::array Transposed(const py::array& array, const std::vector<int>& axes);
 // A float64 numpy array of the given shape filled from `values` (row-major).
 py::array_t<double> ToArray(const std::vector<double>& values, const std::vector<py::ssize_t>& shape);
 
-// Runs fn() without the GIL, on at most `threads` TBB workers (0 = every core).
+// Runs fn() without the GIL, on at most `threads` TBB workers (0 = every core; more than the
+// cores is clamped to them). ValueError for a negative count.
 void RunReleased(int threads, const std::function<void()>& fn);
 
 }  // namespace lt3d::python

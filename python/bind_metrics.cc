@@ -248,7 +248,12 @@ py::dict ComputeTapvid3dMetrics(py::handle gt_occluded,
     if (local_neighborhood_thresh.is_none()) {
       throw py::value_error("local_neighborhood_thresh: None, but scaling 'local_neighborhood' needs it");
     }
-    call.options.local_neighborhood_thresh_m = local_neighborhood_thresh.cast<double>();
+    try {
+      call.options.local_neighborhood_thresh_m = local_neighborhood_thresh.cast<double>();
+    } catch (const py::cast_error&) {
+      throw py::type_error(fmt::format("local_neighborhood_thresh: {} found, expected a number",
+                                       py::repr(local_neighborhood_thresh).cast<std::string>()));
+    }
   }
 
   std::vector<Axis> flag_shape;

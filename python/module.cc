@@ -1,6 +1,6 @@
 // The extension module `lt3d._lt3d`: lt3d's library calls for Python. lt3d's known errors become
 // Python exceptions: InvalidArgument -> ValueError, FormatError -> lt3d.FormatError (a
-// ValueError), IoError -> lt3d.IoError (an OSError).
+// ValueError), IoError -> lt3d.IoError (an OSError); an argument pybind11 cannot convert -> TypeError.
 #include <pybind11/pybind11.h>
 
 #include "core/error.h"
@@ -19,6 +19,9 @@ PYBIND11_MODULE(_lt3d, m) {
       if (error) std::rethrow_exception(error);
     } catch (const lt3d::InvalidArgument& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const py::cast_error& e) {
+      // An argument of the wrong Python type (pybind11 reports those as RuntimeError).
+      PyErr_SetString(PyExc_TypeError, e.what());
     }
   });
   m.def("set_num_threads", &lt3d::SetNumThreads, py::arg("n"),

@@ -138,6 +138,14 @@ def test_bad_values_raise_value_error():
     expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**args, threads=1), "focal")
     expect(ValueError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(**tapvid3d_args(),
                                                                       threads=-1), "threads")
+    # A thread count far above the cores is clamped (an arena that size crashed the interpreter).
+    huge = lt3d.tapvid3d.compute_tapvid3d_metrics(**tapvid3d_args(), threads=10**6)
+    assert huge["average_jaccard"].shape == (1,)
+    expect(TypeError, lambda: lt3d.tapvid3d.compute_tapvid3d_metrics(
+        **tapvid3d_args(), scaling="local_neighborhood", query_points=np.zeros((N, 3)),
+        local_neighborhood_thresh="x"), "local_neighborhood_thresh", "'x'")
+    expect(TypeError, lambda: lt3d.write_synth("kubric", 1, "hdf5", "/nonexistent/x",
+                                               num_frames="many"))
     expect(ValueError, lambda: lt3d.metrics.seed3d(**seed3d_args(), survival_threshold_m=-1.0),
            "survival")
     expect(ValueError, lambda: lt3d.metrics.pointodyssey_pips2(
