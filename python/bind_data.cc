@@ -37,7 +37,7 @@ py::array ReadOnly(py::array array) {
   return array;
 }
 
-// A read-only view of `count` items of T at `data`, kept alive by `owner`.
+// A read-only view of the T array of `shape` at `data`, kept alive by `owner`.
 template <typename T>
 py::array View(const T* data, std::vector<py::ssize_t> shape, py::handle owner) {
   return ReadOnly(py::array_t<T>(shape, data, owner));
