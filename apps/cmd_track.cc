@@ -20,11 +20,13 @@ struct TrackArgs {
   std::string sequence;
   std::string out;
   tracker::TrackOptions options;
+  bool no_static_gate = false;
 };
 
 void RunTrack(TrackArgs& args) {
   const Sequence sequence = OpenSequence(ParseDataSpec(args.data), args.sequence);
   args.options.progress = true;
+  args.options.static_gate = !args.no_static_gate;
   tracker::Tracker model(args.options);
   tracker::TrackStats stats;
   const Prediction prediction = model.Track(sequence, &stats);
@@ -42,6 +44,11 @@ void SetupTrack(CLI::App& app) {
   app.add_option("--checkpoint", args->options.checkpoint, "A <stage>.pt of a checkpoint folder (default: models/cpu/track.pt)");
   app.add_option("--out", args->out, "Prediction HDF5")->required();
   app.add_flag("--chain", args->options.chain, "Chain the network frame to frame without memory (stage-1 baseline)");
+  app.add_flag("--no-static-gate", args->no_static_gate,
+               "Apply every motion the network predicts (the static gate's ablation on the same weights)");
+  app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
+      ->check(CLI::IsMember({"cpu", "cuda"}))
+      ->capture_default_str();
   app.add_option("--points", args->options.num_points, "Points per frame (default: the config's)");
   app.callback([args] { RunTrack(*args); });
 }

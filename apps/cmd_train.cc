@@ -37,6 +37,9 @@ void SetupTrain(CLI::App& app) {
       ->check(CLI::ExistingFile);
   app.add_flag("--resume", args->options.resume, "Continue from DIR/<stage>.pt and its optimiser state");
   app.add_option("--steps", args->options.steps, "Optimiser steps (default: the config's)");
+  app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
+      ->check(CLI::IsMember({"cpu", "cuda"}))
+      ->capture_default_str();
   app.add_option("--seed", args->options.seed, "Initialisation and data seed")->capture_default_str();
   app.add_option("--val-scenes", args->options.val_scenes, "Validation scenes at the end")->capture_default_str();
   app.add_option("--log-every", args->options.log_every, "Steps per progress line")->capture_default_str();
@@ -47,6 +50,8 @@ void SetupTrain(CLI::App& app) {
   app.add_flag("--single-appearance", args->options.ablations.single_appearance, "Ablation: only the current appearance");
   app.add_flag("--no-motion-prior", args->options.ablations.no_motion_prior, "Ablation: no motion prior");
   app.add_flag("--no-smooth", args->options.ablations.no_smoothness, "Ablation: no smoothness loss");
+  app.add_flag("--no-static-gate", args->options.ablations.no_static_gate,
+               "Ablation (beyond the paper): no static gate in stage 2 (models/cpu/README.md)");
   app.add_flag("--full-decoding", args->options.ablations.full_decoding, "Decode every point (no selective decoding)");
   app.callback([args] { RunTrain(*args); });
 }

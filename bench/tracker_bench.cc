@@ -12,10 +12,12 @@
 //        fitted to clouds moved by a known vector (tracker::RunTranslationProbe): level-0 error over
 //        the error of predicting no motion, per 20 steps.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -52,6 +54,42 @@ std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
   return j.dump();
 }
 
+// GT with only the moving (or only the static) points kept valid: a point (i, t) moves when its
+// GT world position is more than 1 cm from the track's query point (the definition of
+// `delta_avg_moving` in docs/metrics.md).
+lt3d::TrackSet KeepMotion(const lt3d::TrackSet& gt, bool moving) {
+  lt3d::TrackSet out = gt;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    const Eigen::Vector3f query = Eigen::Map<const Eigen::Vector3f>(&gt.query_xyz[3 * i]);
+    for (int t = 0; t < gt.num_frames; ++t) {
+      const bool moves = (Eigen::Vector3f(gt.Xyz(i, t)) - query).norm() > 0.01f;
+      if (moves != moving) out.valid[out.Index(i, t)] = 0;
+    }
+  }
+  return out;
+}
+
+// Mean 3D error (metres) of GT-valid points against frames since the query, per bucket of
+// |t - query frame| (1-3, 4-7, 8-15, 16+), for the moving and the static points separately.
+struct HorizonError {
+  static constexpr int kBuckets = 4;
+  static int Bucket(int dt) { return dt < 4 ? 0 : dt < 8 ? 1 : dt < 16 ? 2 : 3; }
+  std::array<double, kBuckets> sum[2]{}, count[2]{};  // [moving][bucket]
+  void Add(const lt3d::TrackSet& gt, const lt3d::TrackSet& pred) {
+    for (int i = 0; i < gt.num_tracks; ++i) {
+      const Eigen::Vector3f query = Eigen::Map<const Eigen::Vector3f>(&gt.query_xyz[3 * i]);
+      for (int t = 0; t < gt.num_frames; ++t) {
+        const int dt = std::abs(t - gt.query_frame[i]);
+        if (dt == 0 || !gt.Valid(i, t)) continue;
+        const Eigen::Vector3f x = gt.Xyz(i, t);
+        const int moving = (x - query).norm() > 0.01f ? 1 : 0;
+        sum[moving][Bucket(dt)] += (Eigen::Vector3f(pred.Xyz(i, t)) - x).norm();
+        count[moving][Bucket(dt)] += 1;
+      }
+    }
+  }
+};
+
 int Eval(int videos, const std::filesystem::path& dir, int first) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
@@ -59,7 +97,13 @@ int Eval(int videos, const std::filesystem::path& dir, int first) {
   tracker::TrackOptions chain_options;
   chain_options.checkpoint = dir / "sceneflow.pt";
   chain_options.chain = true;
-  tracker::Tracker model(track_options), chain(chain_options);
+  tracker::TrackOptions ungated_options = track_options;
+  ungated_options.static_gate = false;
+  tracker::Tracker model(track_options), chain(chain_options), ungated(ungated_options);
+  const bool has_gate = model.Config().static_gate;
+  // Per method: all points, moving points, static points.
+  std::map<std::string, std::array<metrics::Seed3dCounts, 3>> split;
+  std::map<std::string, HorizonError> horizon;
   metrics::Seed3dOptions seed3d;
   seed3d.query_mode = QueryMode::kStrided;
   metrics::Seed3dCounts counts_model, counts_chain, counts_static;
@@ -84,6 +128,18 @@ int Eval(int videos, const std::filesystem::path& dir, int first) {
       for (int t = 0; t < held.num_frames; ++t) held.Xyz(q, t) = Eigen::Map<const Eigen::Vector3f>(&held.query_xyz[3 * q]);
     }
     counts_static += metrics::ComputeSeed3d(*sequence.gt, held, seed3d).counts;
+    const TrackSet gt_moving = KeepMotion(*sequence.gt, true), gt_static = KeepMotion(*sequence.gt, false);
+    auto add_split = [&](const std::string& name, const TrackSet& tracks) {
+      horizon[name].Add(*sequence.gt, tracks);
+      auto& s = split[name];
+      s[0] += metrics::ComputeSeed3d(*sequence.gt, tracks, seed3d).counts;
+      s[1] += metrics::ComputeSeed3d(gt_moving, tracks, seed3d).counts;
+      s[2] += metrics::ComputeSeed3d(gt_static, tracks, seed3d).counts;
+    };
+    add_split("tracker", pred.tracks);
+    add_split("chain", pred_chain.tracks);
+    add_split("static", held);
+    if (has_gate) add_split("tracker_no_gate", ungated.Track(sequence).tracks);
     counts_model += r.counts;
     counts_chain += rc.counts;
     std::printf("  %s: tracker delta_avg %.4f occ %.4f | chain delta_avg %.4f occ %.4f\n", sequence.name.c_str(),
@@ -104,6 +160,24 @@ int Eval(int videos, const std::filesystem::path& dir, int first) {
               c.survival_rate);
   std::printf("  static  : delta_avg %.4f  delta_avg_occluded %.4f (queries held in place, for reference)\n", h.delta_avg,
               h.delta_avg_occluded);
+  std::printf("  moving / static points (GT more than 1 cm from the query point or not):\n");
+  for (const auto& [name, s] : split) {
+    const auto all = metrics::Seed3dResult::FromCounts(s[0]), mov = metrics::Seed3dResult::FromCounts(s[1]),
+               sta = metrics::Seed3dResult::FromCounts(s[2]);
+    std::printf("    %-16s delta_avg %.4f occ %.4f | moving %.4f occ %.4f (%ld visible) | static %.4f occ %.4f (%ld visible)\n",
+                name.c_str(), all.delta_avg, all.delta_avg_occluded, mov.delta_avg, mov.delta_avg_occluded,
+                static_cast<long>(s[1].visible), sta.delta_avg, sta.delta_avg_occluded, static_cast<long>(s[2].visible));
+  }
+  std::printf("  mean 3D error (m) against frames since the query, 1-3 / 4-7 / 8-15 / 16+:\n");
+  for (const auto& [name, h] : horizon) {
+    for (int moving = 1; moving >= 0; --moving) {
+      std::printf("    %-16s %-7s", name.c_str(), moving ? "moving" : "static");
+      for (int b = 0; b < HorizonError::kBuckets; ++b) {
+        std::printf(" %.4f (%.0f)", h.count[moving][b] ? h.sum[moving][b] / h.count[moving][b] : 0.0, h.count[moving][b]);
+      }
+      std::printf("\n");
+    }
+  }
   std::printf("  inference: %.2f frames/s (forward + backward passes, %ld frame steps)\n", frames / seconds, frames);
   std::printf("  compression ratio per level (inference, points before / decoded):");
   for (double r : ratio) std::printf(" %.2f", r);

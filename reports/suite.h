@@ -8,15 +8,16 @@
 #include <vector>
 
 #include "synth/options.h"
+#include "synth/seeds.h"
 
 namespace lt3d::reports {
 
 enum class Split { kTrain, kVal, kTest };
 
-// First seed of each split; seeds of a split are base + index.
-inline constexpr uint64_t kTrainSeedBase = 0;
-inline constexpr uint64_t kValSeedBase = 1'000'000;
-inline constexpr uint64_t kTestSeedBase = 2'000'000;
+// First seed of each split (synth/seeds.h); seeds of a split are base + index.
+using synth::kTestSeedBase;
+using synth::kTrainSeedBase;
+using synth::kValSeedBase;
 
 uint64_t SeedFor(Split split, int index);
 

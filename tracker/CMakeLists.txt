@@ -8,4 +8,4 @@ lt3d_add_library(NAME tracker
 # apps/cmd_train.cc and apps/cmd_track.cc compile their commands only where this is defined.
 target_compile_definitions(lt3d_tracker PUBLIC LT3D_HAVE_TRACKER=1)
 target_compile_definitions(lt3d_tracker PRIVATE LT3D_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
-lt3d_add_test(MODULE tracker SRCS model_test.cc train_test.cc DEPS lt3d_tracker)
+lt3d_add_test(MODULE tracker SRCS model_test.cc gate_test.cc train_test.cc DEPS lt3d_tracker)

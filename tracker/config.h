@@ -36,6 +36,15 @@ struct TrackerConfig {
   bool multi_appearance = true;  // false: only the current frame's appearance
   bool use_motion_prior = true;
 
+  // Beyond the paper (models/cpu/README.md, "The static gate"): a stage-2 head that decides, per
+  // query and frame, whether the query moves in the world frame from T to T+1; at inference a
+  // query judged static keeps its position exactly, so static points do not drift by a fraction of
+  // the cloud's spacing each frame. Trained with BCE against GT motion > gate_threshold_m (weight
+  // w_gate); the flow itself is trained as before. false (`--no-static-gate`): the paper's design.
+  bool static_gate = true;
+  double gate_threshold_m = 0.005;
+  double w_gate = 1.0;
+
   // Training data: synthetic kubric-like videos rendered at this size.
   int train_width = 256;
   int train_height = 256;

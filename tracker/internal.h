@@ -14,8 +14,9 @@ namespace lt3d::tracker {
 // A [N,3] float tensor copy of an Eigen point matrix.
 torch::Tensor ToTensor(const PointMatrix& points);
 
-// The device training and inference run on: CUDA when LibTorch has it, else the CPU.
-torch::Device PickDevice();
+// The device training and inference run on: "cpu" or "cuda" (InvalidArgument when this LibTorch
+// build has no CUDA or no GPU is visible, or for any other name).
+torch::Device PickDevice(const std::string& name);
 
 // Prepares the calling thread for LibTorch work on the CPU: OpenBLAS on this thread
 // (SingleThreadedBlas), `threads` intra-op threads (0: leave the count as it is), and denormal
@@ -29,6 +30,9 @@ TrackerConfig ReadFolderConfig(const std::filesystem::path& dir);
 
 // torch::save / torch::load through a temporary file, with errors naming the file.
 void SaveModule(const TrackerNet& net, const std::filesystem::path& path);
-void LoadModule(TrackerNet& net, const std::filesystem::path& path);
+// allow_missing_gate: a checkpoint written without the static gate (a stage-1 checkpoint, or one
+// trained before the gate existed) loads into a net that has one, whose gate keeps its initial
+// weights; for stage-2 initialisation and chaining, which never use the gate.
+void LoadModule(TrackerNet& net, const std::filesystem::path& path, bool allow_missing_gate = false);
 
 }  // namespace lt3d::tracker

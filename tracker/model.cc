@@ -4,7 +4,10 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <mutex>
 #include <string>
+
+#include <ATen/CPUGeneratorImpl.h>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -52,6 +55,18 @@ void InitWeights(torch::nn::Module& root) {
 }
 
 }  // namespace
+
+RandomStateGuard::RandomStateGuard() {
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  saved_ = generator.get_state();
+}
+
+RandomStateGuard::~RandomStateGuard() {
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  generator.set_state(saved_);
+}
 
 GridSubsampleResult GridSubsample(const torch::Tensor& points, double voxel) {
   LT3D_CHECK_INPUT(points.dim() == 2 && points.size(1) == 3, InvalidArgument,
@@ -288,6 +303,19 @@ TrackerNetImpl::TrackerNetImpl(const TrackerConfig& cfg) : config(cfg) {
     levels.push_back(register_module("level" + std::to_string(l), QueryLevel(config, config.channels[l], l)));
   }
   InitWeights(*this);
+  if (config.static_gate) {
+    const RandomStateGuard keep_draws;
+    const int d = config.query_dim;
+    fu_gate1 = register_module("fu_gate1", torch::nn::Linear(2 * d + 4 + 3 * config.motion_history, d / 2));
+    fu_gate2 = register_module("fu_gate2", torch::nn::Linear(d / 2, 1));
+    {
+      torch::NoGradGuard no_grad;
+      for (auto* linear : {fu_gate1.get(), fu_gate2.get()}) {
+        torch::nn::init::kaiming_normal_(linear->weight, 0.1, torch::kFanIn, torch::kLeakyReLU);
+        linear->bias.zero_();
+      }
+    }
+  }
   ring_size = 1;
   for (int o : config.memory_offsets) ring_size = std::max(ring_size, o + 1);
 }
@@ -310,7 +338,7 @@ QueryState TrackerNetImpl::NewState(const torch::Tensor& positions) const {
 }
 
 StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryState& s,
-                                bool fusion, QueryState* next) {
+                                bool fusion, QueryState* next, bool apply_gate) {
   const int num_levels = config.NumLevels();
   const int64_t m = s.position.size(0);
   const int d = config.query_dim, k = config.k;
@@ -405,13 +433,23 @@ StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryS
     const torch::Tensor motion = motion_up + (lev.flow_out(head) + lev.corr_gain * matched) * voxel;
     out.motion[l] = motion;
     out.occlusion[l] = lev.occ2(Leaky(lev.occ1(chat))).squeeze(-1);
+    if (l == 0 && fusion && fu_gate1) {
+      // What the gate reads: the fused cost features, the flow head's features, the motion and the
+      // occlusion logit just predicted, and the motions applied in the last frames (zero for a query
+      // it has held).
+      const torch::Tensor in =
+          torch::cat({chat, head, motion / config.voxel_base, out.occlusion[0].unsqueeze(1), history}, 1).detach();
+      out.moving = fu_gate2(Leaky(fu_gate1(in))).squeeze(-1);
+    }
     motion_up = motion;
     head_up = head;
   }
   if (next) {
     const torch::Tensor appearance = torch::stack(current, 1);  // [M,L,D]
-    next->position = (q + out.motion[0]).detach();
-    next->motions = torch::cat({s.motions.slice(1, 1), out.motion[0].detach().unsqueeze(1)}, 1);
+    torch::Tensor applied = out.motion[0].detach();
+    if (apply_gate && out.moving.defined()) applied = applied * (out.moving.detach() > 0).unsqueeze(1).to(applied.dtype());
+    next->position = q + applied;
+    next->motions = torch::cat({s.motions.slice(1, 1), applied.unsqueeze(1)}, 1);
     next->appearance0 = torch::where(first.unsqueeze(2), appearance, s.appearance0);
     next->ring = s.ring.index_put({rows, torch::remainder(s.age, ring_size)}, appearance);
     next->age = s.age + 1;

@@ -35,6 +35,19 @@ GridSubsampleResult GridSubsample(const torch::Tensor& points, double voxel);
 // by (distance, index). When N < k the missing slots repeat the nearest point.
 torch::Tensor Knn(const torch::Tensor& query, const torch::Tensor& ref, int k);
 
+// Saves the global CPU random state and restores it on destruction: random draws inside its scope
+// leave every later draw as it would have been.
+class RandomStateGuard {
+ public:
+  RandomStateGuard();
+  ~RandomStateGuard();
+  RandomStateGuard(const RandomStateGuard&) = delete;
+  RandomStateGuard& operator=(const RandomStateGuard&) = delete;
+
+ private:
+  at::Tensor saved_;
+};
+
 // ---- Layers.
 
 // WeightNet: relative position -> per-neighbour weights (3 -> 8 -> 8 -> out, ReLU after each).
@@ -117,6 +130,8 @@ struct QueryState {
 struct StepOutput {
   std::vector<torch::Tensor> motion;     // per level [M,3]: q_{T+1} - q_T (level 0 = final)
   std::vector<torch::Tensor> occlusion;  // per level [M] logits for frame T+1
+  // Stage 2 with the static gate: [M] logit that the query moves from T to T+1 (else undefined).
+  torch::Tensor moving;
 };
 
 struct QueryLevelImpl : torch::nn::Module {
@@ -161,12 +176,13 @@ struct TrackerNetImpl : torch::nn::Module {
   QueryState NewState(const torch::Tensor& positions) const;
   // One frame T -> T+1 for every query in `state`; `fusion` = stage 2 (memory + motion prior).
   // Returns the per-level motions and logits and, in `next`, the state at T+1 (position moved by
-  // the level-0 motion, detached).
+  // the level-0 motion, detached). `apply_gate` (fusion with the static gate only): in `next`, a
+  // query whose moving logit is <= 0 keeps its position and records a zero motion.
   StepOutput Step(FramePyramid& frame_t, FramePyramid& frame_t1, const QueryState& state,
-                  bool fusion, QueryState* next);
+                  bool fusion, QueryState* next, bool apply_gate = false);
 
   // Parameter groups: the backbone (frozen in stage 2), the stage-1 query pipeline, the fusion
-  // module (stage 2 only).
+  // module and the static gate (stage 2 only).
   std::vector<torch::Tensor> BackboneParameters();
   std::vector<torch::Tensor> FusionParameters();
   std::vector<torch::Tensor> HeadParameters();  // everything else
@@ -174,6 +190,10 @@ struct TrackerNetImpl : torch::nn::Module {
   TrackerConfig config;
   Backbone backbone{nullptr};
   std::vector<QueryLevel> levels;
+  // The static gate (config.static_gate): level 0's [chat, head, motion / voxel_base, occlusion
+  // logit] and the motion history / voxel_base, detached, -> query_dim / 2 -> 1 logit. Registered last and initialised from a saved copy of the global
+  // random state, so a config with the gate draws the other weights exactly as one without.
+  torch::nn::Linear fu_gate1{nullptr}, fu_gate2{nullptr};
   int ring_size;
 };
 TORCH_MODULE(TrackerNet);

@@ -14,26 +14,13 @@
 #include "core/parallel.h"
 #include "tracker/config.h"
 #include "tracker/model.h"
+#include "tracker/test_nets.h"
 
 namespace lt3d::tracker {
 namespace {
 
-TrackerConfig SmallConfig() {
-  TrackerConfig config;
-  config.num_points = 300;
-  config.voxel_base = 0.15;
-  config.channels = {8, 16, 32};
-  config.k = 8;
-  config.query_dim = 16;
-  config.cost_dim = 8;
-  config.pcf_heads = 2;
-  return config;
-}
-
-torch::Tensor Cloud(int n, uint64_t seed) {
-  torch::manual_seed(seed);
-  return torch::rand({n, 3}) * 2.0 - 1.0;
-}
+using test::Cloud;
+using test::SmallConfig;
 
 // Runs three frames: a step from frame 0 and a second step with memory.
 std::vector<torch::Tensor> RunQueries(TrackerNet& net, const std::vector<torch::Tensor>& clouds,
@@ -49,6 +36,7 @@ std::vector<torch::Tensor> RunQueries(TrackerNet& net, const std::vector<torch::
       outputs.push_back(out.motion[l]);
       outputs.push_back(out.occlusion[l]);
     }
+    if (out.moving.defined()) outputs.push_back(out.moving);  // the static gate (fusion only)
     state = next;
   }
   return outputs;
@@ -140,10 +128,15 @@ TEST_CASE("step_output_shapes_and_gradients_reach_every_group", "[tracker]") {
   const std::vector<torch::Tensor> colours = {torch::rand({300, 3}), torch::rand({280, 3}), torch::rand({290, 3})};
   const torch::Tensor queries = clouds[0].slice(0, 0, 20) + 0.01;
   const auto outputs = RunQueries(net, clouds, colours, queries, true);
-  REQUIRE(outputs.size() == 2u * 2 * config.NumLevels());
-  for (size_t i = 0; i < outputs.size(); i += 2) {
-    REQUIRE(outputs[i].sizes() == torch::IntArrayRef({20, 3}));
-    REQUIRE(outputs[i + 1].sizes() == torch::IntArrayRef({20}));
+  REQUIRE(config.static_gate);
+  const size_t per_step = 2u * config.NumLevels() + 1;  // motion and occlusion per level, the gate
+  REQUIRE(outputs.size() == 2 * per_step);
+  for (size_t step = 0; step < 2; ++step) {
+    for (size_t i = step * per_step; i + 1 < (step + 1) * per_step; i += 2) {
+      REQUIRE(outputs[i].sizes() == torch::IntArrayRef({20, 3}));
+      REQUIRE(outputs[i + 1].sizes() == torch::IntArrayRef({20}));
+    }
+    REQUIRE(outputs[(step + 1) * per_step - 1].sizes() == torch::IntArrayRef({20}));
   }
   torch::Tensor loss = torch::zeros({});
   for (const auto& o : outputs) loss = loss + o.abs().sum();

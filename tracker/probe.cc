@@ -4,8 +4,8 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
-#include "reports/suite.h"
 #include "synth/options.h"
+#include "synth/seeds.h"
 #include "synth/synth.h"
 #include "tracker/internal.h"
 
@@ -20,7 +20,7 @@ TranslationProbeResult RunTranslationProbe(const TranslationProbeOptions& option
   std::vector<torch::Tensor> xyz, rgb;
   for (int s = 0; s < options.scenes; ++s) {
     synth::SynthOptions synth_options = synth::ParsePreset("kubric");
-    synth_options.seed = reports::kTrainSeedBase + s;
+    synth_options.seed = synth::kTrainSeedBase + s;
     synth_options.width = config.train_width;
     synth_options.height = config.train_height;
     const Sequence seq = synth::GenerateSequence(synth_options);

@@ -25,7 +25,13 @@ torch::Tensor ToTensor(const PointMatrix& points) {
   return torch::from_blob(const_cast<float*>(points.data()), {points.rows(), 3}, torch::kFloat).clone();
 }
 
-torch::Device PickDevice() { return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU); }
+torch::Device PickDevice(const std::string& name) {
+  if (name == "cpu") return torch::Device(torch::kCPU);
+  LT3D_CHECK_INPUT(name == "cuda", InvalidArgument, "--device must be 'cpu' or 'cuda', not '{}'", name);
+  LT3D_CHECK_INPUT(torch::cuda::is_available(), InvalidArgument,
+                   "--device cuda: this LibTorch build has no CUDA support or sees no GPU (use --device cpu)");
+  return torch::Device(torch::kCUDA);
+}
 
 TrackerConfig ReadFolderConfig(const std::filesystem::path& dir) {
   return TrackerConfig::Load((dir / "config.json").string());
@@ -47,14 +53,36 @@ void SaveModule(const TrackerNet& net, const std::filesystem::path& path) {
   file.Commit();
 }
 
-void LoadModule(TrackerNet& net, const std::filesystem::path& path) {
+void LoadModule(TrackerNet& net, const std::filesystem::path& path, bool allow_missing_gate) {
   LT3D_CHECK_INPUT(std::filesystem::is_regular_file(path), IoError, "checkpoint {}: no such file", path.string());
   try {
     torch::load(net, path.string());
+    return;
+  } catch (const c10::Error& e) {
+    if (!allow_missing_gate || !net->fu_gate1) {
+      throw FormatError(fmt::format("checkpoint {}: not a checkpoint of this model and config ({}){}", path.string(),
+                                    e.what_without_backtrace(),
+                                    net->fu_gate1 ? "; a checkpoint trained without the static gate needs "
+                                                    "\"static_gate\": false in its config.json, or retraining of stage 2"
+                                                  : ""));
+    }
+  }
+  // The same weights without the gate: load them into a gate-less twin and copy them over by name.
+  TrackerConfig plain = net->config;
+  plain.static_gate = false;
+  const RandomStateGuard keep_draws;
+  TrackerNet twin(plain);
+  try {
+    torch::load(twin, path.string());
   } catch (const c10::Error& e) {
     throw FormatError(fmt::format("checkpoint {}: not a checkpoint of this model and config ({})", path.string(),
                                   e.what_without_backtrace()));
   }
+  torch::NoGradGuard no_grad;
+  auto target = net->named_parameters();
+  for (const auto& item : twin->named_parameters()) target[item.key()].copy_(item.value());
+  auto target_buffers = net->named_buffers();
+  for (const auto& item : twin->named_buffers()) target_buffers[item.key()].copy_(item.value());
 }
 
 namespace {
@@ -115,9 +143,9 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
   impl_->config = ReadFolderConfig(checkpoint.parent_path());
   if (options.num_points > 0) impl_->config.num_points = options.num_points;
   SetUpCpuThread(options.threads > 0 ? options.threads : NumThreads());
-  impl_->device = PickDevice();
+  impl_->device = PickDevice(options.device);
   impl_->net = TrackerNet(impl_->config);
-  LoadModule(impl_->net, checkpoint);
+  LoadModule(impl_->net, checkpoint, /*allow_missing_gate=*/options.chain);
   impl_->net->to(impl_->device);
   impl_->net->eval();
 }
@@ -215,7 +243,7 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
                        state.appearance0.index_select(0, idx), state.ring.index_select(0, idx),
                        state.age.index_select(0, idx)};
         QueryState moved;
-        const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved);
+        const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved, fusion && impl_->options.static_gate);
         state.position.index_copy_(0, idx, moved.position);
         state.motions.index_copy_(0, idx, moved.motions);
         state.appearance0.index_copy_(0, idx, moved.appearance0);

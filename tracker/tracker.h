@@ -44,7 +44,8 @@ struct Ablations {
   bool no_motion_prior = false;
   bool no_smoothness = false;
   bool full_decoding = false;
-  bool Any() const { return single_appearance || no_motion_prior || no_smoothness || full_decoding; }
+  bool no_static_gate = false;  // beyond the paper: the stage-2 static gate off (TrackerConfig::static_gate)
+  bool Any() const { return single_appearance || no_motion_prior || no_smoothness || full_decoding || no_static_gate; }
   void ApplyTo(TrackerConfig& config) const;
 };
 
@@ -58,6 +59,7 @@ struct TrainOptions {
   // out_dir/config.json, so inference from out_dir/track.pt uses the ablated model.
   std::filesystem::path init;
   bool resume = false;
+  std::string device = "cpu";  // "cpu" | "cuda"
   int steps = -1;         // -1: the config's sceneflow_steps / track_steps
   uint64_t seed = 0;      // model initialisation and data sampling
   int val_scenes = 2;     // validation scenes (val seed range) at the end of training
@@ -79,7 +81,7 @@ struct TrainSummary {
 };
 
 // Trains one stage, writing the checkpoint folder (see the top comment). Scenes come from the
-// synthetic kubric-like generator, seeds reports::kTrainSeedBase + i; validation uses
+// synthetic kubric-like generator, seeds synth::kTrainSeedBase + i; validation uses
 // kValSeedBase + i. Test seeds are never used.
 TrainSummary Train(const TrainOptions& options);
 
@@ -113,7 +115,11 @@ struct TrackOptions {
   // Chain the network frame to frame without memory or motion prior (the stage-1 "scene flow
   // chaining" baseline); occlusion is not predicted then.
   bool chain = false;
+  std::string device = "cpu";  // "cpu" | "cuda" (the build's LibTorch must have CUDA)
   int num_points = 0;  // 0: the config's
+  // Apply the checkpoint's static gate (TrackerConfig::static_gate) in fusion mode; false runs the
+  // same weights with every query's motion applied (the gate's ablation without retraining).
+  bool static_gate = true;
   // LibTorch intra-op threads of this tracker's calls, set in the calling thread (0: NumThreads()).
   // 1 lets several trackers run side by side in a parallel loop, each with the bits of a 1-thread run.
   int threads = 0;

@@ -15,9 +15,9 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/progress.h"
-#include "reports/suite.h"
 #include "synth/options.h"
 #include "synth/random.h"
+#include "synth/seeds.h"
 #include "synth/synth.h"
 #include "tracker/internal.h"
 
@@ -222,7 +222,9 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
   terms["track_static"] = zero;
   const int num_levels = c.NumLevels();
   for (int i = 0; i + 1 < length; ++i) {
-    const StepOutput out = net->Step(pyramids[i], pyramids[i + 1], state, true, &next);
+    // The rollout goes through the static gate as inference does, so the motion history the gate
+    // and the motion prior read has the zeros of held queries.
+    const StepOutput out = net->Step(pyramids[i], pyramids[i + 1], state, true, &next, /*apply_gate=*/true);
     const torch::Tensor target = TrackXyz(scene.gt, ids, frames[i + 1], aug).to(device);
     const torch::Tensor valid = TrackFlag(scene.gt, ids, frames[i + 1], false).to(device);
     const torch::Tensor occluded = TrackFlag(scene.gt, ids, frames[i + 1], true).to(device);
@@ -231,6 +233,17 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
       Add(terms, "track", w * MaskedL1(state.position + out.motion[l], target, valid) / (length - 1));
       const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.occlusion[l], occluded, {}, {}, at::Reduction::None);
       Add(terms, "occ", w * (bce * valid).sum() / valid.sum().clamp_min(1.0) / (length - 1));
+    }
+    if (out.moving.defined()) {
+      // The static gate: does the query move from this frame to the next (GT, both frames valid)?
+      const torch::Tensor before = TrackXyz(scene.gt, ids, frames[i], aug).to(device);
+      const torch::Tensor both = valid * TrackFlag(scene.gt, ids, frames[i], false).to(device);
+      const torch::Tensor moves = ((target - before).norm(2, 1) > c.gate_threshold_m).to(valid.dtype());
+      const torch::Tensor bce = torch::binary_cross_entropy_with_logits(out.moving, moves, {}, {}, at::Reduction::None);
+      Add(terms, "gate", (bce * both).sum() / both.sum().clamp_min(1.0) / (length - 1));
+      const torch::Tensor right = ((out.moving > 0).to(valid.dtype()) == moves).to(valid.dtype());
+      Add(terms, "gate_acc", ((right * both).sum() / both.sum().clamp_min(1.0) / (length - 1)).detach());
+      Add(terms, "gate_moving", ((moves * both).sum() / both.sum().clamp_min(1.0) / (length - 1)).detach());
     }
     terms["track_l0"] = terms["track_l0"] + MaskedL1(state.position + out.motion[0], target, valid).detach() / (length - 1);
     terms["track_static"] = terms["track_static"] + MaskedL1(q_start, target, valid) / (length - 1);
@@ -282,6 +295,7 @@ Terms TrackSample(TrackerNet& net, const Scene& scene, std::mt19937_64& rng) {
   terms["iso"] = iso;
   terms["loss"] = c.w_sceneflow * terms["sf"] + c.w_track * terms["track"] + c.w_smooth * terms["smooth"] +
                   c.w_rigid * rigid + c.w_iso * iso + c.w_occlusion * terms["occ"];
+  if (terms.count("gate")) terms["loss"] = terms["loss"] + c.w_gate * terms["gate"];
   return terms;
 }
 
@@ -293,10 +307,10 @@ nlohmann::json Validate(TrackerNet& net, bool stage2, int scenes) {
   torch::NoGradGuard no_grad;
   const TrackerConfig& c = net->config;
   const torch::Device device = net->parameters()[0].device();
-  double sum = 0, sum_chain = 0, sum_static = 0, sum_moving = 0, sum_moving_static = 0;
+  double sum = 0, sum_chain = 0, sum_gated = 0, sum_static = 0, sum_moving = 0, sum_moving_static = 0;
   int64_t count = 0, count_moving = 0;
   for (int s = 0; s < scenes; ++s) {
-    const Scene scene = MakeScene(reports::kValSeedBase + s, c);
+    const Scene scene = MakeScene(synth::kValSeedBase + s, c);
     std::mt19937_64 rng(synth::DeriveSeed(s, kSampleSalt, 1u << 30));
     std::vector<FramePyramid> pyr;
     const int length = stage2 ? std::min(c.clip_frames * 2, scene.NumFrames()) : scene.NumFrames();
@@ -320,15 +334,16 @@ nlohmann::json Validate(TrackerNet& net, bool stage2, int scenes) {
     }
     const std::vector<int> ids = VisibleTracks(scene.gt, 0, 256, rng);
     const torch::Tensor start = TrackXyz(scene.gt, ids, 0, Augment{}).to(device);
-    for (int mode = 0; mode < 2; ++mode) {
+    // mode 0: fusion, every motion applied; 1: chaining (stage 1); 2: fusion through the static gate.
+    for (int mode = 0; mode < (net->fu_gate1 ? 3 : 2); ++mode) {
       QueryState state = net->NewState(start), next;
       for (int f = 0; f + 1 < length; ++f) {
-        net->Step(pyr[f], pyr[f + 1], state, mode == 0, &next);
+        net->Step(pyr[f], pyr[f + 1], state, mode != 1, &next, mode == 2);
         state = next;
         const torch::Tensor target = TrackXyz(scene.gt, ids, f + 1, Augment{}).to(device);
         const torch::Tensor valid = TrackFlag(scene.gt, ids, f + 1, false).to(device);
         const double e = ((state.position - target).norm(2, 1) * valid).sum().item<double>();
-        (mode == 0 ? sum : sum_chain) += e;
+        (mode == 0 ? sum : mode == 1 ? sum_chain : sum_gated) += e;
         if (mode == 0) {
           count += static_cast<int64_t>(valid.sum().item<double>());
           sum_static += ((start - target).norm(2, 1) * valid).sum().item<double>();
@@ -342,6 +357,7 @@ nlohmann::json Validate(TrackerNet& net, bool stage2, int scenes) {
   if (stage2) {
     json["track_error_m"] = mean(sum, count);
     json["chain_track_error_m"] = mean(sum_chain, count);
+    if (net->fu_gate1) json["gated_track_error_m"] = mean(sum_gated, count);
     json["static_track_error_m"] = mean(sum_static, count);
   } else {
     json["flow_epe_m"] = mean(sum, count);
@@ -369,6 +385,7 @@ void Ablations::ApplyTo(TrackerConfig& config) const {
   if (no_motion_prior) config.use_motion_prior = false;
   if (no_smoothness) config.w_smooth = 0;
   if (full_decoding) config.selective_decoding = false;
+  if (no_static_gate) config.static_gate = false;
 }
 
 void TrainOptions::Validate() const {
@@ -412,7 +429,7 @@ TrainSummary Train(const TrainOptions& options) {
   }
   const int total_steps = options.steps >= 0 ? options.steps : (stage2 ? config.track_steps : config.sceneflow_steps);
   torch::manual_seed(options.seed);
-  const torch::Device device = PickDevice();
+  const torch::Device device = PickDevice(options.device);
   TrackerNet net(config);
   net->to(device);
   const auto model_path = dir / (options.stage + ".pt");
@@ -429,7 +446,7 @@ TrainSummary Train(const TrainOptions& options) {
     last_loss = sidecar.value("last_loss", 0.0);
   } else if (stage2) {
     LT3D_CHECK_INPUT(std::filesystem::exists(init), IoError, "train: stage 'track' needs {} (run stage 'sceneflow' first)", init.string());
-    LoadModule(net, init);
+    LoadModule(net, init, /*allow_missing_gate=*/true);
   }
   if (!options.resume || !log.contains(options.stage)) log[options.stage] = nlohmann::json::array();
   std::vector<torch::Tensor> params;
@@ -454,7 +471,7 @@ TrainSummary Train(const TrainOptions& options) {
     sidecar["stage"] = options.stage;
     sidecar["config"] = config.ToJson();
     sidecar["data_seed"] = options.seed;
-    sidecar["train_seed_base"] = reports::kTrainSeedBase;
+    sidecar["train_seed_base"] = synth::kTrainSeedBase;
     sidecar["step"] = step;
     if (options.scene_pool > 0) sidecar["scene_pool"] = options.scene_pool;
     sidecar["last_loss"] = loss;
@@ -479,7 +496,7 @@ TrainSummary Train(const TrainOptions& options) {
       int64_t index = sample / config.samples_per_scene;
       if (options.scene_pool > 0) index %= options.scene_pool;
       if (index != scene_index) {
-        const uint64_t seed = reports::kTrainSeedBase + (options.seed * 100003u + static_cast<uint64_t>(index)) % reports::kValSeedBase;
+        const uint64_t seed = synth::kTrainSeedBase + (options.seed * 100003u + static_cast<uint64_t>(index)) % synth::kValSeedBase;
         scene = std::make_unique<Scene>(MakeScene(seed, config));
         scene_index = index;
       }
