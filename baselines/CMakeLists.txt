@@ -14,6 +14,7 @@ lt3d_add_library(NAME baselines
     point_grid.cc
     registry.cc
     scene_flow.cc
+    static_queries.cc
     tracker2d.cc
   DEPS
     ${LT3D_BASELINES_DEPS})

@@ -183,6 +183,36 @@ TEST_CASE("chain-gt follows a translating plane exactly without noise, and its n
   CHECK(drift < 0.1f);
 }
 
+TEST_CASE("static holds every query at its query point, visible, projected into each camera") {
+  Sequence seq = test::PlanarSequence(kFrames, kDx, kDy, kDepth, 12);
+  seq.gt->query_frame[1] = -1;  // a track never queried has no position
+  const BaselineResult result = RunBaseline("static", seq, BaselineOptions{});
+  CHECK(result.prediction.method == "static");
+  CHECK_FALSE(result.lifted);
+  const TrackSet& tracks = result.prediction.tracks;
+  REQUIRE(tracks.Validate().empty());
+  REQUIRE(tracks.num_tracks == seq.gt->num_tracks);
+  for (int i = 0; i < tracks.num_tracks; ++i) {
+    for (int t = 0; t < kFrames; ++t) {
+      INFO("track " << i << " frame " << t);
+      CHECK_FALSE(tracks.Occluded(i, t));
+      if (i == 1) {
+        CHECK(std::isnan(tracks.Xyz(i, t).x()));
+        continue;
+      }
+      const Eigen::Vector3f query(&seq.gt->query_xyz[3 * i]);
+      CHECK(tracks.Xyz(i, t) == query);
+      // The fixed camera sees the held point where the query was; the plane moved on by
+      // (t - tq) * (kDx, kDy) pixels, which a tracker would have followed.
+      const Eigen::Vector2f query_uv(&seq.gt->query_uv[2 * i]);
+      CHECK((tracks.Uv(i, t) - query_uv).norm() < 1e-3f);
+      if (t != seq.gt->query_frame[i]) {
+        CHECK((tracks.Uv(i, t) - seq.gt->Uv(i, t)).norm() > 0.5f * std::hypot(kDx, kDy));
+      }
+    }
+  }
+}
+
 TEST_CASE(
     "Scene-flow chaining marks a point occluded when the depth map shows something in front") {
   Sequence seq = test::PlanarSequence(3, 0, 0, kDepth, 2);

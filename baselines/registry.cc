@@ -50,6 +50,11 @@ const std::vector<BaselineInfo>& BuiltinBaselines() {
        false,
        false,
        NeedsTorch("chain-fastnsf")},
+      {"static",
+       "every query held at its query point (world frame) in every frame, predicted visible",
+       false,
+       false,
+       ""},
   };
   return kBaselines;
 }
@@ -171,6 +176,11 @@ BaselineResult RunBaseline(const std::string& name,
   const TrackSet& queries = *seq.gt;
   const std::string label = options.show_progress ? fmt::format("{} {}", name, seq.name) : "";
   BaselineResult result;
+  if (name == "static") {
+    result.prediction.tracks = HoldQueriesStill(queries, seq.cameras);
+    result.prediction.method = name;
+    return result;
+  }
   if (!info.lifts_2d) {
     ChainOptions chain = options.chain;
     chain.progress_label = label;

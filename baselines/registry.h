@@ -5,6 +5,7 @@
 //   dis       DIS optical flow chaining (baselines/dense_flow.h)  -> "dis-<preset>+<interp>"
 //   oracle2d  GT 2D tracks + noise (baselines/oracle2d.h)          -> "oracle2d+<interp>"
 //   external  another tracker's 2D output (baselines/external2d.h) -> "external+<interp>"
+//   static    every query held still at its query point (baselines/static_queries.h) -> "static"
 //   chain-gt  chaining of GT-derived scene flow + noise (baselines/scene_flow.h) -> "chain-gt"
 //   chain-nsfp, chain-fastnsf  chaining of NSFP / FastNSF flow (baselines/neural_flow.h; listed
 //             in every build, run only in builds with LibTorch)
@@ -30,6 +31,7 @@
 #include "baselines/neural_flow.h"
 #include "baselines/oracle2d.h"
 #include "baselines/scene_flow.h"
+#include "baselines/static_queries.h"
 #include "core/sequence.h"
 #include "core/tracks.h"
 #include "lifting/lift.h"

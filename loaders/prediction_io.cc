@@ -178,7 +178,8 @@ Prediction ReadTapVid3d(const NpzReader& npz,
       n);
   const NpyArray visibility_array = npz.Read("visibility");
   ExpectExactShape(visibility_array, {t_count, n}, path, "visibility", gt);
-  const std::vector<double> xyz_in_cam = xyz_array.ToDouble();
+  const std::vector<double> xyz_stored = xyz_array.ToDouble();
+  const bool in_world = options.xyz_frame == PointFrame::kWorld;
   const std::vector<uint8_t> visible = ReadFlags(visibility_array);
 
   Prediction prediction;
@@ -191,11 +192,12 @@ Prediction ReadTapVid3d(const NpzReader& npz,
     for (int i = 0; i < n; ++i) {
       const size_t src = static_cast<size_t>(t) * n + i;
       const size_t dst = out.Index(i, t);
-      const Eigen::Vector3d x_in_cam(
-          xyz_in_cam[3 * src], xyz_in_cam[3 * src + 1], xyz_in_cam[3 * src + 2]);
+      const Eigen::Vector3d x_stored(
+          xyz_stored[3 * src], xyz_stored[3 * src + 1], xyz_stored[3 * src + 2]);
       out.occluded[dst] = !visible[src];
-      if (!x_in_cam.allFinite()) continue;
-      const Eigen::Vector3d x_in_world = world_from_cam * x_in_cam;
+      if (!x_stored.allFinite()) continue;
+      const Eigen::Vector3d x_in_world = in_world ? x_stored : world_from_cam * x_stored;
+      const Eigen::Vector3d x_in_cam = in_world ? camera.cam_from_world * x_stored : x_stored;
       for (int k = 0; k < 3; ++k) out.xyz[3 * dst + k] = static_cast<float>(x_in_world[k]);
       if (x_in_cam.z() > 0) {
         const Eigen::Vector2d uv = camera.intrinsics.Project(x_in_cam);
@@ -227,6 +229,17 @@ PredictionCoords ParsePredictionCoords(const std::string& name) {
   if (name == "normalized") return PredictionCoords::kNormalized;
   throw InvalidArgument(fmt::format(
       "unknown coordinate convention '{}' (expected pixel, raster or normalized)", name));
+}
+
+PointFrame ParsePointFrame(const std::string& name) {
+  if (name == "camera") return PointFrame::kCamera;
+  if (name == "world") return PointFrame::kWorld;
+  throw InvalidArgument(
+      fmt::format("unknown point frame '{}' (expected camera or world)", name));
+}
+
+std::string PointFrameName(PointFrame frame) {
+  return frame == PointFrame::kWorld ? "world" : "camera";
 }
 
 std::string PredictionCoordsName(PredictionCoords coords) {

@@ -10,7 +10,8 @@
 // - TAPVid-3D npz: `tracks_XYZ (T,N,3)` in each frame's camera frame (metres, OpenCV axes) with
 //   `visibility (T,N)`. Converted to the world frame with the GT cameras
 //   (x_in_world = world_from_cam[t] * x_in_cam) and projected with the GT intrinsics for uv
-//   (NaN behind the camera).
+//   (NaN behind the camera). With PredictionReadOptions::xyz_frame kWorld the positions are
+//   taken as world-frame ones (a 3D tracker that writes world coordinates) and only projected.
 // Flag arrays may be bool, integer or float probabilities (> 0.5 is true). The returned tracks
 // carry the GT's queries and valid flags (metrics read those from the GT), so that a prediction is
 // scored exactly where the GT is defined.
@@ -46,12 +47,20 @@ enum class PredictionCoords { kPixel, kRaster, kNormalized };
 PredictionCoords ParsePredictionCoords(const std::string& name);
 std::string PredictionCoordsName(PredictionCoords coords);
 
+// The frame of a TAPVid-3D npz's `tracks_XYZ`: each frame's camera (as TAPVid-3D and its trackers
+// write them) or the world frame of the GT cameras.
+enum class PointFrame { kCamera, kWorld };
+// "camera", "world"; InvalidArgument naming the accepted values otherwise.
+PointFrame ParsePointFrame(const std::string& name);
+std::string PointFrameName(PointFrame frame);
+
 struct PredictionReadOptions {
   PredictionCoords coords = PredictionCoords::kPixel;  // TAP-Vid npz only
   int width = 0;                                       // image size, for normalized coordinates
   int height = 0;
   // The GT video's cameras (one per frame), for the TAPVid-3D layout.
   std::vector<Camera> cameras;
+  PointFrame xyz_frame = PointFrame::kCamera;  // of a TAPVid-3D npz's tracks_XYZ
 
   // Empty when valid, else what is wrong.
   std::string Validate() const;

@@ -138,6 +138,31 @@ TEST_CASE("TAPVid-3D npz predictions are moved from each camera frame into the w
     CHECK(pred.tracks.uv[k] == Approx(gt.uv[k]).margin(1e-3));
   CHECK(pred.tracks.occluded == gt.occluded);
 
+  // The same camera-frame file read as world-frame positions lands where the camera frame is,
+  // away from the GT (the test cameras stand metres from the scene).
+  PredictionReadOptions as_world = OptionsFor(cams, PredictionCoords::kPixel);
+  as_world.xyz_frame = PointFrame::kWorld;
+  const Prediction swapped = ReadPredictionFile(path, gt, as_world);
+  CHECK((swapped.tracks.Xyz(0, 0) - gt.Xyz(0, 0)).norm() > 0.5f);
+  // World-frame positions written as such read back exactly, uv projected the same way.
+  std::vector<double> xyz_in_world;
+  for (int t = 0; t < kFrames; ++t) {
+    for (int i = 0; i < kTracks; ++i) {
+      for (int k = 0; k < 3; ++k) xyz_in_world.push_back(gt.Xyz(i, t)[k]);
+    }
+  }
+  const auto world_path = dir / "pred_world.npz";
+  WriteNpz(world_path,
+           {{"tracks_XYZ", NpyArray::FromDouble({kFrames, kTracks, 3}, xyz_in_world.data())},
+            {"visibility", NpyArray::FromFloat({kFrames, kTracks}, visibility.data())}},
+           false);
+  const Prediction world = ReadPredictionFile(world_path, gt, as_world);
+  CHECK(world.tracks.xyz == gt.xyz);
+  for (size_t k = 0; k < gt.uv.size(); ++k)
+    CHECK(world.tracks.uv[k] == Approx(gt.uv[k]).margin(1e-3));
+  CHECK(ParsePointFrame("world") == PointFrame::kWorld);
+  CHECK_THROWS_WITH(ParsePointFrame("cam"), Catch::Contains("expected camera or world"));
+
   // Without the GT cameras the layout cannot be placed in the world.
   PredictionReadOptions no_cameras = OptionsFor(cams, PredictionCoords::kPixel);
   no_cameras.cameras.clear();

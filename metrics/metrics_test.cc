@@ -169,10 +169,28 @@ bool AllNaN(const MetricMap& m) {
   return true;
 }
 
+// Makes every third track of `v` nearly still: each frame within +-1.2 cm per axis of its query
+// point, so the moving/static split sees points on both sides of its 1 cm line.
+void MakeSomeTracksStill(std::mt19937& rng, Video& v) {
+  std::uniform_real_distribution<double> jitter(-0.012, 0.012);
+  for (int i = 0; i < v.n; i += 3) {
+    const size_t q = static_cast<size_t>(i) * v.T + v.query_frame[i];
+    for (int t = 0; t < v.T; ++t) {
+      const size_t index = static_cast<size_t>(i) * v.T + t;
+      if (index == q) continue;
+      for (int d = 0; d < 3; ++d) {
+        v.gt[3 * index + d] = v.gt[3 * q + d] + jitter(rng);
+        v.pred[3 * index + d] = v.gt[3 * q + d] + jitter(rng);
+      }
+    }
+  }
+}
+
 TEST_CASE("seed3d: fast kernel equals the reference loop on random videos", "[property]") {
   std::mt19937 rng(1);
   for (int trial = 0; trial < 40; ++trial) {
-    const Video v = RandomVideo3d(rng, 1 + trial * 7, 1 + (trial * 13) % 40);
+    Video v = RandomVideo3d(rng, 1 + trial * 7, 1 + (trial * 13) % 40);
+    MakeSomeTracksStill(rng, v);
     Seed3dOptions options;
     options.query_mode = trial % 2 ? QueryMode::kStrided : QueryMode::kFirst;
     options.survival_threshold_m = trial % 3 == 0 ? 0.5 : 0.05;
@@ -285,6 +303,54 @@ TEST_CASE("seed3d: hand-made track with known survival and deltas", "[seed3d]") 
   SECTION("invalid frames are skipped, not failures") {
     v.valid[4] = 0;
     CHECK(ComputeSeed3d(v.Seed3d(), options).survival_rate == 1.0);
+  }
+}
+
+TEST_CASE("seed3d: moving and static points, hand-made", "[seed3d]") {
+  // One track queried at frame 0 at the origin; the prediction holds it there (the static
+  // baseline). GT x by frame (cm): [query] 0, 0.5, 2, 1, 50; frame 4 occluded in GT.
+  // Frames 1 and 3 are static (0.5 cm, and exactly 1 cm: "more than 1 cm" is moving), frames 2
+  // and 4 moving. Errors equal the GT offsets: 0.5, 2, 1, 50 cm.
+  Video v(1, 5, 3);
+  const double gt_x_m[5] = {0.0, 0.005, 0.02, 0.01, 0.5};
+  for (int t = 0; t < 5; ++t) v.gt[3 * t] = gt_x_m[t];
+  v.gt_occluded[4] = 1;
+  const Seed3dResult r = ComputeSeed3d(v.Seed3d(), {});
+  CHECK(r.counts.visible_by_motion[kStatic] == 2);
+  CHECK(r.counts.visible_by_motion[kMoving] == 1);
+  CHECK(r.counts.occluded_by_motion[kMoving] == 1);
+  CHECK(r.counts.occluded_by_motion[kStatic] == 0);
+  // Static: 1 cm holds 0.5 but not 1 (strict) -> 1/2, every larger threshold both.
+  CHECK(r.delta_by_motion[kStatic][0] == 0.5);
+  CHECK(r.delta_by_motion[kStatic][1] == 1.0);
+  CHECK(r.delta_avg_by_motion[kStatic] == Approx(0.9));
+  // Moving: 2 cm misses 1 and 2 cm (strict), passes 4, 8, 16 -> 3/5. Had frame 3 (1 cm) been
+  // counted as moving it would be (1/2 + 1/2 + 1 + 1 + 1) / 5 = 0.8.
+  CHECK(r.delta_by_motion[kMoving][1] == 0.0);
+  CHECK(r.delta_by_motion[kMoving][2] == 1.0);
+  CHECK(r.delta_avg_by_motion[kMoving] == Approx(0.6));
+  CHECK(r.delta_avg_occluded_by_motion[kMoving] == 0.0);  // 50 cm passes nothing
+  CHECK(std::isnan(r.delta_avg_occluded_by_motion[kStatic]));  // no occluded static point
+  // The unsplit delta over the three visible points: (1/3 + 2/3 + 1 + 1 + 1) / 5.
+  CHECK(r.delta_avg == Approx(0.8));
+  const MetricMap values = r.Values();
+  CHECK(values.at("delta_avg_moving") == Approx(0.6));
+  CHECK(values.at("delta_avg_static") == Approx(0.9));
+  CHECK(values.at("delta_1cm_static") == 0.5);
+  CHECK(values.at("delta_occluded_16cm_moving") == 0.0);
+  CHECK(std::isnan(values.at("delta_avg_occluded_static")));
+  CHECK(values.at("delta_avg_occluded_moving") == 0.0);
+  // The reference loop agrees (its own distance code, not the squared shortcut).
+  RequireSameValues(values, reference::Seed3d(v.Seed3d(), Seed3dOptions{}).Values(), 1e-15);
+
+  SECTION("the split follows the query frame, not frame 0") {
+    // Queried at frame 2 (x = 2 cm): frames 3 (1 cm away) and 4 are scored ('first' mode);
+    // frame 3 is static, frame 4 (48 cm away) moving.
+    v.query_frame[0] = 2;
+    const Seed3dResult q2 = ComputeSeed3d(v.Seed3d(), {});
+    CHECK(q2.counts.visible_by_motion[kStatic] == 1);
+    CHECK(q2.counts.visible_by_motion[kMoving] == 0);
+    CHECK(q2.counts.occluded_by_motion[kMoving] == 1);
   }
 }
 

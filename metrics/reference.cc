@@ -74,6 +74,18 @@ Seed3dResult Seed3d(const Seed3dInput<Real>& in, const Seed3dOptions& options) {
       for (int k = 0; k < kNumThresholds; ++k) {
         if (e < kSeed3dThresholdsM[k]) (occluded ? c.occluded_within[k] : c.visible_within[k]) += 1;
       }
+      // Moving: the GT point is more than 1 cm from the GT point at the query frame.
+      if (q >= T) continue;
+      const double from_query = Distance(in.gt_xyz + 3 * index,
+                                         in.gt_xyz + 3 * (static_cast<size_t>(i) * T + q), 3);
+      if (std::isnan(from_query)) continue;
+      const int motion = from_query > kMovingThresholdM ? kMoving : kStatic;
+      (occluded ? c.occluded_by_motion : c.visible_by_motion)[motion] += 1;
+      for (int k = 0; k < kNumThresholds; ++k) {
+        if (e < kSeed3dThresholdsM[k]) {
+          (occluded ? c.occluded_within_by_motion : c.visible_within_by_motion)[motion][k] += 1;
+        }
+      }
     }
     if (frames.empty()) continue;
     std::vector<int> forward, backward;

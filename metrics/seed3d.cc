@@ -1,11 +1,14 @@
 #include "metrics/seed3d.h"
 
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 #include "metrics/tapvid.h"
 
 namespace lt3d::metrics {
+
+const char* MotionClassName(int motion) { return motion == kMoving ? "moving" : "static"; }
 
 void Seed3dOptions::Validate() const {
   LT3D_CHECK_INPUT(survival_threshold_m > 0 && std::isfinite(survival_threshold_m),
@@ -25,6 +28,14 @@ Seed3dCounts& Seed3dCounts::operator+=(const Seed3dCounts& other) {
   }
   survival_sum += other.survival_sum;
   survival_tracks += other.survival_tracks;
+  for (int m = 0; m < kNumMotionClasses; ++m) {
+    visible_by_motion[m] += other.visible_by_motion[m];
+    occluded_by_motion[m] += other.occluded_by_motion[m];
+    for (int k = 0; k < kNumThresholds; ++k) {
+      visible_within_by_motion[m][k] += other.visible_within_by_motion[m][k];
+      occluded_within_by_motion[m][k] += other.occluded_within_by_motion[m][k];
+    }
+  }
   return *this;
 }
 
@@ -39,6 +50,16 @@ Seed3dResult Seed3dResult::FromCounts(const Seed3dCounts& counts) {
   r.delta_avg = MeanOf(r.delta);
   r.delta_avg_occluded = MeanOf(r.delta_occluded);
   r.survival_rate = Ratio(counts.survival_sum, counts.survival_tracks);
+  for (int m = 0; m < kNumMotionClasses; ++m) {
+    for (int k = 0; k < kNumThresholds; ++k) {
+      r.delta_by_motion[m][k] =
+          Ratio(counts.visible_within_by_motion[m][k], counts.visible_by_motion[m]);
+      r.delta_occluded_by_motion[m][k] =
+          Ratio(counts.occluded_within_by_motion[m][k], counts.occluded_by_motion[m]);
+    }
+    r.delta_avg_by_motion[m] = MeanOf(r.delta_by_motion[m]);
+    r.delta_avg_occluded_by_motion[m] = MeanOf(r.delta_occluded_by_motion[m]);
+  }
   return r;
 }
 
@@ -52,6 +73,16 @@ MetricMap Seed3dResult::Values() const {
   m["delta_avg"] = delta_avg;
   m["delta_avg_occluded"] = delta_avg_occluded;
   m["survival_rate"] = survival_rate;
+  for (int c = 0; c < kNumMotionClasses; ++c) {
+    const char* name = MotionClassName(c);
+    for (int k = 0; k < kNumThresholds; ++k) {
+      m[fmt::format("delta_{}cm_{}", kThresholds[k], name)] = delta_by_motion[c][k];
+      m[fmt::format("delta_occluded_{}cm_{}", kThresholds[k], name)] =
+          delta_occluded_by_motion[c][k];
+    }
+    m[fmt::format("delta_avg_{}", name)] = delta_avg_by_motion[c];
+    m[fmt::format("delta_avg_occluded_{}", name)] = delta_avg_occluded_by_motion[c];
+  }
   return m;
 }
 
@@ -69,6 +100,9 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
   }
   const Real survival2 =
       static_cast<Real>(options.survival_threshold_m * options.survival_threshold_m);
+  const Real moving2 = static_cast<Real>(kMovingThresholdM * kMovingThresholdM);
+  // Motion slot of a point: kStatic, kMoving, or 2 when its distance to the query point is NaN.
+  constexpr int kMotionSlots = kNumMotionClasses + 1;
   const bool strided = options.query_mode == QueryMode::kStrided;
 
   Seed3dCounts out;
@@ -82,10 +116,15 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
     const uint8_t* po = in.pred_occluded + row;
     const uint8_t* v = in.valid ? in.valid + row : nullptr;
 
-    // [GT occluded][thresholds passed]: the thresholds increase, so a point within one is within
-    // every larger one, and one increment per point records all five tests.
+    // The query point; a query frame outside the video has none (every point unclassified).
+    const Real nan = std::numeric_limits<Real>::quiet_NaN();
+    const Real qx = q < T ? g[3 * q] : nan, qy = q < T ? g[3 * q + 1] : nan,
+               qz = q < T ? g[3 * q + 2] : nan;
+
+    // [GT occluded][motion slot][thresholds passed]: the thresholds increase, so a point within
+    // one is within every larger one, and one increment per point records all five tests.
     // Consecutive points go to different lanes so that increments do not chain (see tapvid.h).
-    int64_t lanes[kHistogramLanes][2][kNumThresholds + 1] = {};
+    int64_t lanes[kHistogramLanes][2][kMotionSlots][kNumThresholds + 1] = {};
     int64_t correct = 0;
     // Backward walk (strided only): frames survived since the last failure before q.
     int64_t back_run = 0, back_total = 0;
@@ -101,7 +140,10 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
       correct += (po[t] != 0) == o;
       int passed = 0;
       for (int k = 0; k < kNumThresholds; ++k) passed += d2 < thr2[k];
-      ++lanes[t % kHistogramLanes][o][passed];
+      const Real mx = g[3 * t] - qx, my = g[3 * t + 1] - qy, mz = g[3 * t + 2] - qz;
+      const Real m2 = mx * mx + my * my + mz * mz;
+      const int motion = m2 > moving2 ? kMoving : (m2 <= moving2 ? kStatic : kNumMotionClasses);
+      ++lanes[t % kHistogramLanes][o][motion][passed];
       // Written so that a NaN error fails the walk.
       return !(d2 <= survival2);
     };
@@ -123,10 +165,15 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
     }
 
     int64_t levels[2][kNumThresholds + 1] = {};
+    int64_t motion_levels[2][kNumMotionClasses][kNumThresholds + 1] = {};
     for (const auto& lane : lanes) {
       for (int o = 0; o < 2; ++o) {
-        for (int passed = 0; passed <= kNumThresholds; ++passed)
-          levels[o][passed] += lane[o][passed];
+        for (int m = 0; m < kMotionSlots; ++m) {
+          for (int passed = 0; passed <= kNumThresholds; ++passed) {
+            levels[o][passed] += lane[o][m][passed];
+            if (m < kNumMotionClasses) motion_levels[o][m][passed] += lane[o][m][passed];
+          }
+        }
       }
     }
     int64_t n = 0;
@@ -138,6 +185,14 @@ Seed3dCounts AccumulateSeed3d(const Seed3dInput<Real>& in,
       for (int k = kNumThresholds - passed; k < kNumThresholds; ++k) {
         out.visible_within[k] += levels[0][passed];
         out.occluded_within[k] += levels[1][passed];
+      }
+      for (int m = 0; m < kNumMotionClasses; ++m) {
+        out.visible_by_motion[m] += motion_levels[0][m][passed];
+        out.occluded_by_motion[m] += motion_levels[1][m][passed];
+        for (int k = kNumThresholds - passed; k < kNumThresholds; ++k) {
+          out.visible_within_by_motion[m][k] += motion_levels[0][m][passed];
+          out.occluded_within_by_motion[m][k] += motion_levels[1][m][passed];
+        }
       }
     }
     out.mask += n;

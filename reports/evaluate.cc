@@ -270,7 +270,9 @@ std::string CsvText(const std::string& text) {
 
 const std::vector<std::string>& HeadlineMetrics(const std::string& family) {
   static const std::map<std::string, std::vector<std::string>> kHeadlines = {
-      {"seed3d", {"occlusion_accuracy", "delta_avg", "delta_avg_occluded", "survival_rate"}},
+      {"seed3d",
+       {"occlusion_accuracy", "delta_avg", "delta_avg_occluded", "survival_rate", "delta_avg_moving",
+        "delta_avg_static", "delta_avg_occluded_moving"}},
       {"tapvid2d", {"occlusion_accuracy", "average_jaccard", "average_pts_within_thresh"}},
       {"tapvid3d", {"occlusion_accuracy", "average_jaccard", "average_pts_within_thresh"}},
       {"pointodyssey", {"d_avg", "survival", "median_l2"}},

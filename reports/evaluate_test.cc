@@ -13,6 +13,8 @@
 #include "core/error.h"
 #include "core/hdf5_io.h"
 #include "core/npz.h"
+#include "baselines/registry.h"
+#include "metrics/seed3d.h"
 #include "reports/lift_command.h"
 #include "synth/options.h"
 #include "synth/synth.h"
@@ -136,6 +138,31 @@ TEST_CASE("Evaluate scores the GT itself perfectly and a 3 cm shift at delta_avg
   CHECK(Overall(off, "seed3d", "occlusion_accuracy") == 1.0);
   // The uv are the GT's: the 2D metrics do not see a 3D shift.
   CHECK(Overall(off, "tapvid2d", "average_jaccard") == 1.0);
+}
+
+TEST_CASE("static scores exactly 1 on the static points of a synthetic video, far less on moving") {
+  const auto dir = test::ScratchDir("evaluate_static");
+  const Video video = WriteVideo(dir, 11);
+  const TrackSet& gt = *video.seq.gt;
+  const BaselineResult held = RunBaseline("static", video.seq, BaselineOptions{});
+  const auto pred = WritePrediction(dir / "static.h5", video.seq, held.prediction.tracks);
+  const EvalResult r = Evaluate(OptionsFor(video, pred, {MetricFamily::kSeed3d}));
+  // Both classes must be present for the checks below to mean anything.
+  metrics::Seed3dOptions strided;
+  strided.query_mode = QueryMode::kStrided;
+  const metrics::Seed3dResult counts = metrics::ComputeSeed3d(gt, held.prediction.tracks, strided);
+  REQUIRE(counts.counts.visible_by_motion[metrics::kStatic] > 0);
+  REQUIRE(counts.counts.visible_by_motion[metrics::kMoving] > 0);
+  CHECK(Overall(r, "seed3d", "delta_avg_static") == 1.0);
+  for (const char* name : {"delta_1cm_static", "delta_16cm_static"}) CHECK(Overall(r, "seed3d", name) == 1.0);
+  if (counts.counts.occluded_by_motion[metrics::kStatic] > 0)
+    CHECK(Overall(r, "seed3d", "delta_avg_occluded_static") == 1.0);
+  // A moving point is more than 1 cm from where static holds it: it misses 1 cm always.
+  CHECK(Overall(r, "seed3d", "delta_1cm_moving") == 0.0);
+  CHECK(Overall(r, "seed3d", "delta_avg_moving") < 0.9);
+  // The unsplit δ lies between the two classes, so it alone cannot tell static from a tracker.
+  CHECK(Overall(r, "seed3d", "delta_avg") > Overall(r, "seed3d", "delta_avg_moving"));
+  CHECK(Overall(r, "seed3d", "delta_avg") < 1.0);
 }
 
 TEST_CASE("a GT without queries is scored from each track's first visible frame") {

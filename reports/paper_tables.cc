@@ -36,6 +36,23 @@ struct ColumnSource {
   std::string family;
 };
 
+// The moving/static split of the 3D δ (metrics/seed3d.h) that every 3D table shows beside its
+// own columns, with `prefix` before each label ("3D " or "").
+std::vector<ColumnSource> MotionSplitColumns(const std::string& prefix) {
+  return {{{"delta_avg_moving", prefix + "δavg moving"}, "seed3d"},
+          {{"delta_avg_static", prefix + "δavg static"}, "seed3d"},
+          {{"delta_avg_occluded_moving", prefix + "δavg occ moving"}, "seed3d"}};
+}
+
+std::vector<ColumnSource> WithMotionSplit(std::vector<ColumnSource> cols, const std::string& prefix) {
+  for (auto& c : MotionSplitColumns(prefix)) cols.push_back(std::move(c));
+  return cols;
+}
+
+constexpr const char* kMotionNote =
+    "moving / static: the GT points more / not more than 1 cm from their track's query point "
+    "(docs/metrics.md); 'queries held still' is exact on the static ones.";
+
 Row MakeRow(const std::string& label, const std::string& paper_method, Values paper, const std::string& method,
             const std::string& role, const std::vector<ColumnSource>& cols, const HarnessSummaries& s,
             const TableContext& ctx) {
@@ -73,6 +90,7 @@ std::string MethodLabel(const std::string& id) {
   static const std::map<std::string, std::string> fixed = {
       {"chain-gt", "Chaining GT flow + noise (oracle)"},
       {"chain-model", "Scene-flow chaining (stage-1 model)"},
+      {"static", "queries held still"},
       {"tracker", "lt3d tracker (the paper's method)"}};
   auto f = fixed.find(id);
   if (f != fixed.end()) return f->second;
@@ -91,9 +109,10 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
 
   // 3D Kubric.
   {
-    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "seed3d"},
-                                            {{"delta_avg", "3D δavg"}, "seed3d"},
-                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
+    const std::vector<ColumnSource> cols = WithMotionSplit({{{"occlusion_accuracy", "OA"}, "seed3d"},
+                                                            {{"delta_avg", "3D δavg"}, "seed3d"},
+                                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}},
+                                                           "");
     Table t = MakeTable("kubric3d", "3D Kubric", "kubric", cols, ctx);
     t.rows.push_back(MakeRow("TAPIR, lifted (bilinear)", "TAPIR", {96.5, 46.9, 3.8}, "tapir+bilinear", "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow("CoTracker, lifted (bilinear)", "CoTracker", {92.5, 57.8, 8.7}, "cotracker+bilinear", "kubric",
@@ -107,14 +126,16 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     }
     for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
     t.notes.push_back("OA of a 2D-lifted method is its 2D tracker's occlusion accuracy; δ in 1-16 cm, query frames excluded (strided).");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
   // Interpolation ablation.
   {
-    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "seed3d"},
-                                            {{"delta_avg", "3D δavg"}, "seed3d"},
-                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
+    const std::vector<ColumnSource> cols = WithMotionSplit({{{"occlusion_accuracy", "OA"}, "seed3d"},
+                                                            {{"delta_avg", "3D δavg"}, "seed3d"},
+                                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}},
+                                                           "");
     Table t = MakeTable("interp", "Interpolation ablation (depth sampling of 2D tracks)", "kubric", cols, ctx);
     const std::vector<std::tuple<std::string, std::string, Values, std::string>> paper = {
         {"CoTracker, bilinear (BI)", "CoTracker BI", {92.5, 57.8, 8.7}, "cotracker+bilinear"},
@@ -129,7 +150,11 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
         t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
       }
     }
+    for (const auto& m : ctx.methods_3d) {
+      if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    }
     t.notes.push_back("edge-aware is lt3d's addition: at a depth discontinuity it takes the corner depth closest to the track's previous depth.");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
@@ -140,6 +165,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       cols.push_back({{"survival_rate_" + w, "SR " + w}, "odyssey_windows"});
       cols.push_back({{"delta_avg_" + w, "δavg " + w}, "odyssey_windows"});
     }
+    cols.push_back({{"delta_avg_moving_full", "δavg moving full"}, "odyssey_windows"});
+    cols.push_back({{"delta_avg_static_full", "δavg static full"}, "odyssey_windows"});
     Table t = MakeTable("odyssey3d", "3D PointOdyssey (first 128 / 512 frames, full sequence)", "odyssey", cols, ctx);
     t.rows.push_back(MakeRow("PIPS++, lifted", "PIPS++", {64.4, 35.0, 39.7, 26.4, 16.0, 14.0}, "pips+bilinear", "odyssey",
                              cols, s, ctx));
@@ -151,6 +178,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     }
     for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "odyssey", cols, s, ctx));
     t.notes.push_back("Queries at frame 0; SR = survival rate at 50 cm; δavg over visible points. A window longer than the videos is missing.");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
@@ -205,6 +233,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     for (int a : {0, 15, 30, 45, 60, 75, 90}) {
       cols.push_back({{fmt::format("delta_avg_{}deg", a), fmt::format("{}°", a)}, "novelview"});
     }
+    cols = WithMotionSplit(std::move(cols), "3D ");
     Table t = MakeTable("novelview", "Novel view: 2D δavg with the camera rotated about the world z-axis", "kubric",
                         cols, ctx);
     t.rows.push_back(MakeRow("CoTracker, lifted", "CoTracker", {93.8, 87.1, 81.2, 74.4, 65.4, 52.4, 43.8},
@@ -216,16 +245,19 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
     for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    t.notes.push_back("The 3D columns are the seed3d δ in the world frame (one value per method, not per angle).");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
   // Ablations of the tracker.
   {
-    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "tapvid2d"},
-                                            {{"average_pts_within_thresh", "2D δ"}, "tapvid2d"},
-                                            {{"delta_avg_occluded_2d", "2D δ occ"}, "tapvid2d_occluded"},
-                                            {{"delta_avg", "3D δ"}, "seed3d"},
-                                            {{"delta_avg_occluded", "3D δ occ"}, "seed3d"}};
+    const std::vector<ColumnSource> cols = WithMotionSplit({{{"occlusion_accuracy", "OA"}, "tapvid2d"},
+                                                            {{"average_pts_within_thresh", "2D δ"}, "tapvid2d"},
+                                                            {{"delta_avg_occluded_2d", "2D δ occ"}, "tapvid2d_occluded"},
+                                                            {{"delta_avg", "3D δ"}, "seed3d"},
+                                                            {{"delta_avg_occluded", "3D δ occ"}, "seed3d"}},
+                                                           "3D ");
     Table t = MakeTable("ablations", "Ablations of the tracker", "kubric", cols, ctx);
     const std::vector<std::tuple<std::string, std::string, Values>> rows = {
         {"multiple appearances + motion prior", "tracker", {93.4, 87.0, 60.8, 73.1, 44.0}},
@@ -234,6 +266,10 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
         {"without smoothness loss", "tracker-no-smoothness", {92.4, 83.0, 55.3, 55.3, 30.0}},
         {"with rigidity + isometry losses", "tracker", {93.4, 86.8, 60.9, 73.1, 44.4}}};
     for (const auto& [label, id, values] : rows) t.rows.push_back(MakeRow(label, label, values, id, "kubric", cols, s, ctx));
+    for (const auto& m : ctx.methods_3d) {
+      if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    }
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 

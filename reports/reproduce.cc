@@ -74,22 +74,34 @@ std::string ReproduceOptions::Validate() const {
     if (info.lifts_2d) return fmt::format("'{}' is a 2D tracker, not a 3D method", m);
     if (!info.unavailable.empty()) return info.unavailable;
   }
-  for (size_t i = 0; i < external.size(); ++i) {
-    const ExternalPredictions& e = external[i];
-    const bool plain = !e.name.empty() && std::all_of(e.name.begin(), e.name.end(), [](char c) {
+  // External names (2D, then 3D) and folders; a 3D name is a method id itself, so it must not be
+  // one of the built-in or tracker methods either.
+  std::set<std::string> names_seen;
+  auto check_external = [&](const std::string& name, const fs::path& dir, bool is_3d) -> std::string {
+    const char* option = is_3d ? "external-3d" : "external";
+    const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
       return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
     });
-    if (!plain) return fmt::format("external name '{}': use lower-case letters, digits, '-' and '_'", e.name);
+    if (!plain) return fmt::format("{} name '{}': use lower-case letters, digits, '-' and '_'", option, name);
     const auto known = Baselines();
-    const bool builtin = std::any_of(known.begin(), known.end(), [&](const BaselineInfo& b) { return b.name == e.name; });
-    if (builtin || std::find(trackers_2d.begin(), trackers_2d.end(), e.name) != trackers_2d.end()) {
-      return fmt::format("external name '{}' is the name of a built-in method", e.name);
+    const bool builtin = std::any_of(known.begin(), known.end(), [&](const BaselineInfo& b) { return b.name == name; });
+    bool tracker_method = name == "tracker" || name == "tracker-stage1";
+    for (const auto& a : TrackerAblations()) tracker_method = tracker_method || a.method == name;
+    if (builtin || tracker_method || std::find(trackers_2d.begin(), trackers_2d.end(), name) != trackers_2d.end()) {
+      return fmt::format("{} name '{}' is the name of a built-in method", option, name);
     }
-    for (size_t j = 0; j < i; ++j) {
-      if (external[j].name == e.name) return fmt::format("external name '{}' given twice", e.name);
-    }
+    if (!names_seen.insert(name).second) return fmt::format("external name '{}' given twice", name);
     std::error_code error;
-    if (!fs::is_directory(e.dir, error)) return fmt::format("external {}: {} is not a folder", e.name, e.dir.string());
+    if (!fs::is_directory(dir, error)) return fmt::format("{} {}: {} is not a folder", option, name, dir.string());
+    return "";
+  };
+  for (const auto& e : external) {
+    const std::string bad = check_external(e.name, e.dir, false);
+    if (!bad.empty()) return bad;
+  }
+  for (const auto& e : external_3d) {
+    const std::string bad = check_external(e.name, e.dir, true);
+    if (!bad.empty()) return bad;
   }
   if (bootstrap_resamples < 0) return "bootstrap resamples must be >= 0";
   for (const auto& e : sceneflow_estimators) {
@@ -99,26 +111,55 @@ std::string ReproduceOptions::Validate() const {
   return EffectiveSuite().Validate();
 }
 
-ExternalPredictions ExternalPredictions::Parse(const std::string& text) {
+namespace {
+
+// "NAME=DIR" or "NAME=DIR:SUFFIX" with SUFFIX one of `suffixes` (else a colon belongs to the
+// folder's path): name, folder and the suffix found (empty when none).
+struct NameDirSuffix {
+  std::string name, dir, suffix;
+};
+NameDirSuffix SplitExternal(const std::string& text, const std::string& option, const std::vector<std::string>& suffixes,
+                            const std::string& form) {
   const auto eq = text.find('=');
   LT3D_CHECK_INPUT(eq != std::string::npos && eq > 0 && eq + 1 < text.size(), InvalidArgument,
-                   "--external '{}': expected NAME=DIR or NAME=DIR:COORDS (COORDS pixel, raster or normalized)", text);
-  ExternalPredictions e;
-  e.name = text.substr(0, eq);
-  std::string dir = text.substr(eq + 1);
-  const auto colon = dir.rfind(':');
-  if (colon != std::string::npos) {
-    // A suffix naming a convention (else the colon belongs to the folder's path).
-    for (CoordConvention c : {CoordConvention::kPixel, CoordConvention::kRaster, CoordConvention::kNormalized}) {
-      if (dir.substr(colon + 1) == CoordConventionName(c)) {
-        e.coords = c;
-        dir = dir.substr(0, colon);
-        break;
-      }
-    }
+                   "--{} '{}': expected {}", option, text, form);
+  NameDirSuffix out{text.substr(0, eq), text.substr(eq + 1), ""};
+  const auto colon = out.dir.rfind(':');
+  if (colon != std::string::npos &&
+      std::find(suffixes.begin(), suffixes.end(), out.dir.substr(colon + 1)) != suffixes.end()) {
+    out.suffix = out.dir.substr(colon + 1);
+    out.dir = out.dir.substr(0, colon);
   }
-  e.dir = dir;
+  return out;
+}
+
+}  // namespace
+
+ExternalPredictions ExternalPredictions::Parse(const std::string& text) {
+  std::vector<std::string> suffixes;
+  for (CoordConvention c : {CoordConvention::kPixel, CoordConvention::kRaster, CoordConvention::kNormalized}) {
+    suffixes.push_back(CoordConventionName(c));
+  }
+  const NameDirSuffix parts = SplitExternal(text, "external", suffixes, "NAME=DIR or NAME=DIR:COORDS (COORDS pixel, raster or normalized)");
+  ExternalPredictions e;
+  e.name = parts.name;
+  e.dir = parts.dir;
+  if (!parts.suffix.empty()) e.coords = ParseCoordConvention(parts.suffix);
   return e;
+}
+
+External3dPredictions External3dPredictions::Parse(const std::string& text) {
+  const NameDirSuffix parts = SplitExternal(text, "external-3d", {"camera", "world"}, "NAME=DIR, NAME=DIR:camera or NAME=DIR:world");
+  External3dPredictions e;
+  e.name = parts.name;
+  e.dir = parts.dir;
+  if (!parts.suffix.empty()) e.frame = ParsePointFrame(parts.suffix);
+  return e;
+}
+
+const std::vector<std::string>& External3dPeers() {
+  static const std::vector<std::string> peers = {"spatialtracker", "delta", "tapip3d", "scenetracker", "cotracker3"};
+  return peers;
 }
 
 const std::vector<TrackerAblation>& TrackerAblations() {
@@ -348,6 +389,8 @@ std::map<std::string, SummaryValue> OdysseyWindows(const std::string& method, co
       const auto r = metrics::ComputeSeed3d(g, p, so);
       values["survival_rate_" + w] = r.survival_rate;
       values["delta_avg_" + w] = r.delta_avg;
+      values["delta_avg_moving_" + w] = r.delta_avg_by_motion[metrics::kMoving];
+      values["delta_avg_static_" + w] = r.delta_avg_by_motion[metrics::kStatic];
     }
     per_video.push_back(values);
   }

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baselines/external2d.h"
+#include "loaders/prediction_io.h"
 #include "reports/suite.h"
 #include "reports/tables.h"
 
@@ -41,6 +42,25 @@ struct ExternalPredictions {
   static ExternalPredictions Parse(const std::string& text);
 };
 
+// Externally computed 3D predictions (SpatialTracker, DELTA, TAPIP3D, SceneTracker, CoTracker3 or
+// any other 3D tracker), scored directly, without lifting, in every 3D table. `dir` holds one file
+// per video, named after it: <video>.npz in the TAPVid-3D layout (`tracks_XYZ` (T,N,3) and
+// `visibility` (T,N), in each frame's camera frame by default, or in the GT's world frame with
+// `world`) or an lt3d prediction <video>.h5 (world frame). docs/external.md says how each peer's
+// own output becomes this layout. Named after a peer (External3dPeers()), they fill that peer's
+// labelled row; any other name gets a row of its own.
+struct External3dPredictions {
+  std::string name;
+  std::filesystem::path dir;
+  PointFrame frame = PointFrame::kCamera;  // of .npz files
+  // "NAME=DIR", "NAME=DIR:camera" or "NAME=DIR:world"; InvalidArgument naming the form otherwise.
+  static External3dPredictions Parse(const std::string& text);
+};
+
+// The 3D trackers whose rows the tables label: spatialtracker, delta, tapip3d, scenetracker,
+// cotracker3.
+const std::vector<std::string>& External3dPeers();
+
 struct ReproduceOptions {
   std::filesystem::path out_dir = "results";
   // Where the videos come from: "synthetic" (the embedded suite) and real datasets under the data
@@ -56,8 +76,9 @@ struct ReproduceOptions {
   // 2D trackers lifted to 3D (baselines/registry.h names) and the 3D methods run on every video.
   std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
   std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
-  std::vector<std::string> methods_3d = {"chain-gt"};
+  std::vector<std::string> methods_3d = {"chain-gt", "static"};
   std::vector<ExternalPredictions> external;  // each lifted with every interpolation
+  std::vector<External3dPredictions> external_3d;  // each scored as it is
   // The paper's tracker ("tracker"), its stage-1 network chained ("chain-model") and run per pair
   // on the flyingthings pairs ("tracker-stage1"), and the stage-2 ablations whose checkpoints are in
   // ablations_dir (TrackerAblations()). Run in builds with the tracker (LibTorch) when the

@@ -52,6 +52,7 @@ TEST_CASE("lt3d baseline --list names every baseline, chain-model included") {
                            "dis",
                            "oracle2d",
                            "external",
+                           "static",
                            "chain-gt",
                            "chain-nsfp",
                            "chain-fastnsf",
