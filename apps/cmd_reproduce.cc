@@ -34,6 +34,12 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--external", *external,
                  "External 2D predictions, lifted like the 2D trackers: NAME=DIR[:pixel|raster|normalized], DIR holding "
                  "<video>.npz or <video>.h5 per video (tapir, cotracker, pips fill the paper's rows); repeatable");
+  auto external_3d = std::make_shared<std::vector<std::string>>();
+  app.add_option("--external-3d", *external_3d,
+                 "External 3D predictions, scored without lifting: NAME=DIR[:camera|world], DIR holding <video>.npz "
+                 "(TAPVid-3D layout: tracks_XYZ (T,N,3), visibility (T,N); camera frame by default) or <video>.h5 per "
+                 "video (spatialtracker, delta, tapip3d, scenetracker, cotracker3 fill their rows; docs/external.md); "
+                 "repeatable");
   app.add_option("--checkpoint", options->checkpoint, "Tracker checkpoint (default: the shipped models/cpu/track.pt)");
   app.add_flag("--retrain", options->retrain, "Retrain the cpu tracker model into OUT/model and use it");
   app.add_flag("--no-tracker{false}", options->run_tracker,
@@ -49,9 +55,12 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--bootstrap", options->bootstrap_resamples, "Bootstrap resamples for the 95% intervals")
       ->capture_default_str();
   app.add_option("--seed", options->seed, "Seed of the bootstrap")->capture_default_str();
-  app.callback([options, out, external]() {
+  app.callback([options, out, external, external_3d]() {
     options->out_dir = *out;
     for (const auto& text : *external) options->external.push_back(reports::ExternalPredictions::Parse(text));
+    for (const auto& text : *external_3d) {
+      options->external_3d.push_back(reports::External3dPredictions::Parse(text));
+    }
     const auto result = reports::RunReproduce(*options);
     std::printf("%s", result.Summary().c_str());
   });

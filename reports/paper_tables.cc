@@ -1,5 +1,7 @@
 #include "reports/paper_tables.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 namespace lt3d::reports {
@@ -92,8 +94,13 @@ std::string MethodLabel(const std::string& id) {
       {"chain-model", "Scene-flow chaining (stage-1 model)"},
       {"static", "queries held still"},
       {"tracker", "lt3d tracker (the paper's method)"}};
+  static const std::map<std::string, std::string> peers_3d = {
+      {"spatialtracker", "SpatialTracker"}, {"delta", "DELTA"}, {"tapip3d", "TAPIP3D"},
+      {"scenetracker", "SceneTracker"},     {"cotracker3", "CoTracker3"}};
   auto f = fixed.find(id);
   if (f != fixed.end()) return f->second;
+  auto peer = peers_3d.find(id);
+  if (peer != peers_3d.end()) return peer->second + " (external 3D)";
   const auto plus = id.find('+');
   if (plus != std::string::npos) {
     auto t = trackers.find(id.substr(0, plus));
@@ -102,6 +109,23 @@ std::string MethodLabel(const std::string& id) {
   }
   return id;
 }
+
+namespace {
+
+std::string External3dLabel(const std::string& name) {
+  const std::string label = MethodLabel(name);
+  return label == name ? name + " (external 3D)" : label;
+}
+
+// The rows every 3D table ends with: the built-in 3D methods, then the external 3D trackers
+// (labelled "NAME (external 3D)" unless a peer's label applies).
+void Add3dRows(Table& t, const std::string& role, const std::vector<ColumnSource>& cols, const HarnessSummaries& s,
+               const TableContext& ctx) {
+  for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, role, cols, s, ctx));
+  for (const auto& m : ctx.externals_3d) t.rows.push_back(MakeRow(External3dLabel(m), "", {}, m, role, cols, s, ctx));
+}
+
+}  // namespace
 
 std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContext& ctx) {
   std::vector<Table> tables;
@@ -124,7 +148,13 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    Add3dRows(t, "kubric", cols, s, ctx);
+    // The peers' 3D trackers keep their rows here, missing with how to give them, when not given.
+    for (const auto& peer : External3dPeers()) {
+      if (std::find(ctx.externals_3d.begin(), ctx.externals_3d.end(), peer) == ctx.externals_3d.end()) {
+        t.rows.push_back(MakeRow(External3dLabel(peer), "", {}, peer, "kubric", cols, s, ctx));
+      }
+    }
     t.notes.push_back("OA of a 2D-lifted method is its 2D tracker's occlusion accuracy; δ in 1-16 cm, query frames excluded (strided).");
     t.notes.push_back(kMotionNote);
     tables.push_back(t);
@@ -176,7 +206,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "odyssey", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "odyssey", cols, s, ctx));
+    Add3dRows(t, "odyssey", cols, s, ctx);
     t.notes.push_back("Queries at frame 0; SR = survival rate at 50 cm; δavg over visible points. A window longer than the videos is missing.");
     t.notes.push_back(kMotionNote);
     tables.push_back(t);
@@ -198,7 +228,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    Add3dRows(t, "kubric", cols, s, ctx);
     t.notes.push_back("3D methods are scored on their predictions projected into the original camera.");
     tables.push_back(t);
   }
@@ -244,7 +274,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    Add3dRows(t, "kubric", cols, s, ctx);
     t.notes.push_back("The 3D columns are the seed3d δ in the world frame (one value per method, not per angle).");
     t.notes.push_back(kMotionNote);
     tables.push_back(t);

@@ -19,6 +19,8 @@ struct TableContext {
   std::vector<std::string> trackers_2d;  // as run, e.g. {"oracle2d", "klt", "dis"}
   std::vector<std::string> interps;      // {"bilinear", "nearest", "edge-aware"}
   std::vector<std::string> methods_3d;   // {"chain-gt", ...}
+  // External 3D trackers scored as given (ReproduceOptions::external_3d), by name.
+  std::vector<std::string> externals_3d;
   // Why a method the paper reports has no harness run: method id -> reason.
   std::map<std::string, std::string> absent;
 };

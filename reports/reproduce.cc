@@ -251,6 +251,38 @@ int Run3dMethod(const std::string& method, const DataEntry& d, const ReproduceOp
   return 1;
 }
 
+// One external 3D prediction read against its video: the prediction with the GT's queries, and
+// how many points are NaN where the GT is visible (allowed: they score as misses). IoError /
+// FormatError naming the file when it does not match the video.
+struct External3dRead {
+  Prediction prediction;
+  QueryMode query_mode = QueryMode::kFirst;  // the video's
+  long nan_where_visible = 0;
+};
+External3dRead ReadExternal3d(const fs::path& file, const DataEntry& d, PointFrame frame) {
+  const Sequence seq = ReadSequenceHdf5(d.path);
+  PredictionReadOptions ro;
+  ro.width = seq.width;
+  ro.height = seq.height;
+  ro.cameras = seq.cameras;
+  ro.xyz_frame = frame;
+  PredictionLayout layout = PredictionLayout::kHdf5;
+  External3dRead r;
+  r.prediction = ReadPredictionFile(file, *seq.gt, ro, &layout);
+  r.query_mode = seq.query_mode;
+  LT3D_CHECK_INPUT(LayoutHasXyz(layout), FormatError,
+                   "{}: a {} file holds 2D tracks only (expected tracks_XYZ (T,N,3) = ({}, {}, 3) and visibility (T,N), "
+                   "or an lt3d .h5; give 2D predictions with --external)",
+                   file.string(), PredictionLayoutName(layout), d.num_frames, d.num_tracks);
+  const TrackSet& gt = *seq.gt;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    for (int t = 0; t < gt.num_frames; ++t) {
+      if (gt.Valid(i, t) && !gt.Occluded(i, t) && !r.prediction.tracks.Xyz(i, t).allFinite()) ++r.nan_where_visible;
+    }
+  }
+  return r;
+}
+
 #ifdef LT3D_HAVE_TRACKER
 // The tracker's checkpoint for this run: retrained into DIR/model, given, or the shipped one.
 fs::path TrackerCheckpoint(const ReproduceOptions& o) {
@@ -545,49 +577,76 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   std::map<std::string, std::vector<DataEntry>> by_role;
   for (const auto& d : result.data) by_role[d.role].push_back(d);
   const std::vector<std::string> track_roles = {"kubric", "odyssey"};
-  // External 2D predictions, matched to the videos before any method runs: per role, a file for
-  // every video or for none.
+  // External 2D and 3D predictions, matched to the videos before any method runs: per role, a
+  // file for every video or for none.
   std::map<std::string, std::vector<std::string>> names_by_role;
   for (const auto& d : result.data) names_by_role[d.role].push_back(d.name);
-  struct ExternalRun {
-    const ExternalPredictions* spec;
+  struct ExternalFiles {
     std::map<std::string, fs::path> file_of;  // video name -> its file
+    std::set<std::string> roles;              // the roles it has files for
   };
-  std::vector<ExternalRun> externals;
-  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
-  for (const auto& e : options.external) {
-    ExternalRun run{&e, {}};
-    std::set<std::string> roles;
+  auto match_external = [&](const std::string& option, const std::string& name, const fs::path& dir) {
+    ExternalFiles files;
     std::string example;
     for (const auto& role : track_roles) {
       std::vector<std::string> missing;
       const std::vector<std::string>& names = names_by_role[role];
-      for (const auto& name : names) {
-        if (example.empty()) example = name;
+      for (const auto& video : names) {
+        if (example.empty()) example = video;
         fs::path file;
         for (const char* ext : {".npz", ".h5"}) {
-          if (fs::is_regular_file(e.dir / (name + ext))) {
-            file = e.dir / (name + ext);
+          if (fs::is_regular_file(dir / (video + ext))) {
+            file = dir / (video + ext);
             break;
           }
         }
         if (file.empty()) {
-          missing.push_back(name);
+          missing.push_back(video);
         } else {
-          run.file_of[name] = file;
+          files.file_of[video] = file;
         }
       }
       if (missing.size() == names.size()) continue;
       LT3D_CHECK_INPUT(missing.empty(), InvalidArgument,
-                       "external {}: {} has files for {} of the {} {} videos ({}.npz or .h5 is missing)", e.name,
-                       e.dir.string(), names.size() - missing.size(), names.size(), role, missing.front());
-      roles.insert(role);
+                       "{} {}: {} has files for {} of the {} {} videos ({}.npz or .h5 is missing)", option, name,
+                       dir.string(), names.size() - missing.size(), names.size(), role, missing.front());
+      files.roles.insert(role);
     }
-    LT3D_CHECK_INPUT(!roles.empty(), InvalidArgument,
-                     "external {}: {} holds no file of this suite's videos (expected <video>.npz or <video>.h5, e.g. {}.npz)",
-                     e.name, e.dir.string(), example);
-    for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = roles;
-    externals.push_back(std::move(run));
+    LT3D_CHECK_INPUT(!files.roles.empty(), InvalidArgument,
+                     "{} {}: {} holds no file of this suite's videos (expected <video>.npz or <video>.h5, e.g. {}.npz)",
+                     option, name, dir.string(), example);
+    return files;
+  };
+  struct ExternalRun {
+    const ExternalPredictions* spec;
+    std::map<std::string, fs::path> file_of;
+  };
+  std::vector<ExternalRun> externals;
+  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
+  for (const auto& e : options.external) {
+    ExternalFiles files = match_external("external", e.name, e.dir);
+    for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = files.roles;
+    externals.push_back({&e, std::move(files.file_of)});
+  }
+  // External 3D predictions are read in full now, so that a file of the wrong shape fails before
+  // any method runs; they are converted to canonical predictions in the methods stage.
+  struct External3dRun {
+    const External3dPredictions* spec;
+    std::map<std::string, fs::path> file_of;
+    long nan_where_visible = 0;
+  };
+  std::vector<External3dRun> externals_3d;
+  for (const auto& e : options.external_3d) {
+    ExternalFiles files = match_external("external-3d", e.name, e.dir);
+    External3dRun run{&e, std::move(files.file_of), 0};
+    for (const auto& d : result.data) {
+      auto file = run.file_of.find(d.name);
+      if (file != run.file_of.end() && files.roles.count(d.role)) {
+        run.nan_where_visible += ReadExternal3d(file->second, d, e.frame).nan_where_visible;
+      }
+    }
+    restricted_roles[e.name] = files.roles;
+    externals_3d.push_back(std::move(run));
   }
 
 
@@ -600,6 +659,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   for (const auto& e : externals) {
     for (const auto& in : options.interps) methods.push_back(e.spec->name + "+" + in);
   }
+  for (const auto& e : externals_3d) methods.push_back(e.spec->name);
   // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey: the
   // tracker only (the paper's PointOdyssey table has no other).
   std::vector<std::string> tracker_methods;
@@ -687,8 +747,27 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     progress.Finish();
     result.stages.push_back({"methods", true,
                              fmt::format("{} methods x {} videos ({} predictions computed, the rest cached)",
-                                         methods.size() - tracker_methods.size(),
+                                         methods.size() - tracker_methods.size() - externals_3d.size(),
                                          by_role["kubric"].size() + by_role["odyssey"].size(), written)});
+  }
+  // External 3D predictions, converted anew on every run (cheap, and never stale).
+  for (const auto& e : externals_3d) {
+    int converted = 0;
+    for (const auto& d : result.data) {
+      auto file = e.file_of.find(d.name);
+      if (file == e.file_of.end()) continue;
+      External3dRead r = ReadExternal3d(file->second, d, e.spec->frame);
+      r.prediction.method = e.spec->name;
+      Hdf5WriteOptions wo;
+      wo.query_mode = r.query_mode;
+      WritePredictionHdf5(PredictionPath(out, e.spec->name, d), r.prediction, d.name, wo);
+      ++converted;
+    }
+    result.stages.push_back(
+        {"external 3D", true,
+         fmt::format("{}: {} files from {} ({} frame for .npz), scored without lifting; {} points NaN where the GT is "
+                     "visible (scored as misses)",
+                     e.spec->name, converted, e.spec->dir.string(), PointFrameName(e.spec->frame), e.nan_where_visible)});
   }
 #ifdef LT3D_HAVE_TRACKER
   if (!tracker_jobs.empty()) {
@@ -863,6 +942,13 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
+  for (const auto& e : options.external_3d) ctx.externals_3d.push_back(e.name);
+  for (const auto& peer : External3dPeers()) {
+    ctx.absent[peer] = fmt::format(
+        "external 3D predictions not given (lt3d reproduce --external-3d {}=DIR, a <video>.npz per video; "
+        "docs/external.md)", peer);
+  }
+  for (const auto& e : options.external_3d) ctx.absent.erase(e.name);
   for (const auto& [m, why] : ablation_absent) ctx.absent[m] = why;
   if (tracker_methods.empty()) {
     ctx.absent["tracker"] = tracker_absent;

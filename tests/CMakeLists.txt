@@ -9,6 +9,7 @@ lt3d_add_test(MODULE cli
     synth_cli_test.cc
     reproduce_tracker_test.cc
     reproduce_external_test.cc
+    reproduce_external_3d_test.cc
     reproduce_suite_test.cc
   DEPS
     lt3d_core
