@@ -257,6 +257,30 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     tables.push_back(t);
   }
 
+  // TAPVid-3D metrics. The TAPVid-3D videos themselves need the real dataset; by default the
+  // table is filled from the synthetic Kubric test videos, and says so.
+  {
+    const std::vector<ColumnSource> cols = {{{"average_jaccard", "3D AJ"}, "tapvid3d"},
+                                            {{"average_pts_within_thresh", "APD3D"}, "tapvid3d"},
+                                            {{"occlusion_accuracy", "OA"}, "tapvid3d"}};
+    Table t = MakeTable("tapvid3d", "TAPVid-3D metrics (3D AJ, APD3D, OA; median scaling)", "kubric", cols, ctx);
+    t.data += "; TAPVid-3D metrics on these videos, not the TAPVid-3D benchmark videos";
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", "kubric", cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      const std::string id = tr + "+" + first_interp;
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
+    }
+    Add3dRows(t, "kubric", cols, s, ctx);
+    t.notes.push_back("The official TAPVid-3D protocol (tapnet compute_tapvid3d_metrics): every frame scored, the query "
+                      "frame too; thresholds of 1-16 px at the GT depth, from frame 0's intrinsics scaled to a 256-pixel "
+                      "short side; each video's prediction scaled by its median GT norm over its median predicted norm "
+                      "(points visible in both).");
+    t.notes.push_back("No published TAPVid-3D numbers are shown: the peers' rows of that benchmark belong to its own "
+                      "videos, which this run did not score.");
+    tables.push_back(t);
+  }
+
   // Novel view.
   {
     std::vector<ColumnSource> cols;

@@ -123,8 +123,22 @@ TEST_CASE("lt3d reproduce scores external 3D predictions directly, and a frame m
   CHECK(row("DELTA (external 3D)").find("external 3D predictions not given (lt3d reproduce --external-3d delta=DIR") !=
         std::string::npos);
   CHECK(row("queries held still").find("100.0 [100.0, 100.0]") != std::string::npos);  // δavg static
+  // The TAPVid-3D table, filled from the synthetic Kubric videos and saying so: the GT scores
+  // 3D AJ, APD3D and OA 100; read in the wrong frame, the median scaling cannot rescue it.
+  const std::string tapvid3d = ReadFileBytes(out / "tables" / "tapvid3d.md");
+  CHECK(tapvid3d.find("not the TAPVid-3D benchmark videos") != std::string::npos);
+  const auto tapvid3d_row = [&](const std::string& label) {
+    const auto at = tapvid3d.find("| " + label + " |");
+    REQUIRE(at != std::string::npos);
+    return tapvid3d.substr(at, tapvid3d.find('\n', at) - at);
+  };
+  CHECK(tapvid3d_row("gt (external 3D)").find("| 100.0 [100.0, 100.0] | 100.0 [100.0, 100.0] | 100.0 [100.0, 100.0] |") !=
+        std::string::npos);
+  const double swapped_apd =
+      results["methods"]["cam-as-world"]["kubric"]["tapvid3d"]["average_pts_within_thresh"]["mean"].get<double>();
+  CHECK(swapped_apd < 0.5);
   // Every 3D table of the run has the external rows.
-  for (const char* table : {"novelview", "kubric2d"}) {
+  for (const char* table : {"novelview", "kubric2d", "tapvid3d"}) {
     INFO(table);
     CHECK(ReadFileBytes(out / "tables" / (std::string(table) + ".md")).find("| gt (external 3D) |") !=
           std::string::npos);
