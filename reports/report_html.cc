@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -11,11 +13,168 @@ namespace lt3d::reports {
 
 namespace {
 
-// A colour-blind-safe palette (Okabe-Ito), cycled.
+// A colour-blind-safe palette (Okabe-Ito), cycled, for series without a family style.
 const char* Colour(size_t i) {
   static const char* palette[] = {"#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7", "#56B4E9", "#F0E442", "#000000"};
   return palette[i % 8];
 }
+
+// Okabe-Ito colours per MethodKind, in its order.
+const char* KindColour(MethodKind kind) {
+  switch (kind) {
+    case MethodKind::kTracker:
+      return "#D55E00";
+    case MethodKind::kExternal3d:
+      return "#CC79A7";
+    case MethodKind::kChaining:
+      return "#009E73";
+    case MethodKind::kLifted2d:
+      return "#0072B2";
+    case MethodKind::kReference:
+      return "#000000";
+  }
+  return "#999999";
+}
+
+constexpr int kNumMarkers = 6;
+const char* const kDashes[] = {"", "7 3", "2 3", "9 3 2 3", "4 4", "12 3 3 3 3 3"};
+constexpr int kNumDashes = 6;
+
+const std::vector<std::string>& InterpOrder() {
+  static const std::vector<std::string> order = {"bilinear", "nearest", "edge-aware"};
+  return order;
+}
+
+// A marker of `style` at (x, y), size r.
+std::string Marker(const SeriesStyle& style, double x, double y, double r = 3.5) {
+  const std::string& c = style.colour;
+  switch (style.marker % kNumMarkers) {
+    case 1:
+      return fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"{}\"/>", x - r, y - r,
+                         2 * r, 2 * r, c);
+    case 2:
+      return fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\"/>", x, y - r * 1.2,
+                         x - r * 1.1, y + r * 0.9, x + r * 1.1, y + r * 0.9, c);
+    case 3:
+      return fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\"/>", x,
+                         y - r * 1.3, x + r * 1.3, y, x, y + r * 1.3, x - r * 1.3, y, c);
+    case 4:
+      return fmt::format("<path d=\"M{:.1f},{:.1f}L{:.1f},{:.1f}M{:.1f},{:.1f}L{:.1f},{:.1f}\" stroke=\"{}\" stroke-width=\"2\"/>",
+                         x - r, y - r, x + r, y + r, x - r, y + r, x + r, y - r, c);
+    case 5:
+      return fmt::format("<polygon points=\"{:.1f},{:.1f} {:.1f},{:.1f} {:.1f},{:.1f}\" fill=\"{}\"/>", x, y + r * 1.2,
+                         x - r * 1.1, y - r * 0.9, x + r * 1.1, y - r * 0.9, c);
+    default:
+      return fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"{:.1f}\" fill=\"{}\"/>", x, y, r, c);
+  }
+}
+
+// `style`, or the palette's i-th colour when the series has none.
+SeriesStyle StyleOr(const SeriesStyle& style, size_t i) {
+  if (!style.colour.empty()) return style;
+  SeriesStyle fallback;
+  fallback.colour = Colour(i);
+  fallback.dash = i >= 8 ? kDashes[1] : "";  // past the palette's 8 colours, dashed
+  return fallback;
+}
+
+// A legend entry at row `row` of the legend column that starts at x: a line sample with the
+// series' dash and marker, then the name.
+std::string LegendEntry(const SeriesStyle& style, const std::string& name, double x, double top, size_t row) {
+  const double y = top + 18 * static_cast<double>(row) + 6;
+  std::string out = fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-width=\"2\"{}/>",
+                                x, y, x + 22, y, style.colour,
+                                style.dash.empty() ? "" : fmt::format(" stroke-dasharray=\"{}\"", style.dash));
+  out += Marker(style, x + 11, y);
+  out += fmt::format("<text class=\"legend\" x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{}</text>\n", x + 28, y + 4, name);
+  return out;
+}
+
+}  // namespace
+
+std::string MethodKindName(MethodKind kind) {
+  switch (kind) {
+    case MethodKind::kTracker:
+      return "lt3d tracker";
+    case MethodKind::kExternal3d:
+      return "external 3D";
+    case MethodKind::kChaining:
+      return "scene-flow chaining";
+    case MethodKind::kLifted2d:
+      return "2D lifted";
+    case MethodKind::kReference:
+      return "reference";
+  }
+  return "unknown";
+}
+
+MethodKind KindOfMethod(const std::string& method, const std::vector<std::string>& external_3d) {
+  if (method.rfind("tracker", 0) == 0) return MethodKind::kTracker;
+  if (std::find(external_3d.begin(), external_3d.end(), method) != external_3d.end()) return MethodKind::kExternal3d;
+  if (method == "static" || method == "chain-gt" || method.rfind("oracle2d+", 0) == 0) return MethodKind::kReference;
+  if (method.rfind("chain-", 0) == 0) return MethodKind::kChaining;
+  if (method.find('+') != std::string::npos) return MethodKind::kLifted2d;
+  return MethodKind::kReference;
+}
+
+std::vector<std::pair<std::string, SeriesStyle>> StyleMethods(std::vector<std::string> methods,
+                                                              const std::vector<std::string>& external_3d) {
+  // Legend order: family, then (lifted) tracker and interpolation, then name.
+  auto interp_index = [](const std::string& id) {
+    const auto plus = id.find('+');
+    if (plus == std::string::npos) return -1;
+    const auto& order = InterpOrder();
+    const auto it = std::find(order.begin(), order.end(), id.substr(plus + 1));
+    return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
+  };
+  auto base = [](const std::string& id) { return id.substr(0, id.find('+')); };
+  std::sort(methods.begin(), methods.end(), [&](const std::string& a, const std::string& b) {
+    const auto ka = KindOfMethod(a, external_3d), kb = KindOfMethod(b, external_3d);
+    if (ka != kb) return ka < kb;
+    if (base(a) != base(b)) return base(a) < base(b);
+    if (interp_index(a) != interp_index(b)) return interp_index(a) < interp_index(b);
+    return a < b;
+  });
+  methods.erase(std::unique(methods.begin(), methods.end()), methods.end());
+  std::vector<std::pair<std::string, SeriesStyle>> styled;
+  // Per family: the preferred (marker, dash) of a lifted 2D tracker is (its tracker's rank, its
+  // interpolation's); of any other method (its rank among them, solid). A pair already taken in
+  // the family moves on to the next marker, then the next dash, so no two share a style (up to
+  // the 36 pairs a family has).
+  std::map<MethodKind, std::vector<std::string>> bases_seen;
+  std::map<MethodKind, int> others_seen;
+  std::map<MethodKind, std::set<std::pair<int, int>>> taken;
+  for (const auto& m : methods) {
+    const MethodKind kind = KindOfMethod(m, external_3d);
+    const int interp = interp_index(m);
+    int marker = 0, dash = 0;
+    if (interp >= 0) {
+      auto& bases = bases_seen[kind];
+      auto it = std::find(bases.begin(), bases.end(), base(m));
+      if (it == bases.end()) it = bases.insert(bases.end(), base(m));
+      marker = static_cast<int>(it - bases.begin());
+      dash = interp;
+    } else {
+      marker = others_seen[kind]++;
+    }
+    for (int k = 0; k < kNumMarkers * kNumDashes; ++k) {
+      const std::pair<int, int> candidate = {(marker + k) % kNumMarkers, (dash + (marker + k) / kNumMarkers) % kNumDashes};
+      if (taken[kind].insert(candidate).second) {
+        marker = candidate.first;
+        dash = candidate.second;
+        break;
+      }
+    }
+    SeriesStyle style;
+    style.colour = KindColour(kind);
+    style.marker = marker;
+    style.dash = kDashes[dash];
+    styled.emplace_back(m, style);
+  }
+  return styled;
+}
+
+namespace {
 
 std::string Esc(const std::string& text) {
   std::string out;
@@ -71,28 +230,63 @@ std::string SvgLinePlot(const std::string& id, const std::string& title, const s
                        f.height - f.bottom + 15, xv);
   }
   for (size_t s = 0; s < series.size(); ++s) {
-    std::string points;
+    const SeriesStyle style = StyleOr(series[s].style, s);
+    std::string points, markers;
     for (size_t i = 0; i < x.size() && i < series[s].y.size(); ++i) {
       const double y = series[s].y[i];
       if (!std::isfinite(y)) continue;
       points += fmt::format("{:.1f},{:.1f} ", f.X(x[i]), f.Y(std::clamp(y, y_min, y_max)));
-      out += fmt::format("<circle cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\"/>\n", f.X(x[i]),
-                         f.Y(std::clamp(y, y_min, y_max)), Colour(s));
+      markers += Marker(style, f.X(x[i]), f.Y(std::clamp(y, y_min, y_max))) + "\n";
     }
-    // Past the palette's 8 colours, lines are dashed so no two series look alike.
     out += fmt::format("<polyline class=\"series\" fill=\"none\" stroke=\"{}\" stroke-width=\"2\"{} points=\"{}\"><title>{}</title></polyline>\n",
-                       Colour(s), s >= 8 ? " stroke-dasharray=\"6 3\"" : "", points, Esc(series[s].name));
-    out += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"12\" height=\"12\" fill=\"{}\"/>", f.width - f.right + 12,
-                       f.top + 18 * s, Colour(s));
-    out += fmt::format("<text x=\"{}\" y=\"{}\" font-size=\"11\">{}</text>\n", f.width - f.right + 30, f.top + 18 * s + 10,
+                       style.colour, style.dash.empty() ? "" : fmt::format(" stroke-dasharray=\"{}\"", style.dash), points,
                        Esc(series[s].name));
+    out += markers;
+    out += LegendEntry(style, Esc(series[s].name), f.width - f.right + 12, f.top, s);
+  }
+  return out + "</svg>\n";
+}
+
+std::string SvgScatterPlot(const std::string& id, const std::string& title, const std::string& x_label,
+                           const std::string& y_label, const std::vector<ScatterPoint>& points) {
+  Frame f;
+  f.right = 260;
+  f.height = std::max(360.0, 60 + 18.0 * static_cast<double>(points.size()));
+  f.x0 = 0;
+  f.x1 = 1;
+  f.y0 = 0;
+  f.y1 = 1;
+  std::string out = fmt::format("<svg class=\"plot\" id=\"{}\" xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\">\n",
+                                id, f.width, f.height);
+  out += Axes(f, title, x_label, y_label);
+  for (int k = 0; k <= 4; ++k) {
+    const double xv = k / 4.0;
+    out += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"middle\">{:g}</text>\n", f.X(xv),
+                       f.height - f.bottom + 15, xv);
+  }
+  auto clamp = [](double v) { return std::clamp(v, 0.0, 1.0); };
+  for (size_t i = 0; i < points.size(); ++i) {
+    const ScatterPoint& p = points[i];
+    const SeriesStyle style = StyleOr(p.style, i);
+    out += LegendEntry(style, Esc(p.name), f.width - f.right + 12, f.top, i);
+    if (!std::isfinite(p.x) || !std::isfinite(p.y)) continue;
+    const double x = f.X(clamp(p.x)), y = f.Y(clamp(p.y));
+    if (std::isfinite(p.x_low) && std::isfinite(p.x_high)) {
+      out += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-width=\"1.2\"/>",
+                         f.X(clamp(p.x_low)), y, f.X(clamp(p.x_high)), y, style.colour);
+    }
+    if (std::isfinite(p.y_low) && std::isfinite(p.y_high)) {
+      out += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-width=\"1.2\"/>",
+                         x, f.Y(clamp(p.y_low)), x, f.Y(clamp(p.y_high)), style.colour);
+    }
+    out += fmt::format("<g class=\"point\"><title>{}</title>{}</g>\n", Esc(p.name), Marker(style, x, y, 5));
   }
   return out + "</svg>\n";
 }
 
 std::string SvgStripPlot(const std::string& id, const std::string& title, const std::string& y_label,
                          const std::vector<std::pair<std::string, std::vector<double>>>& groups, double y_min,
-                         double y_max) {
+                         double y_max, const std::vector<SeriesStyle>& styles) {
   Frame f;
   f.right = 20;
   f.bottom = 110;
@@ -113,7 +307,8 @@ std::string SvgStripPlot(const std::string& id, const std::string& title, const 
       // Deterministic horizontal jitter so equal values stay visible.
       const double jitter = (static_cast<double>((i * 7919) % 11) / 10.0 - 0.5) * 0.3;
       out += fmt::format("<circle class=\"dot\" cx=\"{:.1f}\" cy=\"{:.1f}\" r=\"3\" fill=\"{}\" fill-opacity=\"0.7\"/>\n",
-                         f.X(g + jitter), f.Y(std::clamp(values[i], y_min, y_max)), Colour(g));
+                         f.X(g + jitter), f.Y(std::clamp(values[i], y_min, y_max)),
+                         StyleOr(g < styles.size() ? styles[g] : SeriesStyle{}, g).colour);
       sum += values[i];
       ++n;
     }
@@ -139,14 +334,60 @@ std::string RenderReportHtml(const ReproduceResult& result) {
   }
   body += "</ul>\n";
 
-  // δ vs threshold (kubric, seed3d).
+  // Every method's style, by family (the same in every plot).
+  std::vector<std::string> methods;
+  for (const auto& entry : result.summaries) methods.push_back(entry.first);
+  const auto styled = StyleMethods(methods, result.external_3d_methods);
+
+  // The opening figure: every method at (3D δavg, 3D δavg occluded) per role, with intervals.
+  std::string opening;
+  for (const std::string role : {"kubric", "odyssey"}) {
+    std::vector<ScatterPoint> points;
+    for (const auto& [method, style] : styled) {
+      const auto r = result.summaries.at(method).find(role);
+      if (r == result.summaries.at(method).end()) continue;
+      const auto seed = r->second.find("seed3d");
+      if (seed == r->second.end()) continue;
+      auto get = [&](const char* name) {
+        const auto v = seed->second.find(name);
+        return v == seed->second.end() ? SummaryValue{} : v->second;
+      };
+      const SummaryValue all = get("delta_avg"), occluded = get("delta_avg_occluded");
+      points.push_back({fmt::format("{} ({})", method, MethodKindName(KindOfMethod(method, result.external_3d_methods))),
+                        all.mean, all.ci_low, all.ci_high, occluded.mean, occluded.ci_low, occluded.ci_high, style});
+    }
+    if (points.empty()) continue;
+    opening += SvgScatterPlot("plot-overview-" + role,
+                              fmt::format("Every method on the {} videos: 3D δavg against 3D δavg of occluded points", role),
+                              "3D δavg (visible points)", "3D δavg occluded", points);
+  }
+  if (!opening.empty()) {
+    body += "<h2>The comparison at a glance</h2>\n<p>Colour: the method's family (" +
+            Esc(fmt::format("{}", fmt::join(std::vector<std::string>{MethodKindName(MethodKind::kTracker),
+                                                                     MethodKindName(MethodKind::kExternal3d),
+                                                                     MethodKindName(MethodKind::kChaining),
+                                                                     MethodKindName(MethodKind::kLifted2d),
+                                                                     MethodKindName(MethodKind::kReference)},
+                                            ", "))) +
+            "); marker and line style: the variant. Bars: 95% bootstrap intervals over videos.</p>\n" + opening;
+  }
+  auto style_of = [&](const std::string& method) {
+    for (const auto& [m, style] : styled) {
+      if (m == method) return style;
+    }
+    return SeriesStyle{};
+  };
+
+  // δ vs threshold (kubric, seed3d), in legend order.
   std::vector<LineSeries> delta_series, novel_series;
-  for (const auto& [method, roles] : result.summaries) {
+  for (const auto& entry : styled) {
+    const std::string& method = entry.first;
+    const auto& roles = result.summaries.at(method);
     auto r = roles.find("kubric");
     if (r == roles.end()) continue;
     auto seed = r->second.find("seed3d");
     if (seed != r->second.end()) {
-      LineSeries s{method, {}};
+      LineSeries s{method, {}, style_of(method)};
       for (int cm : {1, 2, 4, 8, 16}) {
         auto v = seed->second.find(fmt::format("delta_{}cm", cm));
         s.y.push_back(v == seed->second.end() ? std::nan("") : v->second.mean);
@@ -155,7 +396,7 @@ std::string RenderReportHtml(const ReproduceResult& result) {
     }
     auto nv = r->second.find("novelview");
     if (nv != r->second.end()) {
-      LineSeries s{method, {}};
+      LineSeries s{method, {}, style_of(method)};
       for (int a : {0, 15, 30, 45, 60, 75, 90}) {
         auto v = nv->second.find(fmt::format("delta_avg_{}deg", a));
         s.y.push_back(v == nv->second.end() ? std::nan("") : v->second.mean);
@@ -168,9 +409,16 @@ std::string RenderReportHtml(const ReproduceResult& result) {
                       "share of visible points within", {1, 2, 4, 8, 16}, delta_series, 0, 1);
   body += SvgLinePlot("plot-novel-view", "Novel view: 2D δavg vs camera rotation", "rotation about world z (deg)",
                       "2D δavg", {0, 15, 30, 45, 60, 75, 90}, novel_series, 0, 1);
-  std::vector<std::pair<std::string, std::vector<double>>> groups(result.kubric_delta_avg_per_video.begin(),
-                                                                  result.kubric_delta_avg_per_video.end());
-  body += SvgStripPlot("plot-per-video", "Per-video 3D δavg (synthetic kubric); bar = mean", "3D δavg", groups, 0, 1);
+  std::vector<std::pair<std::string, std::vector<double>>> groups;
+  std::vector<SeriesStyle> group_styles;
+  for (const auto& [method, style] : styled) {
+    const auto it = result.kubric_delta_avg_per_video.find(method);
+    if (it == result.kubric_delta_avg_per_video.end()) continue;
+    groups.push_back(*it);
+    group_styles.push_back(style);
+  }
+  body += SvgStripPlot("plot-per-video", "Per-video 3D δavg (synthetic kubric); bar = mean", "3D δavg", groups, 0, 1,
+                       group_styles);
 
   body += "<h2>Tables</h2>\n";
   for (const auto& t : result.tables) body += fmt::format("<h3>{}</h3>\n", Esc(t.title)) + t.ToHtml();

@@ -943,6 +943,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
   for (const auto& e : options.external_3d) ctx.externals_3d.push_back(e.name);
+  result.external_3d_methods = ctx.externals_3d;
   for (const auto& peer : External3dPeers()) {
     ctx.absent[peer] = fmt::format(
         "external 3D predictions not given (lt3d reproduce --external-3d {}=DIR, a <video>.npz per video; "

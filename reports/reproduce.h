@@ -147,6 +147,7 @@ struct ReproduceResult {
   // method -> per-video 3D δavg on the kubric videos (the report's distribution plot).
   std::map<std::string, std::vector<double>> kubric_delta_avg_per_video;
   std::vector<Table> tables;
+  std::vector<std::string> external_3d_methods;  // the run's --external-3d names (the report's families)
   std::vector<std::filesystem::path> renders;  // trajectory renders (PNG, MP4), relative to out_dir
   double seconds = 0;
 
