@@ -19,21 +19,18 @@ const char* Colour(size_t i) {
   return palette[i % 8];
 }
 
-// Okabe-Ito colours per MethodKind, in its order.
-const char* KindColour(MethodKind kind) {
-  switch (kind) {
-    case MethodKind::kTracker:
-      return "#D55E00";
-    case MethodKind::kExternal3d:
-      return "#CC79A7";
-    case MethodKind::kChaining:
-      return "#009E73";
-    case MethodKind::kLifted2d:
-      return "#0072B2";
-    case MethodKind::kReference:
-      return "#000000";
-  }
-  return "#999999";
+// Name and Okabe-Ito colour of each MethodKind, in its order.
+struct KindInfo {
+  const char* name;
+  const char* colour;
+};
+const KindInfo& InfoOf(MethodKind kind) {
+  static const KindInfo kinds[] = {{"lt3d tracker", "#D55E00"},
+                                   {"external 3D", "#CC79A7"},
+                                   {"scene-flow chaining", "#009E73"},
+                                   {"2D lifted", "#0072B2"},
+                                   {"reference", "#000000"}};
+  return kinds[static_cast<int>(kind)];
 }
 
 constexpr int kNumMarkers = 6;
@@ -92,21 +89,7 @@ std::string LegendEntry(const SeriesStyle& style, const std::string& name, doubl
 
 }  // namespace
 
-std::string MethodKindName(MethodKind kind) {
-  switch (kind) {
-    case MethodKind::kTracker:
-      return "lt3d tracker";
-    case MethodKind::kExternal3d:
-      return "external 3D";
-    case MethodKind::kChaining:
-      return "scene-flow chaining";
-    case MethodKind::kLifted2d:
-      return "2D lifted";
-    case MethodKind::kReference:
-      return "reference";
-  }
-  return "unknown";
-}
+std::string MethodKindName(MethodKind kind) { return InfoOf(kind).name; }
 
 MethodKind KindOfMethod(const std::string& method, const std::vector<std::string>& external_3d) {
   if (method.rfind("tracker", 0) == 0) return MethodKind::kTracker;
@@ -166,7 +149,7 @@ std::vector<std::pair<std::string, SeriesStyle>> StyleMethods(std::vector<std::s
       }
     }
     SeriesStyle style;
-    style.colour = KindColour(kind);
+    style.colour = InfoOf(kind).colour;
     style.marker = marker;
     style.dash = kDashes[dash];
     styled.emplace_back(m, style);
