@@ -13,9 +13,14 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--out", *out, "Output folder (data cache, results, report)")->capture_default_str();
   app.add_option("--suite", options->suites,
                  "Data: synthetic, and/or real datasets under the data root that take their role's tables: kubric "
-                 "(validation split), pointodyssey (test split)")
+                 "(validation split), pointodyssey (test split), tapvid3d (the TAPVid-3D table)")
       ->delimiter(',')
       ->capture_default_str();
+  app.add_option("--tapvid3d-split", options->tapvid3d_split, "--suite tapvid3d: minival or full_eval")
+      ->capture_default_str();
+  app.add_option("--depth", options->depth_dir,
+                 "--suite tapvid3d: depth per video, <source>/<video>.npy (or .npz, key depth) of (T,H,W) metres, for "
+                 "the methods that need depth");
   app.add_option("--root", options->data_root, "Data root of the real datasets (default $LT3D_DATA_ROOT, else ~/lt3d_data)");
   app.add_flag("--quick", options->quick, "Reduced suite for CI (a few minutes)");
   app.add_flag("--force", options->force, "Recompute cached outputs");

@@ -16,6 +16,11 @@ Cell Lookup(const HarnessSummaries& s, const TableContext& ctx, const std::strin
             const std::string& family, const std::string& metric) {
   auto absent = ctx.absent.find(method);
   if (absent != ctx.absent.end()) return Cell::Missing(absent->second);
+  auto role_absent = ctx.absent_in_role.find(role);
+  if (role_absent != ctx.absent_in_role.end()) {
+    auto why = role_absent->second.find(method);
+    if (why != role_absent->second.end()) return Cell::Missing(why->second);
+  }
   auto m = s.find(method);
   if (m == s.end()) return Cell::Missing(fmt::format("{} was not run", method));
   auto r = m->second.find(role);
@@ -257,21 +262,37 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     tables.push_back(t);
   }
 
-  // TAPVid-3D metrics. The TAPVid-3D videos themselves need the real dataset; by default the
-  // table is filled from the synthetic Kubric test videos, and says so.
+  // TAPVid-3D metrics: on the TAPVid-3D videos per source and overall (the mean of the source
+  // means) when the run has them (--suite tapvid3d), else on the synthetic Kubric test videos,
+  // and the table says which.
   {
-    const std::vector<ColumnSource> cols = {{{"average_jaccard", "3D AJ"}, "tapvid3d"},
-                                            {{"average_pts_within_thresh", "APD3D"}, "tapvid3d"},
-                                            {{"occlusion_accuracy", "OA"}, "tapvid3d"}};
-    Table t = MakeTable("tapvid3d", "TAPVid-3D metrics (3D AJ, APD3D, OA; median scaling)", "kubric", cols, ctx);
-    t.data += "; TAPVid-3D metrics on these videos, not the TAPVid-3D benchmark videos";
-    t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", "kubric", cols, s, ctx));
-    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", "kubric", cols, s, ctx));
+    const auto tv = ctx.num_videos.find("tapvid3d");
+    const bool real = tv != ctx.num_videos.end() && tv->second > 0;
+    const std::string role = real ? "tapvid3d" : "kubric";
+    std::vector<ColumnSource> cols;
+    const std::vector<std::string> groups = real ? std::vector<std::string>{"adt", "drivetrack", "pstudio", "overall"}
+                                                 : std::vector<std::string>{""};
+    for (const auto& g : groups) {
+      const std::string family = g.empty() ? "tapvid3d" : "tapvid3d_" + g;
+      const std::string suffix = g.empty() ? "" : " " + g;
+      cols.push_back({{"average_jaccard", "3D AJ" + suffix}, family});
+      cols.push_back({{"average_pts_within_thresh", "APD3D" + suffix}, family});
+      cols.push_back({{"occlusion_accuracy", "OA" + suffix}, family});
+    }
+    Table t = MakeTable("tapvid3d", "TAPVid-3D metrics (3D AJ, APD3D, OA; median scaling)", role, cols, ctx);
+    if (!real) {
+      t.data += "; TAPVid-3D metrics on these videos, not the TAPVid-3D benchmark videos (lt3d reproduce --suite tapvid3d)";
+    } else {
+      t.notes.push_back("Per source: the mean over its videos; overall: the mean of the source means (the benchmark's "
+                        "number). No interval: the sources are not resampled.");
+    }
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", role, cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", role, cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {
       const std::string id = tr + "+" + first_interp;
-      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, role, cols, s, ctx));
     }
-    Add3dRows(t, "kubric", cols, s, ctx);
+    Add3dRows(t, role, cols, s, ctx);
     t.notes.push_back("The official TAPVid-3D protocol (tapnet compute_tapvid3d_metrics): every frame scored, the query "
                       "frame too; thresholds of 1-16 px at the GT depth, from frame 0's intrinsics scaled to a 256-pixel "
                       "short side; each video's prediction scaled by its median GT norm over its median predicted norm "

@@ -23,6 +23,8 @@ struct TableContext {
   std::vector<std::string> externals_3d;
   // Why a method the paper reports has no harness run: method id -> reason.
   std::map<std::string, std::string> absent;
+  // Why a method has no run on one role's videos: role -> method id -> reason.
+  std::map<std::string, std::map<std::string, std::string>> absent_in_role;
 };
 
 // A readable label for a harness method id ("klt+nearest" -> "KLT + nearest depth").

@@ -21,6 +21,8 @@
 #include "lifting/depth_sampling.h"
 #include "lifting/lift.h"
 #include "loaders/data_spec.h"
+#include "loaders/tapvid3d.h"
+#include "core/npz.h"
 #include "metrics/aggregate.h"
 #include "metrics/seed3d.h"
 #include "reports/evaluate.h"
@@ -48,15 +50,22 @@ const std::map<std::string, std::pair<std::string, std::string>>& RealSuites() {
 
 std::string ReproduceOptions::Validate() const {
   if (out_dir.empty()) return "the output folder must not be empty";
-  if (suites.empty()) return "--suite: name at least one of synthetic, kubric, pointodyssey";
+  if (suites.empty()) return "--suite: name at least one of synthetic, kubric, pointodyssey, tapvid3d";
   for (size_t i = 0; i < suites.size(); ++i) {
-    if (suites[i] != "synthetic" && RealSuites().count(suites[i]) == 0) {
-      return fmt::format("--suite {}: not one of synthetic, kubric, pointodyssey (the datasets that fill the paper's "
+    if (suites[i] != "synthetic" && suites[i] != "tapvid3d" && RealSuites().count(suites[i]) == 0) {
+      return fmt::format("--suite {}: not one of synthetic, kubric, pointodyssey, tapvid3d (the datasets that fill the "
                          "tables; score others with lt3d eval)", suites[i]);
     }
     if (std::find(suites.begin(), suites.begin() + i, suites[i]) != suites.begin() + i) {
       return fmt::format("--suite {} given twice", suites[i]);
     }
+  }
+  if (tapvid3d_split != "minival" && tapvid3d_split != "full_eval") {
+    return fmt::format("--tapvid3d-split {}: expected minival or full_eval", tapvid3d_split);
+  }
+  if (!depth_dir.empty()) {
+    std::error_code error;
+    if (!fs::is_directory(depth_dir, error)) return fmt::format("--depth {}: not a folder", depth_dir.string());
   }
   if (interps.empty()) return "at least one depth interpolation is needed";
   for (const auto& i : interps) {
@@ -281,6 +290,73 @@ External3dRead ReadExternal3d(const fs::path& file, const DataEntry& d, PointFra
     }
   }
   return r;
+}
+
+// Frames of `base` with the depth of `depth` ((T,H,W) metres) in place of their own.
+class FramesWithDepth : public FrameSource {
+ public:
+  FramesWithDepth(std::shared_ptr<const FrameSource> base, std::vector<float> depth, int height, int width)
+      : base_(std::move(base)), depth_(std::move(depth)), height_(height), width_(width) {}
+  int NumFrames() const override { return base_->NumFrames(); }
+  FrameData Load(int t) const override {
+    FrameData frame = base_->Load(t);
+    frame.depth = cv::Mat(height_, width_, CV_32FC1,
+                          const_cast<float*>(depth_.data()) + static_cast<size_t>(t) * height_ * width_)
+                      .clone();
+    return frame;
+  }
+
+ private:
+  std::shared_ptr<const FrameSource> base_;
+  std::vector<float> depth_;
+  int height_, width_;
+};
+
+// The TAPVid-3D videos of the split, converted once to canonical HDF5 (with the given depth when
+// there is one) under DIR/data/real/tapvid3d/<split>[-depth]/<source>/<video>.h5.
+std::vector<DataEntry> TapVid3dData(const ReproduceOptions& o, const fs::path& data_root) {
+  const fs::path root = data_root / data_manifest::FindManifest("tapvid3d").root / o.tapvid3d_split;
+  std::error_code error;
+  LT3D_CHECK_INPUT(fs::is_directory(root, error), IoError,
+                   "reproduce --suite tapvid3d: {} not found (expected {}/{{adt,drivetrack,pstudio}}/<video>.npz under "
+                   "the data root, as lt3d data list describes)", root.string(), o.tapvid3d_split);
+  const std::vector<fs::path> files = FindTapVid3dFiles(root);
+  LT3D_CHECK_INPUT(!files.empty(), IoError, "reproduce --suite tapvid3d: no .npz video under {}", root.string());
+  const fs::path out = o.out_dir / "data" / "real" / "tapvid3d" / (o.tapvid3d_split + (o.depth_dir.empty() ? "" : "-depth"));
+  std::vector<DataEntry> entries;
+  for (const auto& file : files) {
+    DataEntry d;
+    d.role = "tapvid3d";
+    d.name = TapVid3dSequenceName(file);
+    d.path = out / (d.name + ".h5");
+    if (!o.force && fs::exists(d.path) && IsLt3dHdf5(d.path)) {
+      const TrackSet gt = ReadTrackSetHdf5(d.path);
+      d.num_frames = gt.num_frames;
+      d.num_tracks = gt.num_tracks;
+      d.cached = true;
+      entries.push_back(d);
+      continue;
+    }
+    Sequence seq = LoadTapVid3dSequence(file);
+    if (!o.depth_dir.empty()) {
+      fs::path depth_file = o.depth_dir / (d.name + ".npy");
+      if (!fs::is_regular_file(depth_file, error)) depth_file = o.depth_dir / (d.name + ".npz");
+      LT3D_CHECK_INPUT(fs::is_regular_file(depth_file, error), IoError,
+                       "--depth {}: no {}.npy (nor .npz) for TAPVid-3D video {}", o.depth_dir.string(), d.name, d.name);
+      const std::vector<int64_t> shape = {seq.NumFrames(), seq.height, seq.width};
+      const NpyArray depth = depth_file.extension() == ".npy" ? ReadNpy(depth_file) : NpzReader(depth_file).Read("depth");
+      LT3D_CHECK_INPUT(depth.shape.size() == 3 && static_cast<int64_t>(depth.shape[0]) == shape[0] &&
+                           static_cast<int64_t>(depth.shape[1]) == shape[1] && static_cast<int64_t>(depth.shape[2]) == shape[2],
+                       FormatError, "{}: depth of shape {} (expected (T,H,W) = ({}, {}, {}) metres, as the video)",
+                       depth_file.string(), depth.DescribeShape(), shape[0], shape[1], shape[2]);
+      seq.frames = std::make_shared<FramesWithDepth>(seq.frames, depth.ToFloat(), seq.height, seq.width);
+    }
+    WriteSequenceHdf5(d.path, seq);
+    d.num_frames = seq.NumFrames();
+    d.num_tracks = seq.gt ? seq.gt->num_tracks : 0;
+    entries.push_back(d);
+  }
+  return entries;
 }
 
 #ifdef LT3D_HAVE_TRACKER
@@ -524,7 +600,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   // 1. Data: the synthetic suite less the roles real datasets take, then the real datasets.
   std::map<std::string, std::string> real_of_role;  // role -> real dataset
   for (const auto& name : options.suites) {
-    if (name != "synthetic") real_of_role[RealSuites().at(name).first] = name;
+    if (name != "synthetic" && name != "tapvid3d") real_of_role[RealSuites().at(name).first] = name;
   }
   std::vector<SuiteEntry> suite;
   if (std::find(options.suites.begin(), options.suites.end(), "synthetic") != options.suites.end()) {
@@ -574,9 +650,22 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     result.stages.push_back({"real data", true, fmt::format("{}: {} {} videos as the {} role ({} converted now)", name,
                                                             files.size(), split, role, converted.converted)});
   }
+  if (std::find(options.suites.begin(), options.suites.end(), "tapvid3d") != options.suites.end()) {
+    const std::vector<DataEntry> videos = TapVid3dData(options, data_root);
+    result.data.insert(result.data.end(), videos.begin(), videos.end());
+    real_description["tapvid3d"] = fmt::format("real TAPVid-3D {} ({} videos under {}{})", options.tapvid3d_split,
+                                               videos.size(), (data_root / "tapvid3d" / options.tapvid3d_split).string(),
+                                               options.depth_dir.empty() ? ", no depth" : ", depth from " + options.depth_dir.string());
+    result.stages.push_back({"real data", true, fmt::format("tapvid3d: {} {} videos as the tapvid3d role{}", videos.size(),
+                                                            options.tapvid3d_split,
+                                                            options.depth_dir.empty() ? "" : " with the given depth")});
+  }
   std::map<std::string, std::vector<DataEntry>> by_role;
   for (const auto& d : result.data) by_role[d.role].push_back(d);
-  const std::vector<std::string> track_roles = {"kubric", "odyssey"};
+  const std::vector<std::string> track_roles = {"kubric", "odyssey", "tapvid3d"};
+  // TAPVid-3D ships no depth: without --depth only the methods that need none run there.
+  const bool tapvid3d_has_depth = !options.depth_dir.empty();
+  auto needs_depth = [](const std::string& method) { return method != "static"; };
   // External 2D and 3D predictions, matched to the videos before any method runs: per role, a
   // file for every video or for none.
   std::map<std::string, std::vector<std::string>> names_by_role;
@@ -709,7 +798,14 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   for (const auto& m : tracker_methods) methods.push_back(m);
   // Which roles a method has predictions for.
+  auto is_external_3d = [&](const std::string& method) {
+    return std::any_of(externals_3d.begin(), externals_3d.end(), [&](const External3dRun& e) { return e.spec->name == method; });
+  };
   auto runs_on = [&](const std::string& method, const std::string& role) {
+    if (role == "tapvid3d") {
+      if (std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end()) return false;
+      if (!tapvid3d_has_depth && !is_external_3d(method) && needs_depth(method)) return false;
+    }
     auto restricted = restricted_roles.find(method);
     if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
     const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
@@ -724,18 +820,19 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     Progress progress("methods", jobs);
     int written = 0;
     for (const auto& role : track_roles) {
+      const bool depthless = role == "tapvid3d" && !tapvid3d_has_depth;
       for (const auto& d : by_role[role]) {
         for (const auto& t : options.trackers_2d) {
-          written += Run2dTracker(t, d, options);
+          if (!depthless) written += Run2dTracker(t, d, options);
           progress.Tick();
         }
         for (const auto& m : options.methods_3d) {
-          written += Run3dMethod(m, d, options);
+          if (!depthless || !needs_depth(m)) written += Run3dMethod(m, d, options);
           progress.Tick();
         }
         for (const auto& e : externals) {
           auto file = e.file_of.find(d.name);
-          if (file == e.file_of.end()) continue;
+          if (file == e.file_of.end() || depthless) continue;
           BaselineOptions bo;
           bo.pred2d = file->second;
           bo.coords = e.spec->coords;
@@ -816,16 +913,36 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         progress.Tick();
         if (by_role[role].empty() || !runs_on(method, role)) continue;
         EvalOptions eo;
-        eo.gt_spec = "hdf5:" + by_role[role].front().path.parent_path().string();  // the role's folder
+        // The role's folder; TAPVid-3D videos sit one level down, in their source's folder.
+        const fs::path first = by_role[role].front().path;
+        eo.gt_spec = "hdf5:" + (role == "tapvid3d" ? first.parent_path().parent_path() : first.parent_path()).string();
         eo.pred = out / "predictions" / method / role;
-        eo.families = role == "kubric" ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid2d,
-                                                                   MetricFamily::kTapvid3d, MetricFamily::kNovelView}
-                                       : std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kPointOdyssey};
+        eo.families = role == "kubric"     ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid2d,
+                                                                       MetricFamily::kTapvid3d, MetricFamily::kNovelView}
+                      : role == "tapvid3d" ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid3d}
+                                           : std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kPointOdyssey};
         eo.bootstrap_resamples = options.bootstrap_resamples;
         eo.seed = options.seed;
         eo.out = out / "metrics" / method / role / "results.json";
         const EvalResult er = Evaluate(eo);
         for (const auto& f : er.families) result.summaries[method][role][f.family] = ToSummaries(f.aggregate);
+        if (role == "tapvid3d") {
+          // The benchmark's numbers: the mean of the source means, and each source's mean.
+          for (const auto& f : er.families) {
+            if (f.family != "tapvid3d") continue;
+            auto store = [&](const std::string& key, const metrics::MetricMap& values, int videos) {
+              for (const auto& [name, value] : values) {
+                result.summaries[method][role][key][name] = {value, std::nan(""), std::nan(""), videos};
+              }
+            };
+            store("tapvid3d_overall", f.overall, static_cast<int>(er.videos.size()));
+            for (const auto& [source, values] : f.source_means) {
+              const int videos = static_cast<int>(std::count_if(er.videos.begin(), er.videos.end(),
+                                                                [&](const VideoResult& v) { return v.source == source; }));
+              store("tapvid3d_" + source, values, videos);
+            }
+          }
+        }
         if (role == "kubric") {
           for (const auto& v : er.videos) {
             auto fam = v.families.find("seed3d");
@@ -950,6 +1067,19 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         "docs/external.md)", peer);
   }
   for (const auto& e : options.external_3d) ctx.absent.erase(e.name);
+  if (!by_role["tapvid3d"].empty()) {
+    for (const auto& m : methods) {
+      if (runs_on(m, "tapvid3d")) continue;
+      const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), m) != tracker_methods.end();
+      ctx.absent_in_role["tapvid3d"][m] =
+          is_tracker ? "reproduce does not run the tracker on TAPVid-3D"
+                     : "needs depth, which TAPVid-3D does not ship (lt3d reproduce --depth DIR, a <source>/<video>.npy of "
+                       "(T,H,W) metres per video)";
+    }
+    for (const std::string m : {"tracker", "chain-model"}) {
+      if (!ctx.absent.count(m)) ctx.absent_in_role["tapvid3d"][m] = "reproduce does not run the tracker on TAPVid-3D";
+    }
+  }
   for (const auto& [m, why] : ablation_absent) ctx.absent[m] = why;
   if (tracker_methods.empty()) {
     ctx.absent["tracker"] = tracker_absent;

@@ -70,6 +70,13 @@ struct ReproduceOptions {
   // videos are converted once to canonical HDF5 under DIR/data/real/<name>.
   std::vector<std::string> suites = {"synthetic"};
   std::string data_root;  // empty: loaders' DataRoot() ($LT3D_DATA_ROOT, else ~/lt3d_data)
+  // "tapvid3d" in suites: the TAPVid-3D videos of <data root>/tapvid3d/<split>/{adt,drivetrack,
+  // pstudio}/*.npz fill the TAPVid-3D table per source and overall (the tapvid3d role). They ship
+  // no depth maps: the methods that need depth (lifted 2D trackers, chain-gt) run there only with
+  // depth_dir, one <source>/<video>.npy (or .npz with key 'depth') of (T,H,W) metres per video;
+  // static and the external 3D trackers run in any case; the tracker does not run there.
+  std::string tapvid3d_split = "minival";  // or "full_eval"
+  std::filesystem::path depth_dir;
   bool quick = false;  // the reduced CI suite (SuiteOptions::Quick())
   SuiteOptions suite;  // used when quick is false
   bool force = false;  // recompute cached outputs

@@ -48,9 +48,18 @@ TEST_CASE("lt3d reproduce --suite pointodyssey scores the real dataset in the od
 TEST_CASE("lt3d reproduce --suite refuses unknown and absent datasets with one line") {
   const fs::path dir = test::ScratchDir("reproduce_suite_bad");
   fs::create_directories(dir / "empty_root");
-  const auto unknown = test::RunLt3d("-q reproduce --suite tapvid3d --out " + (dir / "a").string() + kSmall);
+  const auto unknown = test::RunLt3d("-q reproduce --suite davis --out " + (dir / "a").string() + kSmall);
   CHECK(unknown.exit_code == 1);
-  CHECK(unknown.output.find("--suite tapvid3d: not one of synthetic, kubric, pointodyssey") != std::string::npos);
+  CHECK(unknown.output.find("--suite davis: not one of synthetic, kubric, pointodyssey, tapvid3d") != std::string::npos);
+  const auto no_tapvid3d = test::RunLt3d("-q reproduce --suite tapvid3d --root " + (dir / "empty_root").string() +
+                                         " --out " + (dir / "c").string() + kSmall);
+  CHECK(no_tapvid3d.exit_code == 1);
+  CHECK(no_tapvid3d.output.find("reproduce --suite tapvid3d: " + (dir / "empty_root" / "tapvid3d" / "minival").string() +
+                                " not found") != std::string::npos);
+  const auto bad_split = test::RunLt3d("-q reproduce --suite tapvid3d --tapvid3d-split val --out " + (dir / "c").string() + kSmall);
+  CHECK(bad_split.exit_code == 1);
+  CHECK(bad_split.output.find("--tapvid3d-split val: expected minival or full_eval") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "c" / "results.json"));
   const auto absent = test::RunLt3d("-q reproduce --suite pointodyssey --root " + (dir / "empty_root").string() +
                                     " --out " + (dir / "b").string() + kSmall);
   CHECK(absent.exit_code == 1);
