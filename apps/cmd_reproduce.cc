@@ -18,6 +18,10 @@ void SetupReproduce(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--tapvid3d-split", options->tapvid3d_split, "--suite tapvid3d: minival or full_eval")
       ->capture_default_str();
+  app.add_option("--tapvid3d-scaling", options->tapvid3d_scaling,
+                 "Scaling of predictions in the TAPVid-3D metrics: median (official), none, mean, per_trajectory, "
+                 "median_on_queries, reproduce_2d")
+      ->capture_default_str();
   app.add_option("--depth", options->depth_dir,
                  "--suite tapvid3d: depth per video, <source>/<video>.npy (or .npz, key depth) of (T,H,W) metres, for "
                  "the methods that need depth");

@@ -279,7 +279,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       cols.push_back({{"average_pts_within_thresh", "APD3D" + suffix}, family});
       cols.push_back({{"occlusion_accuracy", "OA" + suffix}, family});
     }
-    Table t = MakeTable("tapvid3d", "TAPVid-3D metrics (3D AJ, APD3D, OA; median scaling)", role, cols, ctx);
+    Table t = MakeTable("tapvid3d", fmt::format("TAPVid-3D metrics (3D AJ, APD3D, OA; {} scaling)", ctx.tapvid3d_scaling),
+                        role, cols, ctx);
     if (!real) {
       t.data += "; TAPVid-3D metrics on these videos, not the TAPVid-3D benchmark videos (lt3d reproduce --suite tapvid3d)";
     } else {
@@ -295,8 +296,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     Add3dRows(t, role, cols, s, ctx);
     t.notes.push_back("The official TAPVid-3D protocol (tapnet compute_tapvid3d_metrics): every frame scored, the query "
                       "frame too; thresholds of 1-16 px at the GT depth, from frame 0's intrinsics scaled to a 256-pixel "
-                      "short side; each video's prediction scaled by its median GT norm over its median predicted norm "
-                      "(points visible in both).");
+                      "short side; with the official median scaling, each video's prediction is scaled by its median GT norm "
+                      "over its median predicted norm (points visible in both); --tapvid3d-scaling picks another.");
     t.notes.push_back("No published TAPVid-3D numbers are shown: the peers' rows of that benchmark belong to its own "
                       "videos, which this run did not score.");
     tables.push_back(t);

@@ -18,6 +18,7 @@ struct TableContext {
   std::map<std::string, int> num_videos;
   std::vector<std::string> trackers_2d;  // as run, e.g. {"oracle2d", "klt", "dis"}
   std::vector<std::string> interps;      // {"bilinear", "nearest", "edge-aware"}
+  std::string tapvid3d_scaling = "median";  // of the TAPVid-3D metrics
   std::vector<std::string> methods_3d;   // {"chain-gt", ...}
   // External 3D trackers scored as given (ReproduceOptions::external_3d), by name.
   std::vector<std::string> externals_3d;

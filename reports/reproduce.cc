@@ -25,6 +25,7 @@
 #include "core/npz.h"
 #include "metrics/aggregate.h"
 #include "metrics/seed3d.h"
+#include "metrics/tapvid3d.h"
 #include "reports/evaluate.h"
 #include "reports/paper_tables.h"
 #include "reports/renders.h"
@@ -66,6 +67,13 @@ std::string ReproduceOptions::Validate() const {
   if (!depth_dir.empty()) {
     std::error_code error;
     if (!fs::is_directory(depth_dir, error)) return fmt::format("--depth {}: not a folder", depth_dir.string());
+  }
+  try {
+    if (metrics::ParseTapvid3dScaling(tapvid3d_scaling) == metrics::Tapvid3dScaling::kLocalNeighborhood) {
+      return "--tapvid3d-scaling local_neighborhood is trackwise only; pick a per-video scaling";
+    }
+  } catch (const InvalidArgument& e) {
+    return fmt::format("--tapvid3d-scaling: {}", e.what());
   }
   if (interps.empty()) return "at least one depth interpolation is needed";
   for (const auto& i : interps) {
@@ -923,6 +931,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                            : std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kPointOdyssey};
         eo.bootstrap_resamples = options.bootstrap_resamples;
         eo.seed = options.seed;
+        eo.tapvid3d_scaling = metrics::ParseTapvid3dScaling(options.tapvid3d_scaling);
         eo.out = out / "metrics" / method / role / "results.json";
         const EvalResult er = Evaluate(eo);
         for (const auto& f : er.families) result.summaries[method][role][f.family] = ToSummaries(f.aggregate);
@@ -1057,6 +1066,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) ctx.absent.erase(e.name + "+" + in);
     if (e.name != "tapir" && e.name != "cotracker" && e.name != "pips") ctx.trackers_2d.push_back(e.name);
   }
+  ctx.tapvid3d_scaling = options.tapvid3d_scaling;
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
   for (const auto& e : options.external_3d) ctx.externals_3d.push_back(e.name);

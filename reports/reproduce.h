@@ -77,6 +77,9 @@ struct ReproduceOptions {
   // static and the external 3D trackers run in any case; the tracker does not run there.
   std::string tapvid3d_split = "minival";  // or "full_eval"
   std::filesystem::path depth_dir;
+  // The TAPVid-3D metrics' scaling of each prediction (metrics/tapvid3d.h names; the official
+  // benchmark's is median; local_neighborhood is trackwise only and refused).
+  std::string tapvid3d_scaling = "median";
   bool quick = false;  // the reduced CI suite (SuiteOptions::Quick())
   SuiteOptions suite;  // used when quick is false
   bool force = false;  // recompute cached outputs

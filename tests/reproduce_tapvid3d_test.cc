@@ -70,6 +70,19 @@ TEST_CASE("lt3d reproduce --suite tapvid3d fills the TAPVid-3D table per source,
   CHECK(table.find("real TAPVid-3D minival (2 videos") != std::string::npos);
   CHECK(table.find("needs depth, which TAPVid-3D does not ship (lt3d reproduce --depth DIR") != std::string::npos);
 
+  // Another scaling is an option: the table names it, and the numbers are that scaling's.
+  const auto unscaled = test::RunLt3d(suite + " --tapvid3d-scaling none --out " + (dir / "none").string() + kSmall);
+  INFO(unscaled.output);
+  REQUIRE(unscaled.exit_code == 0);
+  CHECK(ReadFileBytes(dir / "none" / "tables" / "tapvid3d.md").find("none scaling") != std::string::npos);
+  const auto none = nlohmann::json::parse(ReadFileBytes(dir / "none" / "results.json"));
+  CHECK(none["methods"]["static"]["tapvid3d"]["tapvid3d_overall"]["average_pts_within_thresh"]["mean"].get<double>() !=
+        overall);
+  const auto neighbourhood = test::RunLt3d(suite + " --tapvid3d-scaling local_neighborhood --out " +
+                                           (dir / "ln").string() + kSmall);
+  CHECK(neighbourhood.exit_code == 1);
+  CHECK(neighbourhood.output.find("local_neighborhood is trackwise only") != std::string::npos);
+
   // With depth: the oracle's 2D tracks lifted with the true depth land far closer than static.
   const auto with = test::RunLt3d(suite + " --depth " + (dir / "depth").string() + " --out " + (dir / "depth_out").string() +
                                   kSmall);
