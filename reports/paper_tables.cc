@@ -1,5 +1,7 @@
 #include "reports/paper_tables.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 namespace lt3d::reports {
@@ -14,6 +16,11 @@ Cell Lookup(const HarnessSummaries& s, const TableContext& ctx, const std::strin
             const std::string& family, const std::string& metric) {
   auto absent = ctx.absent.find(method);
   if (absent != ctx.absent.end()) return Cell::Missing(absent->second);
+  auto role_absent = ctx.absent_in_role.find(role);
+  if (role_absent != ctx.absent_in_role.end()) {
+    auto why = role_absent->second.find(method);
+    if (why != role_absent->second.end()) return Cell::Missing(why->second);
+  }
   auto m = s.find(method);
   if (m == s.end()) return Cell::Missing(fmt::format("{} was not run", method));
   auto r = m->second.find(role);
@@ -35,6 +42,23 @@ struct ColumnSource {
   Column column;
   std::string family;
 };
+
+// The moving/static split of the 3D δ (metrics/seed3d.h) that every 3D table shows beside its
+// own columns, with `prefix` before each label ("3D " or "").
+std::vector<ColumnSource> MotionSplitColumns(const std::string& prefix) {
+  return {{{"delta_avg_moving", prefix + "δavg moving"}, "seed3d"},
+          {{"delta_avg_static", prefix + "δavg static"}, "seed3d"},
+          {{"delta_avg_occluded_moving", prefix + "δavg occ moving"}, "seed3d"}};
+}
+
+std::vector<ColumnSource> WithMotionSplit(std::vector<ColumnSource> cols, const std::string& prefix) {
+  for (auto& c : MotionSplitColumns(prefix)) cols.push_back(std::move(c));
+  return cols;
+}
+
+constexpr const char* kMotionNote =
+    "moving / static: the GT points more / not more than 1 cm from their track's query point "
+    "(docs/metrics.md); 'queries held still' is exact on the static ones.";
 
 Row MakeRow(const std::string& label, const std::string& paper_method, Values paper, const std::string& method,
             const std::string& role, const std::vector<ColumnSource>& cols, const HarnessSummaries& s,
@@ -73,9 +97,15 @@ std::string MethodLabel(const std::string& id) {
   static const std::map<std::string, std::string> fixed = {
       {"chain-gt", "Chaining GT flow + noise (oracle)"},
       {"chain-model", "Scene-flow chaining (stage-1 model)"},
+      {"static", "queries held still"},
       {"tracker", "lt3d tracker (the paper's method)"}};
+  static const std::map<std::string, std::string> peers_3d = {
+      {"spatialtracker", "SpatialTracker"}, {"delta", "DELTA"}, {"tapip3d", "TAPIP3D"},
+      {"scenetracker", "SceneTracker"},     {"cotracker3", "CoTracker3"}};
   auto f = fixed.find(id);
   if (f != fixed.end()) return f->second;
+  auto peer = peers_3d.find(id);
+  if (peer != peers_3d.end()) return peer->second + " (external 3D)";
   const auto plus = id.find('+');
   if (plus != std::string::npos) {
     auto t = trackers.find(id.substr(0, plus));
@@ -85,15 +115,33 @@ std::string MethodLabel(const std::string& id) {
   return id;
 }
 
+namespace {
+
+std::string External3dLabel(const std::string& name) {
+  const std::string label = MethodLabel(name);
+  return label == name ? name + " (external 3D)" : label;
+}
+
+// The rows every 3D table ends with: the built-in 3D methods, then the external 3D trackers
+// (labelled "NAME (external 3D)" unless a peer's label applies).
+void Add3dRows(Table& t, const std::string& role, const std::vector<ColumnSource>& cols, const HarnessSummaries& s,
+               const TableContext& ctx) {
+  for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, role, cols, s, ctx));
+  for (const auto& m : ctx.externals_3d) t.rows.push_back(MakeRow(External3dLabel(m), "", {}, m, role, cols, s, ctx));
+}
+
+}  // namespace
+
 std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContext& ctx) {
   std::vector<Table> tables;
   const std::string first_interp = ctx.interps.empty() ? "bilinear" : ctx.interps.front();
 
   // 3D Kubric.
   {
-    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "seed3d"},
-                                            {{"delta_avg", "3D δavg"}, "seed3d"},
-                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
+    const std::vector<ColumnSource> cols = WithMotionSplit({{{"occlusion_accuracy", "OA"}, "seed3d"},
+                                                            {{"delta_avg", "3D δavg"}, "seed3d"},
+                                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}},
+                                                           "");
     Table t = MakeTable("kubric3d", "3D Kubric", "kubric", cols, ctx);
     t.rows.push_back(MakeRow("TAPIR, lifted (bilinear)", "TAPIR", {96.5, 46.9, 3.8}, "tapir+bilinear", "kubric", cols, s, ctx));
     t.rows.push_back(MakeRow("CoTracker, lifted (bilinear)", "CoTracker", {92.5, 57.8, 8.7}, "cotracker+bilinear", "kubric",
@@ -105,16 +153,24 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    Add3dRows(t, "kubric", cols, s, ctx);
+    // The peers' 3D trackers keep their rows here, missing with how to give them, when not given.
+    for (const auto& peer : External3dPeers()) {
+      if (std::find(ctx.externals_3d.begin(), ctx.externals_3d.end(), peer) == ctx.externals_3d.end()) {
+        t.rows.push_back(MakeRow(External3dLabel(peer), "", {}, peer, "kubric", cols, s, ctx));
+      }
+    }
     t.notes.push_back("OA of a 2D-lifted method is its 2D tracker's occlusion accuracy; δ in 1-16 cm, query frames excluded (strided).");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
   // Interpolation ablation.
   {
-    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "seed3d"},
-                                            {{"delta_avg", "3D δavg"}, "seed3d"},
-                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}};
+    const std::vector<ColumnSource> cols = WithMotionSplit({{{"occlusion_accuracy", "OA"}, "seed3d"},
+                                                            {{"delta_avg", "3D δavg"}, "seed3d"},
+                                                            {{"delta_avg_occluded", "3D δavg occ"}, "seed3d"}},
+                                                           "");
     Table t = MakeTable("interp", "Interpolation ablation (depth sampling of 2D tracks)", "kubric", cols, ctx);
     const std::vector<std::tuple<std::string, std::string, Values, std::string>> paper = {
         {"CoTracker, bilinear (BI)", "CoTracker BI", {92.5, 57.8, 8.7}, "cotracker+bilinear"},
@@ -129,7 +185,11 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
         t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
       }
     }
+    for (const auto& m : ctx.methods_3d) {
+      if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    }
     t.notes.push_back("edge-aware is lt3d's addition: at a depth discontinuity it takes the corner depth closest to the track's previous depth.");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
@@ -140,6 +200,8 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       cols.push_back({{"survival_rate_" + w, "SR " + w}, "odyssey_windows"});
       cols.push_back({{"delta_avg_" + w, "δavg " + w}, "odyssey_windows"});
     }
+    cols.push_back({{"delta_avg_moving_full", "δavg moving full"}, "odyssey_windows"});
+    cols.push_back({{"delta_avg_static_full", "δavg static full"}, "odyssey_windows"});
     Table t = MakeTable("odyssey3d", "3D PointOdyssey (first 128 / 512 frames, full sequence)", "odyssey", cols, ctx);
     t.rows.push_back(MakeRow("PIPS++, lifted", "PIPS++", {64.4, 35.0, 39.7, 26.4, 16.0, 14.0}, "pips+bilinear", "odyssey",
                              cols, s, ctx));
@@ -149,8 +211,9 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "odyssey", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "odyssey", cols, s, ctx));
+    Add3dRows(t, "odyssey", cols, s, ctx);
     t.notes.push_back("Queries at frame 0; SR = survival rate at 50 cm; δavg over visible points. A window longer than the videos is missing.");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
@@ -170,7 +233,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    Add3dRows(t, "kubric", cols, s, ctx);
     t.notes.push_back("3D methods are scored on their predictions projected into the original camera.");
     tables.push_back(t);
   }
@@ -199,12 +262,54 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
     tables.push_back(t);
   }
 
+  // TAPVid-3D metrics: on the TAPVid-3D videos per source and overall (the mean of the source
+  // means) when the run has them (--suite tapvid3d), else on the synthetic Kubric test videos,
+  // and the table says which.
+  {
+    const auto tv = ctx.num_videos.find("tapvid3d");
+    const bool real = tv != ctx.num_videos.end() && tv->second > 0;
+    const std::string role = real ? "tapvid3d" : "kubric";
+    std::vector<ColumnSource> cols;
+    const std::vector<std::string> groups = real ? std::vector<std::string>{"adt", "drivetrack", "pstudio", "overall"}
+                                                 : std::vector<std::string>{""};
+    for (const auto& g : groups) {
+      const std::string family = g.empty() ? "tapvid3d" : "tapvid3d_" + g;
+      const std::string suffix = g.empty() ? "" : " " + g;
+      cols.push_back({{"average_jaccard", "3D AJ" + suffix}, family});
+      cols.push_back({{"average_pts_within_thresh", "APD3D" + suffix}, family});
+      cols.push_back({{"occlusion_accuracy", "OA" + suffix}, family});
+    }
+    Table t = MakeTable("tapvid3d", fmt::format("TAPVid-3D metrics (3D AJ, APD3D, OA; {} scaling)", ctx.tapvid3d_scaling),
+                        role, cols, ctx);
+    if (!real) {
+      t.data += "; TAPVid-3D metrics on these videos, not the TAPVid-3D benchmark videos (lt3d reproduce --suite tapvid3d)";
+    } else {
+      t.notes.push_back("Per source: the mean over its videos; overall: the mean of the source means (the benchmark's "
+                        "number). No interval: the sources are not resampled.");
+    }
+    t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", role, cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", role, cols, s, ctx));
+    for (const auto& tr : ctx.trackers_2d) {
+      const std::string id = tr + "+" + first_interp;
+      t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, role, cols, s, ctx));
+    }
+    Add3dRows(t, role, cols, s, ctx);
+    t.notes.push_back("The official TAPVid-3D protocol (tapnet compute_tapvid3d_metrics): every frame scored, the query "
+                      "frame too; thresholds of 1-16 px at the GT depth, from frame 0's intrinsics scaled to a 256-pixel "
+                      "short side; with the official median scaling, each video's prediction is scaled by its median GT norm "
+                      "over its median predicted norm (points visible in both); --tapvid3d-scaling picks another.");
+    t.notes.push_back("No published TAPVid-3D numbers are shown: the peers' rows of that benchmark belong to its own "
+                      "videos, which this run did not score.");
+    tables.push_back(t);
+  }
+
   // Novel view.
   {
     std::vector<ColumnSource> cols;
     for (int a : {0, 15, 30, 45, 60, 75, 90}) {
       cols.push_back({{fmt::format("delta_avg_{}deg", a), fmt::format("{}°", a)}, "novelview"});
     }
+    cols = WithMotionSplit(std::move(cols), "3D ");
     Table t = MakeTable("novelview", "Novel view: 2D δavg with the camera rotated about the world z-axis", "kubric",
                         cols, ctx);
     t.rows.push_back(MakeRow("CoTracker, lifted", "CoTracker", {93.8, 87.1, 81.2, 74.4, 65.4, 52.4, 43.8},
@@ -215,17 +320,20 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "kubric", cols, s, ctx));
     }
-    for (const auto& m : ctx.methods_3d) t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    Add3dRows(t, "kubric", cols, s, ctx);
+    t.notes.push_back("The 3D columns are the seed3d δ in the world frame (one value per method, not per angle).");
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 
   // Ablations of the tracker.
   {
-    const std::vector<ColumnSource> cols = {{{"occlusion_accuracy", "OA"}, "tapvid2d"},
-                                            {{"average_pts_within_thresh", "2D δ"}, "tapvid2d"},
-                                            {{"delta_avg_occluded_2d", "2D δ occ"}, "tapvid2d_occluded"},
-                                            {{"delta_avg", "3D δ"}, "seed3d"},
-                                            {{"delta_avg_occluded", "3D δ occ"}, "seed3d"}};
+    const std::vector<ColumnSource> cols = WithMotionSplit({{{"occlusion_accuracy", "OA"}, "tapvid2d"},
+                                                            {{"average_pts_within_thresh", "2D δ"}, "tapvid2d"},
+                                                            {{"delta_avg_occluded_2d", "2D δ occ"}, "tapvid2d_occluded"},
+                                                            {{"delta_avg", "3D δ"}, "seed3d"},
+                                                            {{"delta_avg_occluded", "3D δ occ"}, "seed3d"}},
+                                                           "3D ");
     Table t = MakeTable("ablations", "Ablations of the tracker", "kubric", cols, ctx);
     const std::vector<std::tuple<std::string, std::string, Values>> rows = {
         {"multiple appearances + motion prior", "tracker", {93.4, 87.0, 60.8, 73.1, 44.0}},
@@ -234,6 +342,10 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
         {"without smoothness loss", "tracker-no-smoothness", {92.4, 83.0, 55.3, 55.3, 30.0}},
         {"with rigidity + isometry losses", "tracker", {93.4, 86.8, 60.9, 73.1, 44.4}}};
     for (const auto& [label, id, values] : rows) t.rows.push_back(MakeRow(label, label, values, id, "kubric", cols, s, ctx));
+    for (const auto& m : ctx.methods_3d) {
+      if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
+    }
+    t.notes.push_back(kMotionNote);
     tables.push_back(t);
   }
 

@@ -21,8 +21,11 @@
 #include "lifting/depth_sampling.h"
 #include "lifting/lift.h"
 #include "loaders/data_spec.h"
+#include "loaders/tapvid3d.h"
+#include "core/npz.h"
 #include "metrics/aggregate.h"
 #include "metrics/seed3d.h"
+#include "metrics/tapvid3d.h"
 #include "reports/evaluate.h"
 #include "reports/paper_tables.h"
 #include "reports/renders.h"
@@ -48,15 +51,29 @@ const std::map<std::string, std::pair<std::string, std::string>>& RealSuites() {
 
 std::string ReproduceOptions::Validate() const {
   if (out_dir.empty()) return "the output folder must not be empty";
-  if (suites.empty()) return "--suite: name at least one of synthetic, kubric, pointodyssey";
+  if (suites.empty()) return "--suite: name at least one of synthetic, kubric, pointodyssey, tapvid3d";
   for (size_t i = 0; i < suites.size(); ++i) {
-    if (suites[i] != "synthetic" && RealSuites().count(suites[i]) == 0) {
-      return fmt::format("--suite {}: not one of synthetic, kubric, pointodyssey (the datasets that fill the paper's "
+    if (suites[i] != "synthetic" && suites[i] != "tapvid3d" && RealSuites().count(suites[i]) == 0) {
+      return fmt::format("--suite {}: not one of synthetic, kubric, pointodyssey, tapvid3d (the datasets that fill the "
                          "tables; score others with lt3d eval)", suites[i]);
     }
     if (std::find(suites.begin(), suites.begin() + i, suites[i]) != suites.begin() + i) {
       return fmt::format("--suite {} given twice", suites[i]);
     }
+  }
+  if (tapvid3d_split != "minival" && tapvid3d_split != "full_eval") {
+    return fmt::format("--tapvid3d-split {}: expected minival or full_eval", tapvid3d_split);
+  }
+  if (!depth_dir.empty()) {
+    std::error_code error;
+    if (!fs::is_directory(depth_dir, error)) return fmt::format("--depth {}: not a folder", depth_dir.string());
+  }
+  try {
+    if (metrics::ParseTapvid3dScaling(tapvid3d_scaling) == metrics::Tapvid3dScaling::kLocalNeighborhood) {
+      return "--tapvid3d-scaling local_neighborhood is trackwise only; pick a per-video scaling";
+    }
+  } catch (const InvalidArgument& e) {
+    return fmt::format("--tapvid3d-scaling: {}", e.what());
   }
   if (interps.empty()) return "at least one depth interpolation is needed";
   for (const auto& i : interps) {
@@ -74,22 +91,34 @@ std::string ReproduceOptions::Validate() const {
     if (info.lifts_2d) return fmt::format("'{}' is a 2D tracker, not a 3D method", m);
     if (!info.unavailable.empty()) return info.unavailable;
   }
-  for (size_t i = 0; i < external.size(); ++i) {
-    const ExternalPredictions& e = external[i];
-    const bool plain = !e.name.empty() && std::all_of(e.name.begin(), e.name.end(), [](char c) {
+  // External names (2D, then 3D) and folders; a 3D name is a method id itself, so it must not be
+  // one of the built-in or tracker methods either.
+  std::set<std::string> names_seen;
+  auto check_external = [&](const std::string& name, const fs::path& dir, bool is_3d) -> std::string {
+    const char* option = is_3d ? "external-3d" : "external";
+    const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
       return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
     });
-    if (!plain) return fmt::format("external name '{}': use lower-case letters, digits, '-' and '_'", e.name);
+    if (!plain) return fmt::format("{} name '{}': use lower-case letters, digits, '-' and '_'", option, name);
     const auto known = Baselines();
-    const bool builtin = std::any_of(known.begin(), known.end(), [&](const BaselineInfo& b) { return b.name == e.name; });
-    if (builtin || std::find(trackers_2d.begin(), trackers_2d.end(), e.name) != trackers_2d.end()) {
-      return fmt::format("external name '{}' is the name of a built-in method", e.name);
+    const bool builtin = std::any_of(known.begin(), known.end(), [&](const BaselineInfo& b) { return b.name == name; });
+    bool tracker_method = name == "tracker" || name == "tracker-stage1";
+    for (const auto& a : TrackerAblations()) tracker_method = tracker_method || a.method == name;
+    if (builtin || tracker_method || std::find(trackers_2d.begin(), trackers_2d.end(), name) != trackers_2d.end()) {
+      return fmt::format("{} name '{}' is the name of a built-in method", option, name);
     }
-    for (size_t j = 0; j < i; ++j) {
-      if (external[j].name == e.name) return fmt::format("external name '{}' given twice", e.name);
-    }
+    if (!names_seen.insert(name).second) return fmt::format("external name '{}' given twice", name);
     std::error_code error;
-    if (!fs::is_directory(e.dir, error)) return fmt::format("external {}: {} is not a folder", e.name, e.dir.string());
+    if (!fs::is_directory(dir, error)) return fmt::format("{} {}: {} is not a folder", option, name, dir.string());
+    return "";
+  };
+  for (const auto& e : external) {
+    const std::string bad = check_external(e.name, e.dir, false);
+    if (!bad.empty()) return bad;
+  }
+  for (const auto& e : external_3d) {
+    const std::string bad = check_external(e.name, e.dir, true);
+    if (!bad.empty()) return bad;
   }
   if (bootstrap_resamples < 0) return "bootstrap resamples must be >= 0";
   for (const auto& e : sceneflow_estimators) {
@@ -99,26 +128,55 @@ std::string ReproduceOptions::Validate() const {
   return EffectiveSuite().Validate();
 }
 
-ExternalPredictions ExternalPredictions::Parse(const std::string& text) {
+namespace {
+
+// "NAME=DIR" or "NAME=DIR:SUFFIX" with SUFFIX one of `suffixes` (else a colon belongs to the
+// folder's path): name, folder and the suffix found (empty when none).
+struct NameDirSuffix {
+  std::string name, dir, suffix;
+};
+NameDirSuffix SplitExternal(const std::string& text, const std::string& option, const std::vector<std::string>& suffixes,
+                            const std::string& form) {
   const auto eq = text.find('=');
   LT3D_CHECK_INPUT(eq != std::string::npos && eq > 0 && eq + 1 < text.size(), InvalidArgument,
-                   "--external '{}': expected NAME=DIR or NAME=DIR:COORDS (COORDS pixel, raster or normalized)", text);
-  ExternalPredictions e;
-  e.name = text.substr(0, eq);
-  std::string dir = text.substr(eq + 1);
-  const auto colon = dir.rfind(':');
-  if (colon != std::string::npos) {
-    // A suffix naming a convention (else the colon belongs to the folder's path).
-    for (CoordConvention c : {CoordConvention::kPixel, CoordConvention::kRaster, CoordConvention::kNormalized}) {
-      if (dir.substr(colon + 1) == CoordConventionName(c)) {
-        e.coords = c;
-        dir = dir.substr(0, colon);
-        break;
-      }
-    }
+                   "--{} '{}': expected {}", option, text, form);
+  NameDirSuffix out{text.substr(0, eq), text.substr(eq + 1), ""};
+  const auto colon = out.dir.rfind(':');
+  if (colon != std::string::npos &&
+      std::find(suffixes.begin(), suffixes.end(), out.dir.substr(colon + 1)) != suffixes.end()) {
+    out.suffix = out.dir.substr(colon + 1);
+    out.dir = out.dir.substr(0, colon);
   }
-  e.dir = dir;
+  return out;
+}
+
+}  // namespace
+
+ExternalPredictions ExternalPredictions::Parse(const std::string& text) {
+  std::vector<std::string> suffixes;
+  for (CoordConvention c : {CoordConvention::kPixel, CoordConvention::kRaster, CoordConvention::kNormalized}) {
+    suffixes.push_back(CoordConventionName(c));
+  }
+  const NameDirSuffix parts = SplitExternal(text, "external", suffixes, "NAME=DIR or NAME=DIR:COORDS (COORDS pixel, raster or normalized)");
+  ExternalPredictions e;
+  e.name = parts.name;
+  e.dir = parts.dir;
+  if (!parts.suffix.empty()) e.coords = ParseCoordConvention(parts.suffix);
   return e;
+}
+
+External3dPredictions External3dPredictions::Parse(const std::string& text) {
+  const NameDirSuffix parts = SplitExternal(text, "external-3d", {"camera", "world"}, "NAME=DIR, NAME=DIR:camera or NAME=DIR:world");
+  External3dPredictions e;
+  e.name = parts.name;
+  e.dir = parts.dir;
+  if (!parts.suffix.empty()) e.frame = ParsePointFrame(parts.suffix);
+  return e;
+}
+
+const std::vector<std::string>& External3dPeers() {
+  static const std::vector<std::string> peers = {"spatialtracker", "delta", "tapip3d", "scenetracker", "cotracker3"};
+  return peers;
 }
 
 const std::vector<TrackerAblation>& TrackerAblations() {
@@ -208,6 +266,105 @@ int Run3dMethod(const std::string& method, const DataEntry& d, const ReproduceOp
   wo.query_mode = seq.query_mode;
   WritePredictionHdf5(path, r.prediction, d.name, wo);
   return 1;
+}
+
+// One external 3D prediction read against its video: the prediction with the GT's queries, and
+// how many points are NaN where the GT is visible (allowed: they score as misses). IoError /
+// FormatError naming the file when it does not match the video.
+struct External3dRead {
+  Prediction prediction;
+  QueryMode query_mode = QueryMode::kFirst;  // the video's
+  long nan_where_visible = 0;
+};
+External3dRead ReadExternal3d(const fs::path& file, const DataEntry& d, PointFrame frame) {
+  const Sequence seq = ReadSequenceHdf5(d.path);
+  PredictionReadOptions ro;
+  ro.width = seq.width;
+  ro.height = seq.height;
+  ro.cameras = seq.cameras;
+  ro.xyz_frame = frame;
+  PredictionLayout layout = PredictionLayout::kHdf5;
+  External3dRead r;
+  r.prediction = ReadPredictionFile(file, *seq.gt, ro, &layout);
+  r.query_mode = seq.query_mode;
+  LT3D_CHECK_INPUT(LayoutHasXyz(layout), FormatError,
+                   "{}: a {} file holds 2D tracks only (expected tracks_XYZ (T,N,3) = ({}, {}, 3) and visibility (T,N), "
+                   "or an lt3d .h5; give 2D predictions with --external)",
+                   file.string(), PredictionLayoutName(layout), d.num_frames, d.num_tracks);
+  const TrackSet& gt = *seq.gt;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    for (int t = 0; t < gt.num_frames; ++t) {
+      if (gt.Valid(i, t) && !gt.Occluded(i, t) && !r.prediction.tracks.Xyz(i, t).allFinite()) ++r.nan_where_visible;
+    }
+  }
+  return r;
+}
+
+// Frames of `base` with the depth of `depth` ((T,H,W) metres) in place of their own.
+class FramesWithDepth : public FrameSource {
+ public:
+  FramesWithDepth(std::shared_ptr<const FrameSource> base, std::vector<float> depth, int height, int width)
+      : base_(std::move(base)), depth_(std::move(depth)), height_(height), width_(width) {}
+  int NumFrames() const override { return base_->NumFrames(); }
+  FrameData Load(int t) const override {
+    FrameData frame = base_->Load(t);
+    frame.depth = cv::Mat(height_, width_, CV_32FC1,
+                          const_cast<float*>(depth_.data()) + static_cast<size_t>(t) * height_ * width_)
+                      .clone();
+    return frame;
+  }
+
+ private:
+  std::shared_ptr<const FrameSource> base_;
+  std::vector<float> depth_;
+  int height_, width_;
+};
+
+// The TAPVid-3D videos of the split, converted once to canonical HDF5 (with the given depth when
+// there is one) under DIR/data/real/tapvid3d/<split>[-depth]/<source>/<video>.h5.
+std::vector<DataEntry> TapVid3dData(const ReproduceOptions& o, const fs::path& data_root) {
+  const fs::path root = data_root / data_manifest::FindManifest("tapvid3d").root / o.tapvid3d_split;
+  std::error_code error;
+  LT3D_CHECK_INPUT(fs::is_directory(root, error), IoError,
+                   "reproduce --suite tapvid3d: {} not found (expected {}/{{adt,drivetrack,pstudio}}/<video>.npz under "
+                   "the data root, as lt3d data list describes)", root.string(), o.tapvid3d_split);
+  const std::vector<fs::path> files = FindTapVid3dFiles(root);
+  LT3D_CHECK_INPUT(!files.empty(), IoError, "reproduce --suite tapvid3d: no .npz video under {}", root.string());
+  const fs::path out = o.out_dir / "data" / "real" / "tapvid3d" / (o.tapvid3d_split + (o.depth_dir.empty() ? "" : "-depth"));
+  std::vector<DataEntry> entries;
+  for (const auto& file : files) {
+    DataEntry d;
+    d.role = "tapvid3d";
+    d.name = TapVid3dSequenceName(file);
+    d.path = out / (d.name + ".h5");
+    if (!o.force && fs::exists(d.path) && IsLt3dHdf5(d.path)) {
+      const TrackSet gt = ReadTrackSetHdf5(d.path);
+      d.num_frames = gt.num_frames;
+      d.num_tracks = gt.num_tracks;
+      d.cached = true;
+      entries.push_back(d);
+      continue;
+    }
+    Sequence seq = LoadTapVid3dSequence(file);
+    if (!o.depth_dir.empty()) {
+      fs::path depth_file = o.depth_dir / (d.name + ".npy");
+      if (!fs::is_regular_file(depth_file, error)) depth_file = o.depth_dir / (d.name + ".npz");
+      LT3D_CHECK_INPUT(fs::is_regular_file(depth_file, error), IoError,
+                       "--depth {}: no {}.npy (nor .npz) for TAPVid-3D video {}", o.depth_dir.string(), d.name, d.name);
+      const std::vector<int64_t> shape = {seq.NumFrames(), seq.height, seq.width};
+      const NpyArray depth = depth_file.extension() == ".npy" ? ReadNpy(depth_file) : NpzReader(depth_file).Read("depth");
+      LT3D_CHECK_INPUT(depth.shape.size() == 3 && static_cast<int64_t>(depth.shape[0]) == shape[0] &&
+                           static_cast<int64_t>(depth.shape[1]) == shape[1] && static_cast<int64_t>(depth.shape[2]) == shape[2],
+                       FormatError, "{}: depth of shape {} (expected (T,H,W) = ({}, {}, {}) metres, as the video)",
+                       depth_file.string(), depth.DescribeShape(), shape[0], shape[1], shape[2]);
+      seq.frames = std::make_shared<FramesWithDepth>(seq.frames, depth.ToFloat(), seq.height, seq.width);
+    }
+    WriteSequenceHdf5(d.path, seq);
+    d.num_frames = seq.NumFrames();
+    d.num_tracks = seq.gt ? seq.gt->num_tracks : 0;
+    entries.push_back(d);
+  }
+  return entries;
 }
 
 #ifdef LT3D_HAVE_TRACKER
@@ -348,6 +505,8 @@ std::map<std::string, SummaryValue> OdysseyWindows(const std::string& method, co
       const auto r = metrics::ComputeSeed3d(g, p, so);
       values["survival_rate_" + w] = r.survival_rate;
       values["delta_avg_" + w] = r.delta_avg;
+      values["delta_avg_moving_" + w] = r.delta_avg_by_motion[metrics::kMoving];
+      values["delta_avg_static_" + w] = r.delta_avg_by_motion[metrics::kStatic];
     }
     per_video.push_back(values);
   }
@@ -449,7 +608,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   // 1. Data: the synthetic suite less the roles real datasets take, then the real datasets.
   std::map<std::string, std::string> real_of_role;  // role -> real dataset
   for (const auto& name : options.suites) {
-    if (name != "synthetic") real_of_role[RealSuites().at(name).first] = name;
+    if (name != "synthetic" && name != "tapvid3d") real_of_role[RealSuites().at(name).first] = name;
   }
   std::vector<SuiteEntry> suite;
   if (std::find(options.suites.begin(), options.suites.end(), "synthetic") != options.suites.end()) {
@@ -499,52 +658,92 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     result.stages.push_back({"real data", true, fmt::format("{}: {} {} videos as the {} role ({} converted now)", name,
                                                             files.size(), split, role, converted.converted)});
   }
+  if (std::find(options.suites.begin(), options.suites.end(), "tapvid3d") != options.suites.end()) {
+    const std::vector<DataEntry> videos = TapVid3dData(options, data_root);
+    result.data.insert(result.data.end(), videos.begin(), videos.end());
+    real_description["tapvid3d"] = fmt::format("real TAPVid-3D {} ({} videos under {}{})", options.tapvid3d_split,
+                                               videos.size(), (data_root / "tapvid3d" / options.tapvid3d_split).string(),
+                                               options.depth_dir.empty() ? ", no depth" : ", depth from " + options.depth_dir.string());
+    result.stages.push_back({"real data", true, fmt::format("tapvid3d: {} {} videos as the tapvid3d role{}", videos.size(),
+                                                            options.tapvid3d_split,
+                                                            options.depth_dir.empty() ? "" : " with the given depth")});
+  }
   std::map<std::string, std::vector<DataEntry>> by_role;
   for (const auto& d : result.data) by_role[d.role].push_back(d);
-  const std::vector<std::string> track_roles = {"kubric", "odyssey"};
-  // External 2D predictions, matched to the videos before any method runs: per role, a file for
-  // every video or for none.
+  const std::vector<std::string> track_roles = {"kubric", "odyssey", "tapvid3d"};
+  // TAPVid-3D ships no depth: without --depth only the methods that need none run there.
+  const bool tapvid3d_has_depth = !options.depth_dir.empty();
+  auto needs_depth = [](const std::string& method) { return method != "static"; };
+  // External 2D and 3D predictions, matched to the videos before any method runs: per role, a
+  // file for every video or for none.
   std::map<std::string, std::vector<std::string>> names_by_role;
   for (const auto& d : result.data) names_by_role[d.role].push_back(d.name);
-  struct ExternalRun {
-    const ExternalPredictions* spec;
+  struct ExternalFiles {
     std::map<std::string, fs::path> file_of;  // video name -> its file
+    std::set<std::string> roles;              // the roles it has files for
   };
-  std::vector<ExternalRun> externals;
-  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
-  for (const auto& e : options.external) {
-    ExternalRun run{&e, {}};
-    std::set<std::string> roles;
+  auto match_external = [&](const std::string& option, const std::string& name, const fs::path& dir) {
+    ExternalFiles files;
     std::string example;
     for (const auto& role : track_roles) {
       std::vector<std::string> missing;
       const std::vector<std::string>& names = names_by_role[role];
-      for (const auto& name : names) {
-        if (example.empty()) example = name;
+      for (const auto& video : names) {
+        if (example.empty()) example = video;
         fs::path file;
         for (const char* ext : {".npz", ".h5"}) {
-          if (fs::is_regular_file(e.dir / (name + ext))) {
-            file = e.dir / (name + ext);
+          if (fs::is_regular_file(dir / (video + ext))) {
+            file = dir / (video + ext);
             break;
           }
         }
         if (file.empty()) {
-          missing.push_back(name);
+          missing.push_back(video);
         } else {
-          run.file_of[name] = file;
+          files.file_of[video] = file;
         }
       }
       if (missing.size() == names.size()) continue;
       LT3D_CHECK_INPUT(missing.empty(), InvalidArgument,
-                       "external {}: {} has files for {} of the {} {} videos ({}.npz or .h5 is missing)", e.name,
-                       e.dir.string(), names.size() - missing.size(), names.size(), role, missing.front());
-      roles.insert(role);
+                       "{} {}: {} has files for {} of the {} {} videos ({}.npz or .h5 is missing)", option, name,
+                       dir.string(), names.size() - missing.size(), names.size(), role, missing.front());
+      files.roles.insert(role);
     }
-    LT3D_CHECK_INPUT(!roles.empty(), InvalidArgument,
-                     "external {}: {} holds no file of this suite's videos (expected <video>.npz or <video>.h5, e.g. {}.npz)",
-                     e.name, e.dir.string(), example);
-    for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = roles;
-    externals.push_back(std::move(run));
+    LT3D_CHECK_INPUT(!files.roles.empty(), InvalidArgument,
+                     "{} {}: {} holds no file of this suite's videos (expected <video>.npz or <video>.h5, e.g. {}.npz)",
+                     option, name, dir.string(), example);
+    return files;
+  };
+  struct ExternalRun {
+    const ExternalPredictions* spec;
+    std::map<std::string, fs::path> file_of;
+  };
+  std::vector<ExternalRun> externals;
+  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
+  for (const auto& e : options.external) {
+    ExternalFiles files = match_external("external", e.name, e.dir);
+    for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = files.roles;
+    externals.push_back({&e, std::move(files.file_of)});
+  }
+  // External 3D predictions are read in full now, so that a file of the wrong shape fails before
+  // any method runs; they are converted to canonical predictions in the methods stage.
+  struct External3dRun {
+    const External3dPredictions* spec;
+    std::map<std::string, fs::path> file_of;
+    long nan_where_visible = 0;
+  };
+  std::vector<External3dRun> externals_3d;
+  for (const auto& e : options.external_3d) {
+    ExternalFiles files = match_external("external-3d", e.name, e.dir);
+    External3dRun run{&e, std::move(files.file_of), 0};
+    for (const auto& d : result.data) {
+      auto file = run.file_of.find(d.name);
+      if (file != run.file_of.end() && files.roles.count(d.role)) {
+        run.nan_where_visible += ReadExternal3d(file->second, d, e.frame).nan_where_visible;
+      }
+    }
+    restricted_roles[e.name] = files.roles;
+    externals_3d.push_back(std::move(run));
   }
 
 
@@ -557,6 +756,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   for (const auto& e : externals) {
     for (const auto& in : options.interps) methods.push_back(e.spec->name + "+" + in);
   }
+  for (const auto& e : externals_3d) methods.push_back(e.spec->name);
   // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey: the
   // tracker only (the paper's PointOdyssey table has no other).
   std::vector<std::string> tracker_methods;
@@ -606,7 +806,14 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   for (const auto& m : tracker_methods) methods.push_back(m);
   // Which roles a method has predictions for.
+  auto is_external_3d = [&](const std::string& method) {
+    return std::any_of(externals_3d.begin(), externals_3d.end(), [&](const External3dRun& e) { return e.spec->name == method; });
+  };
   auto runs_on = [&](const std::string& method, const std::string& role) {
+    if (role == "tapvid3d") {
+      if (std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end()) return false;
+      if (!tapvid3d_has_depth && !is_external_3d(method) && needs_depth(method)) return false;
+    }
     auto restricted = restricted_roles.find(method);
     if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
     const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
@@ -621,18 +828,19 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     Progress progress("methods", jobs);
     int written = 0;
     for (const auto& role : track_roles) {
+      const bool depthless = role == "tapvid3d" && !tapvid3d_has_depth;
       for (const auto& d : by_role[role]) {
         for (const auto& t : options.trackers_2d) {
-          written += Run2dTracker(t, d, options);
+          if (!depthless) written += Run2dTracker(t, d, options);
           progress.Tick();
         }
         for (const auto& m : options.methods_3d) {
-          written += Run3dMethod(m, d, options);
+          if (!depthless || !needs_depth(m)) written += Run3dMethod(m, d, options);
           progress.Tick();
         }
         for (const auto& e : externals) {
           auto file = e.file_of.find(d.name);
-          if (file == e.file_of.end()) continue;
+          if (file == e.file_of.end() || depthless) continue;
           BaselineOptions bo;
           bo.pred2d = file->second;
           bo.coords = e.spec->coords;
@@ -644,8 +852,27 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     progress.Finish();
     result.stages.push_back({"methods", true,
                              fmt::format("{} methods x {} videos ({} predictions computed, the rest cached)",
-                                         methods.size() - tracker_methods.size(),
+                                         methods.size() - tracker_methods.size() - externals_3d.size(),
                                          by_role["kubric"].size() + by_role["odyssey"].size(), written)});
+  }
+  // External 3D predictions, converted anew on every run (cheap, and never stale).
+  for (const auto& e : externals_3d) {
+    int converted = 0;
+    for (const auto& d : result.data) {
+      auto file = e.file_of.find(d.name);
+      if (file == e.file_of.end()) continue;
+      External3dRead r = ReadExternal3d(file->second, d, e.spec->frame);
+      r.prediction.method = e.spec->name;
+      Hdf5WriteOptions wo;
+      wo.query_mode = r.query_mode;
+      WritePredictionHdf5(PredictionPath(out, e.spec->name, d), r.prediction, d.name, wo);
+      ++converted;
+    }
+    result.stages.push_back(
+        {"external 3D", true,
+         fmt::format("{}: {} files from {} ({} frame for .npz), scored without lifting; {} points NaN where the GT is "
+                     "visible (scored as misses)",
+                     e.spec->name, converted, e.spec->dir.string(), PointFrameName(e.spec->frame), e.nan_where_visible)});
   }
 #ifdef LT3D_HAVE_TRACKER
   if (!tracker_jobs.empty()) {
@@ -694,16 +921,37 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         progress.Tick();
         if (by_role[role].empty() || !runs_on(method, role)) continue;
         EvalOptions eo;
-        eo.gt_spec = "hdf5:" + by_role[role].front().path.parent_path().string();  // the role's folder
+        // The role's folder; TAPVid-3D videos sit one level down, in their source's folder.
+        const fs::path first = by_role[role].front().path;
+        eo.gt_spec = "hdf5:" + (role == "tapvid3d" ? first.parent_path().parent_path() : first.parent_path()).string();
         eo.pred = out / "predictions" / method / role;
-        eo.families = role == "kubric" ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid2d,
-                                                                   MetricFamily::kTapvid3d, MetricFamily::kNovelView}
-                                       : std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kPointOdyssey};
+        eo.families = role == "kubric"     ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid2d,
+                                                                       MetricFamily::kTapvid3d, MetricFamily::kNovelView}
+                      : role == "tapvid3d" ? std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kTapvid3d}
+                                           : std::vector<MetricFamily>{MetricFamily::kSeed3d, MetricFamily::kPointOdyssey};
         eo.bootstrap_resamples = options.bootstrap_resamples;
         eo.seed = options.seed;
+        eo.tapvid3d_scaling = metrics::ParseTapvid3dScaling(options.tapvid3d_scaling);
         eo.out = out / "metrics" / method / role / "results.json";
         const EvalResult er = Evaluate(eo);
         for (const auto& f : er.families) result.summaries[method][role][f.family] = ToSummaries(f.aggregate);
+        if (role == "tapvid3d") {
+          // The benchmark's numbers: the mean of the source means, and each source's mean.
+          for (const auto& f : er.families) {
+            if (f.family != "tapvid3d") continue;
+            auto store = [&](const std::string& key, const metrics::MetricMap& values, int videos) {
+              for (const auto& [name, value] : values) {
+                result.summaries[method][role][key][name] = {value, std::nan(""), std::nan(""), videos};
+              }
+            };
+            store("tapvid3d_overall", f.overall, static_cast<int>(er.videos.size()));
+            for (const auto& [source, values] : f.source_means) {
+              const int videos = static_cast<int>(std::count_if(er.videos.begin(), er.videos.end(),
+                                                                [&](const VideoResult& v) { return v.source == source; }));
+              store("tapvid3d_" + source, values, videos);
+            }
+          }
+        }
         if (role == "kubric") {
           for (const auto& v : er.videos) {
             auto fam = v.families.find("seed3d");
@@ -818,8 +1066,30 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) ctx.absent.erase(e.name + "+" + in);
     if (e.name != "tapir" && e.name != "cotracker" && e.name != "pips") ctx.trackers_2d.push_back(e.name);
   }
+  ctx.tapvid3d_scaling = options.tapvid3d_scaling;
   ctx.interps = options.interps;
   ctx.methods_3d = options.methods_3d;
+  for (const auto& e : options.external_3d) ctx.externals_3d.push_back(e.name);
+  result.external_3d_methods = ctx.externals_3d;
+  for (const auto& peer : External3dPeers()) {
+    ctx.absent[peer] = fmt::format(
+        "external 3D predictions not given (lt3d reproduce --external-3d {}=DIR, a <video>.npz per video; "
+        "docs/external.md)", peer);
+  }
+  for (const auto& e : options.external_3d) ctx.absent.erase(e.name);
+  if (!by_role["tapvid3d"].empty()) {
+    for (const auto& m : methods) {
+      if (runs_on(m, "tapvid3d")) continue;
+      const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), m) != tracker_methods.end();
+      ctx.absent_in_role["tapvid3d"][m] =
+          is_tracker ? "reproduce does not run the tracker on TAPVid-3D"
+                     : "needs depth, which TAPVid-3D does not ship (lt3d reproduce --depth DIR, a <source>/<video>.npy of "
+                       "(T,H,W) metres per video)";
+    }
+    for (const std::string m : {"tracker", "chain-model"}) {
+      if (!ctx.absent.count(m)) ctx.absent_in_role["tapvid3d"][m] = "reproduce does not run the tracker on TAPVid-3D";
+    }
+  }
   for (const auto& [m, why] : ablation_absent) ctx.absent[m] = why;
   if (tracker_methods.empty()) {
     ctx.absent["tracker"] = tracker_absent;

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "baselines/external2d.h"
+#include "loaders/prediction_io.h"
 #include "reports/suite.h"
 #include "reports/tables.h"
 
@@ -41,6 +42,25 @@ struct ExternalPredictions {
   static ExternalPredictions Parse(const std::string& text);
 };
 
+// Externally computed 3D predictions (SpatialTracker, DELTA, TAPIP3D, SceneTracker, CoTracker3 or
+// any other 3D tracker), scored directly, without lifting, in every 3D table. `dir` holds one file
+// per video, named after it: <video>.npz in the TAPVid-3D layout (`tracks_XYZ` (T,N,3) and
+// `visibility` (T,N), in each frame's camera frame by default, or in the GT's world frame with
+// `world`) or an lt3d prediction <video>.h5 (world frame). docs/external.md says how each peer's
+// own output becomes this layout. Named after a peer (External3dPeers()), they fill that peer's
+// labelled row; any other name gets a row of its own.
+struct External3dPredictions {
+  std::string name;
+  std::filesystem::path dir;
+  PointFrame frame = PointFrame::kCamera;  // of .npz files
+  // "NAME=DIR", "NAME=DIR:camera" or "NAME=DIR:world"; InvalidArgument naming the form otherwise.
+  static External3dPredictions Parse(const std::string& text);
+};
+
+// The 3D trackers whose rows the tables label: spatialtracker, delta, tapip3d, scenetracker,
+// cotracker3.
+const std::vector<std::string>& External3dPeers();
+
 struct ReproduceOptions {
   std::filesystem::path out_dir = "results";
   // Where the videos come from: "synthetic" (the embedded suite) and real datasets under the data
@@ -50,14 +70,25 @@ struct ReproduceOptions {
   // videos are converted once to canonical HDF5 under DIR/data/real/<name>.
   std::vector<std::string> suites = {"synthetic"};
   std::string data_root;  // empty: loaders' DataRoot() ($LT3D_DATA_ROOT, else ~/lt3d_data)
+  // "tapvid3d" in suites: the TAPVid-3D videos of <data root>/tapvid3d/<split>/{adt,drivetrack,
+  // pstudio}/*.npz fill the TAPVid-3D table per source and overall (the tapvid3d role). They ship
+  // no depth maps: the methods that need depth (lifted 2D trackers, chain-gt) run there only with
+  // depth_dir, one <source>/<video>.npy (or .npz with key 'depth') of (T,H,W) metres per video;
+  // static and the external 3D trackers run in any case; the tracker does not run there.
+  std::string tapvid3d_split = "minival";  // or "full_eval"
+  std::filesystem::path depth_dir;
+  // The TAPVid-3D metrics' scaling of each prediction (metrics/tapvid3d.h names; the official
+  // benchmark's is median; local_neighborhood is trackwise only and refused).
+  std::string tapvid3d_scaling = "median";
   bool quick = false;  // the reduced CI suite (SuiteOptions::Quick())
   SuiteOptions suite;  // used when quick is false
   bool force = false;  // recompute cached outputs
   // 2D trackers lifted to 3D (baselines/registry.h names) and the 3D methods run on every video.
   std::vector<std::string> trackers_2d = {"oracle2d", "klt", "dis"};
   std::vector<std::string> interps = {"bilinear", "nearest", "edge-aware"};
-  std::vector<std::string> methods_3d = {"chain-gt"};
+  std::vector<std::string> methods_3d = {"chain-gt", "static"};
   std::vector<ExternalPredictions> external;  // each lifted with every interpolation
+  std::vector<External3dPredictions> external_3d;  // each scored as it is
   // The paper's tracker ("tracker"), its stage-1 network chained ("chain-model") and run per pair
   // on the flyingthings pairs ("tracker-stage1"), and the stage-2 ablations whose checkpoints are in
   // ablations_dir (TrackerAblations()). Run in builds with the tracker (LibTorch) when the
@@ -126,6 +157,7 @@ struct ReproduceResult {
   // method -> per-video 3D δavg on the kubric videos (the report's distribution plot).
   std::map<std::string, std::vector<double>> kubric_delta_avg_per_video;
   std::vector<Table> tables;
+  std::vector<std::string> external_3d_methods;  // the run's --external-3d names (the report's families)
   std::vector<std::filesystem::path> renders;  // trajectory renders (PNG, MP4), relative to out_dir
   double seconds = 0;
 
