@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Installs the Debian packages lt3d needs to build, test and run (idempotent; needs root or sudo).
-# Each package and why it is here is listed in the README, "Dependencies".
+# Installs the Debian packages lt3d needs to build, test and run (idempotent; as root or with sudo).
+# It is the first step of the README's two commands and of .ci/run, so it needs only what a minimal
+# Debian (debootstrap --variant=minbase) has: bash, coreutils, grep, dpkg and apt-get. make is one
+# of the packages it installs. Each package and why it is here is listed in the README, "Dependencies";
+# scripts/fresh_check.sh checks the whole set-up on a freshly bootstrapped Debian.
 set -euo pipefail
 
 PACKAGES=(
@@ -22,6 +25,11 @@ PACKAGES=(
   clang libclang-rt-dev
 )
 
+for tool in dpkg-query apt-get; do
+  command -v "$tool" >/dev/null ||
+    { echo "setup: $tool not found: lt3d is set up from Debian packages (checked on Debian 12 bookworm)" >&2; exit 1; }
+done
+
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -30,8 +38,14 @@ if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages present"
   exit 0
 fi
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+# env carries DEBIAN_FRONTEND through sudo, which drops the caller's environment.
+as_root=(env DEBIAN_FRONTEND=noninteractive)
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null ||
+    { echo "setup: not root and sudo is not installed: run it as root (bash scripts/setup.sh)" >&2; exit 1; }
+  as_root=(sudo "${as_root[@]}")
+fi
 echo "setup: installing ${missing[*]}"
-$SUDO apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+"${as_root[@]}" apt-get update -qq
+"${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+echo "setup: installed ${#missing[@]} of ${#PACKAGES[@]} packages"
