@@ -8,21 +8,27 @@
 # Not part of .ci/run: it takes most of an hour on 2 cores. Run it whenever the set-up changes.
 #
 # Usage (as root): bash scripts/fresh_check.sh [--command test|reproduce] [--parent DIR]
-#                  [--mirror URL] [--bootstrap-only] [--keep]
+#                  [--mirror URL] [--bootstrap-only] [--run CMD] [--keep]
 #   --command      which README command to run: test (default; bash scripts/setup.sh && make test)
 #                  or reproduce (bash scripts/setup.sh && make reproduce: the full main job)
 #   --parent DIR   where the temporary folder is made (default /var/tmp); needs 20 GiB free
 #   --mirror URL   the Debian mirror (default: the one this machine's apt uses for bookworm)
 #   --bootstrap-only  stop after the bootstrap and a check that the chroot runs
+#   --run CMD      run CMD (bash, in the clone) in place of the README command, e.g. to look into
+#                  a failing set-up step by step: --run 'bash scripts/setup.sh && make build'
 #   --keep         keep the folder (the mounts are undone all the same)
 # Exit status: that of the README command (0 when it passed), 1 for a failure of the check itself.
 set -euo pipefail
+# The whole script is one block, read before it runs: editing or checking out this file during a
+# run (it takes most of an hour) cannot change what the run does next.
+{
 
 suite=bookworm
 command_name=test
 parent=/var/tmp
 mirror=""
 bootstrap_only=0
+run_cmd=""
 keep=0
 need_kib=$((20 * 1024 * 1024))
 
@@ -34,6 +40,7 @@ while [ $# -gt 0 ]; do
     --parent) parent="${2:?--parent needs a folder}"; shift 2 ;;
     --mirror) mirror="${2:?--mirror needs a URL}"; shift 2 ;;
     --bootstrap-only) bootstrap_only=1; shift ;;
+    --run) run_cmd="${2:?--run needs a command}"; shift 2 ;;
     --keep) keep=1; shift ;;
     -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) die "unknown argument '$1' (see --help)" ;;
@@ -92,10 +99,10 @@ result="not run"
 ctest_line=""
 ctest_time=""
 
-# Every mount point at or below the chroot, deepest first (from the kernel's table, not our notes).
-mounts_below_root() {
-  [ -n "$root" ] || return 0
-  awk -v r="$root" '$5 == r || index($5, r "/") == 1 { print $5 }' /proc/self/mountinfo | sort -r
+# Every mount point in the temporary folder, deepest first (from the kernel's table, not our notes).
+mounts_below_work() {
+  [ -n "$work" ] || return 0
+  awk -v r="$work" '$5 == r || index($5, r "/") == 1 { print $5 }' /proc/self/mountinfo | sort -r
 }
 
 kill_chroot_processes() {
@@ -115,7 +122,7 @@ cleanup() {
   trap - EXIT
   set +e
   [ -n "$current" ] && { current="$current (unfinished)"; end_phase; }
-  if [ -n "$root" ] && [ -d "$root" ]; then
+  if [ -n "$work" ] && [ -d "$work" ]; then
     start_phase "clean-up"
     # Processes still inside the chroot (after an interrupt) keep its mounts busy.
     if kill_chroot_processes TERM; then
@@ -123,17 +130,17 @@ cleanup() {
       kill_chroot_processes KILL && sleep 2
     fi
     local m
-    for m in $(mounts_below_root); do
+    for m in $(mounts_below_work); do
       umount "$m" 2>/dev/null || umount -l "$m" || echo "fresh_check: could not unmount $m" >&2
     done
-    if [ -n "$(mounts_below_root)" ]; then
-      echo "fresh_check: error: still mounted below $root; NOT removing $work:" >&2
-      mounts_below_root >&2
+    if [ -n "$(mounts_below_work)" ]; then
+      echo "fresh_check: error: still mounted below $work; NOT removing $work:" >&2
+      mounts_below_work >&2
       status=1
     elif [ "$keep" -eq 1 ]; then
       echo "fresh_check: kept $work (nothing mounted below it)"
     else
-      du -sh "$root" 2>/dev/null | sed 's/^/fresh_check: the chroot held /'
+      [ -d "$root" ] && du -sh "$root" | sed 's/^/fresh_check: the chroot held /'
       # --one-file-system: never descends into anything mounted there, should a mount reappear.
       rm -rf --one-file-system "$work"
     fi
@@ -207,6 +214,15 @@ cp -a "$shared" "$root/src/shared"
 chmod -R a-w "$root/src/shared"
 end_phase
 
+if [ -n "$run_cmd" ]; then
+  start_phase "--run $run_cmd"
+  result="failed: --run $run_cmd"
+  in_chroot "cd /src/lt3d && $run_cmd"
+  end_phase
+  result="passed: --run $run_cmd"
+  exit 0
+fi
+
 # --- 4. The README command: bash scripts/setup.sh && make <command> -------------------------------
 start_phase "bash scripts/setup.sh (from the bare state)"
 result="failed: bash scripts/setup.sh"
@@ -228,3 +244,4 @@ else
   result="failed: make $command_name exited $make_rc"
 fi
 exit "$make_rc"
+}

@@ -23,6 +23,7 @@ PACKAGES=(
   libssl-dev
   chromium
   clang libclang-rt-dev
+  python3
 )
 
 for tool in dpkg-query apt-get; do
