@@ -98,7 +98,7 @@ std::string MethodLabel(const std::string& id) {
       {"chain-gt", "Chaining GT flow + noise (oracle)"},
       {"chain-model", "Scene-flow chaining (stage-1 model)"},
       {"static", "queries held still"},
-      {"tracker", "lt3d tracker (the paper's method)"}};
+      {"tracker", "lt3d tracker (the paper's method + static gate)"}};
   static const std::map<std::string, std::string> peers_3d = {
       {"spatialtracker", "SpatialTracker"}, {"delta", "DELTA"}, {"tapip3d", "TAPIP3D"},
       {"scenetracker", "SceneTracker"},     {"cotracker3", "CoTracker3"}};
@@ -342,6 +342,9 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
         {"without smoothness loss", "tracker-no-smoothness", {92.4, 83.0, 55.3, 55.3, 30.0}},
         {"with rigidity + isometry losses", "tracker", {93.4, 86.8, 60.9, 73.1, 44.4}}};
     for (const auto& [label, id, values] : rows) t.rows.push_back(MakeRow(label, label, values, id, "kubric", cols, s, ctx));
+    // lt3d's own addition (models/cpu/README.md): the paper has no such row.
+    t.rows.push_back(MakeRow("without the static gate (lt3d's addition; the paper's design)", "", {}, "tracker-no-static-gate",
+                             "kubric", cols, s, ctx));
     for (const auto& m : ctx.methods_3d) {
       if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
     }

@@ -183,7 +183,8 @@ const std::vector<TrackerAblation>& TrackerAblations() {
   static const std::vector<TrackerAblation> list = {
       {"tracker-no-motion-prior", "no-motion-prior", "--no-motion-prior"},
       {"tracker-single-appearance", "single-appearance", "--single-appearance"},
-      {"tracker-no-smoothness", "no-smoothness", "--no-smooth"}};
+      {"tracker-no-smoothness", "no-smoothness", "--no-smooth"},
+      {"tracker-no-static-gate", "no-static-gate", "--no-static-gate"}};
   return list;
 }
 
