@@ -11,16 +11,6 @@ namespace lt3d::metrics {
 
 namespace {
 
-// numpy's percentile with linear interpolation, of sorted values.
-double Percentile(const std::vector<double>& sorted, double fraction) {
-  if (sorted.empty()) return NaN();
-  const double position = fraction * static_cast<double>(sorted.size() - 1);
-  const size_t below = static_cast<size_t>(std::floor(position));
-  const size_t above = std::min(below + 1, sorted.size() - 1);
-  const double w = position - static_cast<double>(below);
-  return sorted[below] + w * (sorted[above] - sorted[below]);
-}
-
 std::set<std::string> MetricNames(const std::vector<MetricMap>& maps) {
   std::set<std::string> names;
   for (const MetricMap& m : maps) {
@@ -48,6 +38,43 @@ double DefinedMean(const std::vector<double>& values, int* count) {
 }
 
 }  // namespace
+
+double Percentile(const std::vector<double>& sorted, double fraction) {
+  if (sorted.empty()) return NaN();
+  const double position = fraction * static_cast<double>(sorted.size() - 1);
+  const size_t below = static_cast<size_t>(std::floor(position));
+  const size_t above = std::min(below + 1, sorted.size() - 1);
+  const double w = position - static_cast<double>(below);
+  return sorted[below] + w * (sorted[above] - sorted[below]);
+}
+
+std::vector<std::vector<int>> BootstrapDraws(int num_videos, int resamples, uint64_t seed) {
+  std::vector<std::vector<int>> draws(num_videos > 0 ? resamples : 0);
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> pick(0, std::max(0, num_videos - 1));
+  for (auto& draw : draws) {
+    draw.resize(num_videos);
+    for (int& v : draw) v = pick(rng);
+  }
+  return draws;
+}
+
+Interval BootstrapInterval(const std::vector<double>& values,
+                           const std::vector<std::vector<int>>& draws,
+                           double confidence) {
+  std::vector<double> means;
+  means.reserve(draws.size());
+  std::vector<double> sample;
+  for (const auto& draw : draws) {
+    sample.resize(draw.size());
+    for (size_t i = 0; i < draw.size(); ++i) sample[i] = values.at(draw[i]);
+    const double m = DefinedMean(sample, nullptr);
+    if (!std::isnan(m)) means.push_back(m);
+  }
+  std::sort(means.begin(), means.end());
+  const double tail = (1 - confidence) / 2;
+  return {Percentile(means, tail), Percentile(means, 1 - tail)};
+}
 
 void AggregateOptions::Validate() const {
   LT3D_CHECK_INPUT(bootstrap_resamples >= 0,
@@ -84,13 +111,8 @@ AggregateResult AggregateVideos(const std::vector<MetricMap>& per_video,
   options.Validate();
   const int V = static_cast<int>(per_video.size());
   // One shared set of resamples keeps the intervals of different metrics comparable.
-  std::vector<std::vector<int>> resamples(V > 0 ? options.bootstrap_resamples : 0);
-  std::mt19937_64 rng(options.seed);
-  std::uniform_int_distribution<int> pick(0, std::max(0, V - 1));
-  for (auto& draw : resamples) {
-    draw.resize(V);
-    for (int& v : draw) v = pick(rng);
-  }
+  const std::vector<std::vector<int>> draws =
+      BootstrapDraws(V, options.bootstrap_resamples, options.seed);
 
   AggregateResult result;
   for (const std::string& name : MetricNames(per_video)) {
@@ -99,18 +121,9 @@ AggregateResult AggregateVideos(const std::vector<MetricMap>& per_video,
     MetricSummary s;
     s.mean = DefinedMean(values, &s.num_videos);
     s.pooled = ValueOf(pooled, name);
-    std::vector<double> means;
-    means.reserve(resamples.size());
-    std::vector<double> sample(V);
-    for (const auto& draw : resamples) {
-      for (int v = 0; v < V; ++v) sample[v] = values[draw[v]];
-      const double m = DefinedMean(sample, nullptr);
-      if (!std::isnan(m)) means.push_back(m);
-    }
-    std::sort(means.begin(), means.end());
-    const double tail = (1 - options.confidence) / 2;
-    s.ci_low = Percentile(means, tail);
-    s.ci_high = Percentile(means, 1 - tail);
+    const Interval interval = BootstrapInterval(values, draws, options.confidence);
+    s.ci_low = interval.low;
+    s.ci_high = interval.high;
     result.metrics[name] = s;
   }
   return result;

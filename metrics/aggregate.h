@@ -50,6 +50,24 @@ AggregateResult AggregateVideos(const std::vector<MetricMap>& per_video,
                                 const MetricMap& pooled,
                                 const AggregateOptions& options);
 
+// The pieces of AggregateVideos' interval, public so that they can be checked against numpy.
+//
+// numpy.percentile(sorted, 100 * fraction) with its default linear interpolation, of values in
+// ascending order; NaN when there are none.
+double Percentile(const std::vector<double>& sorted, double fraction);
+// `resamples` draws of `num_videos` video indices each, uniform in [0, num_videos), from
+// std::mt19937_64 seeded by `seed` (none when num_videos is 0).
+std::vector<std::vector<int>> BootstrapDraws(int num_videos, int resamples, uint64_t seed);
+struct Interval {
+  double low = NaN();
+  double high = NaN();
+};
+// The percentile interval at `confidence` of the mean of `values` over each draw (the NaN values
+// of a draw are left out of its mean; a draw of only NaN is left out). {NaN, NaN} with no draws.
+Interval BootstrapInterval(const std::vector<double>& values,
+                           const std::vector<std::vector<int>>& draws,
+                           double confidence);
+
 // TAPVid-3D's benchmark number: per metric, the mean over the videos of each source (adt,
 // drivetrack, pstudio...), then the mean of those source means. `sources[v]` names video v's
 // source.

@@ -1,5 +1,6 @@
 // Hand-made cases with known answers and edge cases (empty, all occluded, one frame, NaN
 // predictions), plus property tests of the fast kernels against metrics/reference.h.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -654,6 +655,109 @@ TEST_CASE("aggregate: means, pooled values, seeded bootstrap, source means", "[a
   CHECK(s.overall.at("a") == Approx((0.3 + 0.9) / 2));
   CHECK(s.overall.at("b") == Approx(2.0));
   CHECK_THROWS_AS(MeanOfSourceMeans(videos, {"adt"}), InvalidArgument);
+}
+
+// Reference values of Percentile and the bootstrap interval from numpy 1.x (/usr/bin/python3),
+// made by this script:
+//   import numpy as np
+//   vals = np.array([0.73, 0.11, 0.58, 0.94, 0.27, 0.35, 0.66])
+//   [np.percentile(vals, q) for q in [0, 2.5, 10, 50, 83.3, 97.5, 100]]; np.percentile([0.42], 97.5)
+//   rng = np.random.default_rng(19); V, R = 8, 25
+//   values = np.array([0.61, 0.48, np.nan, 0.83, 0.52, 0.70, 0.39, 0.91])
+//   draws = rng.integers(0, V, size=(R, V))            # printed into kFixedDraws below
+//   means = np.sort([np.nanmean(values[d]) for d in draws])
+//   for conf in [0.95, 0.9]: t = (1 - conf) / 2; np.percentile(means, [100 * t, 100 * (1 - t)])
+//   rng = np.random.default_rng(2026)
+//   v2 = np.array([0.61, 0.48, 0.83, 0.52, 0.70, 0.39, 0.91, 0.45, 0.77, 0.58])
+//   m2 = v2[rng.integers(0, 10, size=(400000, 10))].mean(axis=1)
+//   np.percentile(m2, [2.5, 97.5, 5, 95]); m2.std()
+TEST_CASE("aggregate: Percentile matches numpy.percentile", "[aggregate]") {
+  std::vector<double> vals = {0.73, 0.11, 0.58, 0.94, 0.27, 0.35, 0.66};
+  std::sort(vals.begin(), vals.end());
+  const std::vector<std::pair<double, double>> fraction_numpy = {{0.0, 0.11},
+                                                                 {0.025, 0.134},
+                                                                 {0.10, 0.20600000000000002},
+                                                                 {0.50, 0.58},
+                                                                 {0.833, 0.72986},
+                                                                 {0.975, 0.9084999999999999},
+                                                                 {1.0, 0.94}};
+  for (const auto& [fraction, numpy] : fraction_numpy) {
+    INFO("fraction " << fraction);
+    CHECK_THAT(Percentile(vals, fraction), WithinAbs(numpy, 1e-12));
+  }
+  // Nearest-rank instead of interpolation would give 0.11 at 2.5% and 0.94 at 97.5%, 0.024 and
+  // 0.031 away from numpy's values; the tolerance is 1e-12.
+  CHECK_THAT(Percentile({0.42}, 0.975), WithinAbs(0.42, 0));
+  CHECK(std::isnan(Percentile({}, 0.5)));
+}
+
+TEST_CASE("aggregate: bootstrap interval on fixed draws matches numpy", "[aggregate]") {
+  const std::vector<double> values = {0.61, 0.48, NaN(), 0.83, 0.52, 0.70, 0.39, 0.91};
+  const std::vector<int> flat = {
+      4, 3, 2, 7, 3, 2, 7, 0, 3, 2, 0, 5, 7, 6, 2, 4, 6, 2, 3, 7, 1, 7, 5, 3, 6, 3, 2, 4, 7, 5,
+      5, 4, 6, 3, 5, 3, 4, 5, 2, 7, 1, 0, 5, 0, 4, 6, 1, 3, 4, 6, 4, 4, 4, 3, 0, 7, 6, 2, 2, 5,
+      7, 4, 2, 0, 4, 1, 4, 6, 6, 4, 1, 5, 1, 3, 1, 6, 0, 6, 2, 3, 3, 1, 6, 6, 6, 3, 7, 4, 4, 4,
+      4, 0, 6, 4, 1, 0, 7, 0, 6, 6, 4, 1, 3, 5, 0, 3, 3, 4, 6, 4, 2, 1, 4, 0, 0, 5, 4, 0, 0, 0,
+      3, 0, 2, 4, 0, 7, 1, 4, 7, 0, 6, 4, 2, 3, 1, 5, 6, 0, 0, 5, 3, 7, 4, 1, 7, 7, 4, 4, 5, 6,
+      6, 1, 3, 3, 5, 6, 7, 6, 6, 4, 4, 5, 4, 4, 2, 3, 4, 2, 5, 3, 4, 4, 6, 3, 7, 0, 3, 7, 7, 7,
+      4, 5, 5, 1, 1, 6, 2, 2, 3, 0, 0, 1, 2, 6, 1, 6, 2, 7, 6, 6};
+  REQUIRE(flat.size() == 25 * 8);
+  std::vector<std::vector<int>> draws;
+  for (size_t r = 0; r < 25; ++r) draws.emplace_back(flat.begin() + 8 * r, flat.begin() + 8 * r + 8);
+
+  const Interval i95 = BootstrapInterval(values, draws, 0.95);
+  CHECK_THAT(i95.low, WithinAbs(0.4966666666666667, 1e-12));
+  CHECK_THAT(i95.high, WithinAbs(0.7543333333333333, 1e-12));
+  const Interval i90 = BootstrapInterval(values, draws, 0.90);
+  CHECK_THAT(i90.low, WithinAbs(0.50425, 1e-12));
+  CHECK_THAT(i90.high, WithinAbs(0.7402857142857142, 1e-12));
+  // The wrong answers the 1e-12 tolerance rejects: an interval collapsed to the mean (numpy's
+  // nanmean 0.634, > 0.1 from both ends) and the other confidence's tails (> 0.007 apart).
+  const double mean = AggregateVideos({{{"a", 0.61}}, {{"a", 0.48}}, {{"a", NaN()}}, {{"a", 0.83}},
+                                       {{"a", 0.52}}, {{"a", 0.70}}, {{"a", 0.39}}, {{"a", 0.91}}},
+                                      {}, AggregateOptions{})
+                          .metrics.at("a")
+                          .mean;
+  CHECK_THAT(mean, WithinAbs(0.6342857142857142, 1e-12));
+  CHECK(mean - i95.low > 0.1);
+  CHECK(i95.high - mean > 0.1);
+  CHECK(i90.low - i95.low > 0.007);
+  CHECK(i95.high - i90.high > 0.01);
+
+  CHECK(std::isnan(BootstrapInterval(values, {}, 0.95).low));
+  CHECK(std::isnan(BootstrapInterval(values, {{2, 2}}, 0.95).high));  // only NaN drawn
+}
+
+TEST_CASE("aggregate: AggregateVideos' interval is the bootstrap of its draws, near numpy's",
+          "[aggregate]") {
+  const std::vector<double> v2 = {0.61, 0.48, 0.83, 0.52, 0.70, 0.39, 0.91, 0.45, 0.77, 0.58};
+  std::vector<MetricMap> videos;
+  for (double v : v2) videos.push_back({{"a", v}});
+  AggregateOptions options;
+  options.bootstrap_resamples = 20000;
+  options.seed = 11;
+  const MetricSummary s = AggregateVideos(videos, {}, options).metrics.at("a");
+  const Interval exact = BootstrapInterval(v2, BootstrapDraws(10, 20000, 11), 0.95);
+  CHECK(s.ci_low == exact.low);
+  CHECK(s.ci_high == exact.high);
+  // numpy with its own generator and 400,000 resamples: 2.5% 0.525, 97.5% 0.728, 5% 0.540,
+  // 95% 0.711, sd of the resampled means 0.052. With 20,000 resamples the Monte-Carlo error of a
+  // 2.5% quantile is about sqrt(0.025 * 0.975 / 20000) / (phi(1.96) / 0.052) = 0.001; the
+  // tolerance 0.005 is five of those. It rejects the nearest wrong answers: the 90% tails (0.015
+  // and 0.017 away) and an interval collapsed to the mean 0.624 (0.1 away).
+  CHECK_THAT(s.ci_low, WithinAbs(0.525, 0.005));
+  CHECK_THAT(s.ci_high, WithinAbs(0.728, 0.005));
+  CHECK(s.mean == Approx(0.624).margin(1e-12));
+
+  const std::vector<std::vector<int>> draws = BootstrapDraws(10, 20000, 11);
+  std::vector<int> counts(10, 0);
+  for (const auto& d : draws) {
+    REQUIRE(d.size() == 10);
+    for (int v : d) ++counts.at(v);
+  }
+  // 200,000 uniform draws over 10 videos: 20,000 each, sd 134; 1,000 is over 7 sd.
+  for (int c : counts) CHECK(std::abs(c - 20000) < 1000);
+  CHECK(BootstrapDraws(0, 50, 1).empty());
 }
 
 TEST_CASE("golden runner: reports a changed expected value and an unknown kind", "[golden]") {
