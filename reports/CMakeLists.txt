@@ -17,4 +17,4 @@ target_link_libraries(lt3d_reports PUBLIC lt3d_loaders lt3d_data_manifest lt3d_l
 if(TARGET lt3d_tracker)
   target_link_libraries(lt3d_reports PUBLIC lt3d_tracker)
 endif()
-lt3d_add_test(MODULE reports SRCS compare_test.cc evaluate_test.cc real_baselines_test.cc DEPS lt3d_reports)
+lt3d_add_test(MODULE reports SRCS compare_test.cc evaluate_test.cc real_baselines_test.cc tables_test.cc DEPS lt3d_reports)

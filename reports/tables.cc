@@ -98,18 +98,18 @@ std::string Table::ToLatex() const {
   std::string out = fmt::format("% {} -- data: {} ({} videos)\n\\begin{{tabular}}{{l", Escape(title, true),
                                 Escape(data, true), num_videos);
   for (size_t i = 0; i < 2 * columns.size(); ++i) out += "c";
-  out += "}\n\\toprule\n Method";
+  out += "l}\n\\toprule\n Method";
   for (const auto& c : columns) out += fmt::format(" & paper {}", Escape(c.label, true));
   for (const auto& c : columns) out += fmt::format(" & lt3d {}", Escape(c.label, true));
-  out += " \\\\\n\\midrule\n";
+  out += " & notes \\\\\n\\midrule\n";
   for (const auto& r : rows) {
     out += " " + Escape(r.method, true);
     for (size_t i = 0; i < columns.size(); ++i) out += " & " + PaperText(r.paper[i], columns[i].percent);
     for (size_t i = 0; i < columns.size(); ++i) {
       const Cell& c = r.harness[i];
-      out += " & " + (c.Has() ? FormatValue(c.value, columns[i].percent) : std::string("--"));
+      out += " & " + (c.Has() ? HarnessText(c, columns[i].percent) : std::string("--"));
     }
-    out += " \\\\\n";
+    out += " & " + Escape(RowNote(r), true) + " \\\\\n";
   }
   out += "\\bottomrule\n\\end{tabular}\n";
   return out;
