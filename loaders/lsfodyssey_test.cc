@@ -65,27 +65,41 @@ TEST_CASE("LSFOdyssey: the real egobody sequence loads with the expected shapes"
 TEST_CASE("LSFOdyssey: GT track depth agrees with deps.npz at the tracks' pixels") {
   const Sequence seq = LoadLsfOdysseySequence(RealSequence());
   const TrackSet& gt = *seq.gt;
-  std::vector<double> dz;
-  for (int t = 0; t < seq.NumFrames(); ++t) {
-    const FrameData frame = seq.Frame(t);
-    const Camera& camera = seq.cameras[t];
-    for (int i = 0; i < gt.num_tracks; ++i) {
-      if (!gt.Valid(i, t) || gt.Occluded(i, t)) continue;
-      const int x = static_cast<int>(std::lround(gt.Uv(i, t).x()));
-      const int y = static_cast<int>(std::lround(gt.Uv(i, t).y()));
-      if (x < 0 || y < 0 || x >= seq.width || y >= seq.height) continue;
-      const float depth = frame.depth.at<float>(y, x);
-      if (!(std::isfinite(depth) && depth > 0)) continue;
-      // The loader lifted (x, y, z) to world; z in the camera comes back exactly.
-      const double z = (camera.cam_from_world * gt.Xyz(i, t).cast<double>()).z();
-      dz.push_back(std::abs(z - depth));
+  std::vector<cv::Mat> depth(seq.NumFrames());
+  for (int t = 0; t < seq.NumFrames(); ++t) depth[t] = seq.Frame(t).depth.clone();
+  // |z in the camera of frame t - depth map of frame t + offset at the track's pixel of frame t|
+  // over the visible valid in-image points (frames where t + offset exists).
+  auto median_dz = [&](int offset) {
+    std::vector<double> dz;
+    for (int t = std::max(0, -offset); t < seq.NumFrames() && t + offset < seq.NumFrames(); ++t) {
+      const Camera& camera = seq.cameras[t];
+      for (int i = 0; i < gt.num_tracks; ++i) {
+        if (!gt.Valid(i, t) || gt.Occluded(i, t)) continue;
+        const int x = static_cast<int>(std::lround(gt.Uv(i, t).x()));
+        const int y = static_cast<int>(std::lround(gt.Uv(i, t).y()));
+        if (x < 0 || y < 0 || x >= seq.width || y >= seq.height) continue;
+        const float d = depth[t + offset].at<float>(y, x);
+        if (!(std::isfinite(d) && d > 0)) continue;
+        // The loader lifted (x, y, z) to world; z in the camera comes back exactly.
+        const double z = (camera.cam_from_world * gt.Xyz(i, t).cast<double>()).z();
+        dz.push_back(std::abs(z - d));
+      }
     }
-  }
-  REQUIRE(dz.size() > 1000);
+    REQUIRE(dz.size() > 1000);
+    return Median(dz);
+  };
   // Measured on this sequence: median |dz| = 0.020 m over 9,126 visible valid in-image points
-  // (signed median +0.016 m: the track points lie slightly behind the depth surface). Sampling
-  // frame t+1 instead gives 0.032 m and swapping x/y 0.82 m, so the files are aligned as read.
-  CHECK(Median(dz) < 0.05);
+  // (signed median +0.016 m: the track points lie slightly behind the depth surface); the depth
+  // map of frame t+1 gives 0.0325 m and of t-1 0.0370 m. A loader reading a neighbouring frame's
+  // depth, or the tracks one frame off, turns the aligned value into one of those, so the
+  // aligned median must beat both by 0.006 m (about half the smaller gap).
+  const double aligned = median_dz(0);
+  const double next = median_dz(1);
+  const double previous = median_dz(-1);
+  INFO("median |dz|: frame t " << aligned << ", t+1 " << next << ", t-1 " << previous);
+  CHECK(aligned < next - 0.006);
+  CHECK(aligned < previous - 0.006);
+  CHECK(aligned < 0.026);  // midway between the measured 0.020 and the off-by-one 0.032
 }
 
 TEST_CASE("LSFOdyssey writer and loader round-trip a synthetic sequence") {

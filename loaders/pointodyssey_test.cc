@@ -4,6 +4,8 @@
 #include <fstream>
 
 #include <catch2/catch.hpp>
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -11,6 +13,7 @@
 #include "loaders/registry.h"
 #include "synth/synth.h"
 #include "synth/write_pointodyssey.h"
+#include "tests/handmade_scene.h"
 #include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
@@ -64,6 +67,94 @@ TEST_CASE(
   REQUIRE(loaded.NumFrames() == 6);
   test::CheckPointOdysseyRoundTrip(seq, loaded, {0, 5, 2});
   CHECK(loaded.query_mode == QueryMode::kFirst);
+}
+
+// A sequence written by hand from formats.md section 1 (not with synth/write_pointodyssey):
+// anno.npz in float32 with extrinsics = cam_from_world, per-frame K, trajs_2d projected by hand,
+// depth PNGs png = d * 65535 / 1000, JPEG frames of one colour.
+TEST_CASE("PointOdyssey: a hand-built sequence with rotating, moving cameras loads as the spec says") {
+  using test::HandmadeScene;
+  constexpr int S = HandmadeScene::kFrames, N = HandmadeScene::kTracks;
+  const fs::path dir = test::ScratchDir("po_handmade") / "test" / "handmade";
+  fs::create_directories(dir / "rgbs");
+  fs::create_directories(dir / "depths");
+  // Track 1 is occluded at frame 0 (its query becomes frame 1); track 3 is invalid at frame 2.
+  std::vector<float> trajs_2d, trajs_3d, K, E;
+  std::vector<uint8_t> visibs, valids;
+  for (int t = 0; t < S; ++t) {
+    for (int i = 0; i < N; ++i) {
+      const Eigen::Vector2d uv = HandmadeScene::Pixel(i, t);
+      const Eigen::Vector3d x = HandmadeScene::PointInWorld(i, t);
+      trajs_2d.insert(trajs_2d.end(), {float(uv.x()), float(uv.y())});
+      trajs_3d.insert(trajs_3d.end(), {float(x.x()), float(x.y()), float(x.z())});
+      visibs.push_back(!(i == 1 && t == 0));
+      valids.push_back(!(i == 3 && t == 2));
+    }
+    const Eigen::Matrix3d k = HandmadeScene::K(t).Matrix();
+    const Eigen::Matrix4d e = HandmadeScene::CamFromWorld(t).Matrix();
+    for (int r = 0; r < 3; ++r) for (int c = 0; c < 3; ++c) K.push_back(float(k(r, c)));
+    for (int r = 0; r < 4; ++r) for (int c = 0; c < 4; ++c) E.push_back(float(e(r, c)));
+    // 8-bit frames of one colour (OpenCV writes BGR): red 200, green 60 + 40 t, blue 20.
+    cv::Mat bgr(HandmadeScene::kHeight, HandmadeScene::kWidth, CV_8UC3, cv::Scalar(20, 60 + 40 * t, 200));
+    REQUIRE(cv::imwrite((dir / "rgbs" / fmt::format("rgb_{:05d}.jpg", t)).string(), bgr));
+    // Depth 2.5 m + 0.5 t everywhere, stored as truncated d * 65535 / 1000.
+    const double depth_m = 2.5 + 0.5 * t;
+    cv::Mat png(HandmadeScene::kHeight, HandmadeScene::kWidth, CV_16UC1,
+                cv::Scalar(std::floor(depth_m * 65535 / 1000)));
+    REQUIRE(cv::imwrite((dir / "depths" / fmt::format("depth_{:05d}.png", t)).string(), png));
+  }
+  WriteNpz(dir / "anno.npz",
+           {{"trajs_2d", NpyArray::FromFloat({S, N, 2}, trajs_2d.data())},
+            {"trajs_3d", NpyArray::FromFloat({S, N, 3}, trajs_3d.data())},
+            {"visibs", NpyArray::FromBool({S, N}, visibs.data())},
+            {"valids", NpyArray::FromBool({S, N}, valids.data())},
+            {"intrinsics", NpyArray::FromFloat({S, 3, 3}, K.data())},
+            {"extrinsics", NpyArray::FromFloat({S, 4, 4}, E.data())}},
+           true);
+
+  const Sequence seq = LoadPointOdysseySequence(dir);
+  CHECK(seq.Validate().empty());
+  CHECK(seq.name == "test/handmade");
+  CHECK(seq.width == HandmadeScene::kWidth);
+  CHECK(seq.height == HandmadeScene::kHeight);
+  REQUIRE(seq.NumFrames() == S);
+  REQUIRE(seq.gt.has_value());
+  const TrackSet& gt = *seq.gt;
+  REQUIRE(gt.num_tracks == N);
+  for (int t = 0; t < S; ++t) {
+    INFO("frame " << t);
+    const Camera& camera = seq.cameras[t];
+    CHECK(camera.intrinsics.fx == Approx(40.0 + t));
+    CHECK(camera.intrinsics.fy == Approx(42.0 + t));
+    CHECK(camera.intrinsics.cx == Approx(15.5));
+    CHECK(camera.cam_from_world.Matrix().isApprox(HandmadeScene::CamFromWorld(t).Matrix(), 1e-6));
+    CHECK(camera.CentreInWorld().isApprox(HandmadeScene::CamFromWorld(t).Inverse().translation, 1e-6));
+    for (int i = 0; i < N; ++i) {
+      INFO("track " << i);
+      CHECK(gt.Valid(i, t) == !(i == 3 && t == 2));
+      if (!gt.Valid(i, t)) continue;
+      CHECK(gt.Occluded(i, t) == (i == 1 && t == 0));
+      CHECK((gt.Xyz(i, t).cast<double>() - HandmadeScene::PointInWorld(i, t)).norm() < 1e-6);
+      CHECK((gt.Uv(i, t).cast<double>() - HandmadeScene::Pixel(i, t)).norm() < 1e-4);
+      // The loaded camera projects the loaded world point onto the loaded pixel; with the pose
+      // inverted the pixel would be over 10 px away.
+      const Eigen::Vector2d projected = camera.intrinsics.Project(camera.cam_from_world * gt.Xyz(i, t).cast<double>());
+      CHECK((projected - gt.Uv(i, t).cast<double>()).norm() < 1e-3);
+      CHECK((HandmadeScene::PixelWithInvertedPose(i, t) - HandmadeScene::Pixel(i, t)).norm() > 10);
+    }
+    const FrameData frame = seq.Frame(t);
+    // png / 65535 * 1000: within one 15.3 mm step below the written depth.
+    const float depth = frame.depth.at<float>(5, 7);
+    CHECK(depth <= 2.5 + 0.5 * t + 1e-4);
+    CHECK(depth > 2.5 + 0.5 * t - 1000.0 / 65535);
+    const cv::Vec3b rgb = frame.rgb.at<cv::Vec3b>(10, 10);  // RGB order
+    CHECK(std::abs(rgb[0] - 200) <= 6);
+    CHECK(std::abs(rgb[1] - (60 + 40 * t)) <= 6);
+    CHECK(std::abs(rgb[2] - 20) <= 6);
+  }
+  CHECK(gt.query_frame == std::vector<int32_t>{0, 1, 0, 0});
+  CHECK((Eigen::Map<const Eigen::Vector3f>(&gt.query_xyz[3]).cast<double>() - HandmadeScene::PointInWorld(1, 1)).norm() <
+        1e-6);
 }
 
 TEST_CASE("PointOdyssey v1.0 annotations.npz: valid = vis < 2, visible = vis == 1") {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <catch2/catch.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -11,6 +12,7 @@
 #include "loaders/registry.h"
 #include "synth/synth.h"
 #include "synth/write_tapvid3d.h"
+#include "tests/handmade_scene.h"
 #include "tests/round_trip_checks.h"
 #include "tests/test_util.h"
 
@@ -77,6 +79,111 @@ TEST_CASE("TAPVid-3D writer and loader round-trip a synthetic sequence") {
   REQUIRE(loaded.NumFrames() == 6);
   CHECK(loaded.width == 80);
   test::CheckTapVid3dRoundTrip(seq, loaded, {3});
+}
+
+// A video written by hand from formats.md section 6 (not with synth/write_tapvid3d):
+// tracks_XYZ in each frame's camera frame, extrinsics_w2c = cam_from_world with rotation and
+// translation, one fx_fy_cx_cy, JPEG bytes zero-padded to a fixed width (|S<longest>).
+namespace {
+void WriteHandmadeTapVid3d(const fs::path& path, bool with_extrinsics) {
+  using test::HandmadeScene;
+  constexpr int T = HandmadeScene::kFrames, N = HandmadeScene::kTracks;
+  std::vector<std::string> jpegs;
+  for (int t = 0; t < T; ++t) {
+    std::vector<uchar> bytes;
+    cv::Mat bgr(HandmadeScene::kHeight, HandmadeScene::kWidth, CV_8UC3, cv::Scalar(20, 60 + 40 * t, 200));
+    REQUIRE(cv::imencode(".jpg", bgr, bytes));
+    jpegs.emplace_back(bytes.begin(), bytes.end());
+  }
+  std::vector<double> xyz, w2c;
+  std::vector<uint8_t> visibility;
+  for (int t = 0; t < T; ++t) {
+    for (int i = 0; i < N; ++i) {
+      // Track 2 is behind the camera at frame 1 (invalid); track 0 is occluded at frame 2.
+      Eigen::Vector3d x = HandmadeScene::PointInCam(i, t);
+      if (i == 2 && t == 1) x.z() = -x.z();
+      xyz.insert(xyz.end(), {x.x(), x.y(), x.z()});
+      visibility.push_back(!(i == 0 && t == 2) && !(i == 2 && t == 1));
+    }
+    const Eigen::Matrix4d e = HandmadeScene::CamFromWorld(t).Matrix();
+    for (int r = 0; r < 4; ++r) for (int c = 0; c < 4; ++c) w2c.push_back(e(r, c));
+  }
+  // Queries (x, y, t): track i at frame i % 3, its pixel there.
+  std::vector<double> queries;
+  for (int i = 0; i < N; ++i) {
+    const Eigen::Vector2d uv = HandmadeScene::Pixel(i, i % T);
+    queries.insert(queries.end(), {uv.x(), uv.y(), double(i % T)});
+  }
+  // HandmadeScene's intrinsics at frame 0 for every frame (the format has one camera).
+  const Intrinsics k = HandmadeScene::K(0);
+  const std::vector<double> fx_fy_cx_cy = {k.fx, k.fy, k.cx, k.cy};
+  std::vector<std::pair<std::string, NpyArray>> arrays = {
+      {"images_jpeg_bytes", NpyArray::FromBytes(jpegs)},
+      {"queries_xyt", NpyArray::FromDouble({N, 3}, queries.data())},
+      {"tracks_XYZ", NpyArray::FromDouble({T, N, 3}, xyz.data())},
+      {"visibility", NpyArray::FromBool({T, N}, visibility.data())},
+      {"fx_fy_cx_cy", NpyArray::FromDouble({4}, fx_fy_cx_cy.data())}};
+  if (with_extrinsics) arrays.emplace_back("extrinsics_w2c", NpyArray::FromDouble({T, 4, 4}, w2c.data()));
+  WriteNpz(path, arrays, false);
+}
+}  // namespace
+
+TEST_CASE("TAPVid-3D: a hand-built drivetrack video with rotating, moving cameras loads as the spec says") {
+  using test::HandmadeScene;
+  const fs::path path = test::ScratchDir("tv3d_handmade") / "tapvid3d_handmade_1.npz";
+  WriteHandmadeTapVid3d(path, true);
+  const Sequence seq = LoadTapVid3dSequence(path);
+  CHECK(seq.Validate().empty());
+  CHECK(seq.name == "drivetrack/tapvid3d_handmade_1");
+  CHECK(seq.width == HandmadeScene::kWidth);
+  CHECK(seq.height == HandmadeScene::kHeight);
+  REQUIRE(seq.NumFrames() == HandmadeScene::kFrames);
+  const TrackSet& gt = *seq.gt;
+  REQUIRE(gt.num_tracks == HandmadeScene::kTracks);
+  const Intrinsics k = HandmadeScene::K(0);
+  for (int t = 0; t < HandmadeScene::kFrames; ++t) {
+    INFO("frame " << t);
+    const Camera& camera = seq.cameras[t];
+    CHECK(camera.intrinsics.fx == k.fx);
+    CHECK(camera.intrinsics.cy == k.cy);
+    CHECK(camera.cam_from_world.Matrix().isApprox(HandmadeScene::CamFromWorld(t).Matrix(), 1e-12));
+    for (int i = 0; i < HandmadeScene::kTracks; ++i) {
+      INFO("track " << i);
+      CHECK(gt.Valid(i, t) == !(i == 2 && t == 1));
+      CHECK(gt.Occluded(i, t) == ((i == 0 && t == 2) || (i == 2 && t == 1)));
+      if (!gt.Valid(i, t)) continue;
+      // World = inverse(extrinsics_w2c) * tracks_XYZ: the scene's world point, which moves a few
+      // cm a frame while the camera frame's copy of it moves by the camera's motion (tens of cm).
+      CHECK((gt.Xyz(i, t).cast<double>() - HandmadeScene::PointInWorld(i, t)).norm() < 1e-5);
+      CHECK((HandmadeScene::PointInCam(i, t) - HandmadeScene::PointInWorld(i, t)).norm() > 0.3);
+      // uv: tracks_XYZ projected with fx_fy_cx_cy.
+      const Eigen::Vector3d x_in_cam = HandmadeScene::PointInCam(i, t);
+      const Eigen::Vector2d uv(k.fx * x_in_cam.x() / x_in_cam.z() + k.cx, k.fy * x_in_cam.y() / x_in_cam.z() + k.cy);
+      CHECK((gt.Uv(i, t).cast<double>() - uv).norm() < 1e-4);
+    }
+    const cv::Vec3b rgb = seq.Frame(t).rgb.at<cv::Vec3b>(10, 10);  // RGB order
+    CHECK(std::abs(rgb[0] - 200) <= 6);
+    CHECK(std::abs(rgb[1] - (60 + 40 * t)) <= 6);
+    CHECK(std::abs(rgb[2] - 20) <= 6);
+    CHECK(seq.Frame(t).depth.empty());
+  }
+  for (int i = 0; i < HandmadeScene::kTracks; ++i) {
+    INFO("track " << i);
+    const int q = i % HandmadeScene::kFrames;
+    CHECK(gt.query_frame[i] == q);
+    CHECK((Eigen::Map<const Eigen::Vector2f>(&gt.query_uv[2 * i]).cast<double>() - HandmadeScene::Pixel(i, q)).norm() <
+          1e-4);
+    CHECK((Eigen::Map<const Eigen::Vector3f>(&gt.query_xyz[3 * i]).cast<double>() - HandmadeScene::PointInWorld(i, q))
+              .norm() < 1e-5);
+  }
+
+  // Without extrinsics_w2c (ADT, Panoptic Studio) the world is each frame's camera frame.
+  const fs::path pstudio = path.parent_path() / "handmade_7.npz";
+  WriteHandmadeTapVid3d(pstudio, false);
+  const Sequence camera_world = LoadTapVid3dSequence(pstudio);
+  CHECK(camera_world.name == "pstudio/handmade_7");
+  CHECK(camera_world.cameras[1].cam_from_world.Matrix().isIdentity(1e-12));
+  CHECK((camera_world.gt->Xyz(3, 1).cast<double>() - HandmadeScene::PointInCam(3, 1)).norm() < 1e-5);
 }
 
 TEST_CASE("TAPVid-3D without extrinsics_w2c: the world is each frame's camera") {

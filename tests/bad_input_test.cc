@@ -2,7 +2,8 @@
 // `lt3d info` (HDF5 videos and predictions, TAP-Vid npz predictions) broken in one way at a time —
 // missing, empty, truncated, wrong magic, wrong dtype, wrong shape, NaN/inf values, negative or
 // zero depth, mismatched track counts, query frame out of range, zero focal length. Each must
-// fail with exit code 1 and ONE line "lt3d: error: ..." that names the file and the problem,
+// fail with exit code 1 and ONE line "lt3d: error: ..." that names the file (by the path it was
+// given, which only the broken file has) and the problem,
 // and leave no output file behind (not even a temp file). The bad files are corrupted copies of
 // good ones written by `lt3d synth` and `lt3d lift`.
 #include <hdf5.h>
@@ -145,10 +146,12 @@ fs::path BadCopy(const fs::path& good, const std::string& name, const std::funct
   return path;
 }
 
-// Runs `args`, which writes into `out_dir`, and checks the failure contract.
+// Runs `args`, which writes into `out_dir`, and checks the failure contract. `file` is the broken
+// input's full path: its base name is shared with the GT, the prediction and the other broken
+// copies (all kubric_seed3.*), so only the folder tells which file the message names.
 void ExpectOneLineError(const std::string& args,
                         const fs::path& out_dir,
-                        const std::string& file_name,
+                        const fs::path& file,
                         const std::vector<std::string>& problem_any_of) {
   fs::remove_all(out_dir);
   const auto run = RunLt3d(args);
@@ -159,7 +162,7 @@ void ExpectOneLineError(const std::string& args,
   while (!text.empty() && text.back() == '\n') text.pop_back();
   CHECK(text.find('\n') == std::string::npos);
   CHECK(text.rfind("lt3d: error: ", 0) == 0);
-  CHECK(text.find(file_name) != std::string::npos);
+  CHECK(text.find(file.string()) != std::string::npos);
   const std::string lower = Lower(text);
   CHECK(std::any_of(problem_any_of.begin(), problem_any_of.end(),
                     [&](const std::string& word) { return lower.find(Lower(word)) != std::string::npos; }));
@@ -219,7 +222,7 @@ void ExpectAllReadersFail(const std::vector<Reader>& readers,
   for (const Reader& reader : readers) {
     INFO("reader: " << reader.what);
     const fs::path out = input.parent_path() / "out";
-    ExpectOneLineError(reader.args(input, out), out, input.filename().string(), problem_any_of);
+    ExpectOneLineError(reader.args(input, out), out, input, problem_any_of);
   }
 }
 
@@ -229,7 +232,7 @@ TEST_CASE("bad input: a missing file is one error line naming it") {
   fs::create_directories(missing.parent_path());
   ExpectAllReadersFail(VideoReaders(), missing, {"no such file"});
   ExpectAllReadersFail(PredictionReaders(), missing, {"no such file"});
-  ExpectOneLineError("info " + missing.string(), missing.parent_path() / "out", "kubric_seed3.h5", {"no such file"});
+  ExpectOneLineError("info " + missing.string(), missing.parent_path() / "out", missing, {"no such file"});
 }
 
 TEST_CASE("bad input: empty, truncated and wrong-magic files are reported, never crash") {
@@ -246,8 +249,8 @@ TEST_CASE("bad input: empty, truncated and wrong-magic files are reported, never
       ExpectAllReadersFail(PredictionReaders(), pred, problem);
       const fs::path npz = BadCopy(f.pred_npz, "npz_" + name, damage);
       ExpectAllReadersFail(PredictionReaders(), npz, problem);
-      ExpectOneLineError("info " + video.string(), video.parent_path() / "out", video.filename().string(), problem);
-      ExpectOneLineError("info " + npz.string(), npz.parent_path() / "out", npz.filename().string(), problem);
+      ExpectOneLineError("info " + video.string(), video.parent_path() / "out", video, problem);
+      ExpectOneLineError("info " + npz.string(), npz.parent_path() / "out", npz, problem);
     }
   }
 }
@@ -350,7 +353,7 @@ TEST_CASE("bad input: a prediction with other track or frame counts than the GT"
   const fs::path out = f.dir / "bad" / "mismatch" / "out";
   ExpectOneLineError("eval --gt " + f.video.string() + " --pred " + f.pred_fewer.string() + " --out " +
                          (out / "results.json").string(),
-                     out, f.pred_fewer.filename().string(), {"8 tracks"});
+                     out, f.pred_fewer, {"8 tracks"});
 }
 
 }  // namespace

@@ -129,7 +129,8 @@ TEST_CASE("lt3d eval with a missing or malformed prediction exits 1 naming the f
   const auto bad_metric = RunLt3d("eval --gt " + video.string() + " --pred " + video.string() +
                                   " --metrics seed3d,ate --out " + out.string());
   CHECK(bad_metric.exit_code == 1);
-  CHECK(bad_metric.output.find("ate") != std::string::npos);
+  // The message quotes the unknown name; the bare text "ate" would also match "comma-separated".
+  CHECK(bad_metric.output.find("unknown metric family 'ate'") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(out));
 
   const auto lift_missing =
