@@ -2,6 +2,7 @@
 lt3d_add_test(MODULE cli
   SRCS
     cli_test.cc
+    commands_cli_test.cc
     eval_cli_test.cc
     bad_input_test.cc
     resume_test.cc

@@ -29,16 +29,5 @@ TEST_CASE("usage errors exit 2, known errors exit 1 with one line") {
   CHECK(missing.output.find("lt3d: error:") == 0);
 }
 
-TEST_CASE("every command documents itself with --help") {
-  auto help = RunLt3d("--help");
-  REQUIRE(help.exit_code == 0);
-  for (const char* cmd : {"reproduce", "synth", "info"}) {
-    INFO(cmd);
-    auto sub = RunLt3d(std::string(cmd) + " --help");
-    CHECK(sub.exit_code == 0);
-    CHECK(sub.output.find("Usage") != std::string::npos);
-  }
-}
-
 }  // namespace
 }  // namespace lt3d
