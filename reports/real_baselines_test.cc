@@ -7,8 +7,9 @@
 // The scene is nearly static in the world frame (median GT motion from the query 2 mm over 35
 // frames) while the camera moves: a point held fixed in the camera frame instead of the world
 // frame is off by a median 5 cm after 2 frames and 13 cm after 5. So the 3D checks of the chained
-// baselines catch frame and convention errors and diverging flow, not a flow that is merely
-// zero; following real motion is tested on the synthetic scenes (baselines/baselines_test.cc).
+// baselines catch frame and convention errors and diverging flow; each computes those wrong
+// answers from the GT (HeldStill, HeldInCamera) and requires the baseline to beat the ones it
+// can. Following real motion is tested on the synthetic scenes (baselines/baselines_test.cc).
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -89,6 +90,32 @@ Errors Compare(const TrackSet& gt, const TrackSet& pred) {
   return errors;
 }
 
+// The nearest wrong answers of a 3D prediction on this scene, as predictions: every point held at
+// its query position in the world ("held still", what zero flow gives), and every point held at
+// its query position in the camera frame of its query frame (a camera-frame mix-up: the camera
+// moves while the scene stands almost still).
+TrackSet HeldStill(const TrackSet& gt) {
+  TrackSet held = gt;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    if (gt.query_frame[i] < 0) continue;
+    for (int t = 0; t < gt.num_frames; ++t) held.Xyz(i, t) = gt.Xyz(i, gt.query_frame[i]);
+  }
+  return held;
+}
+TrackSet HeldInCamera(const Sequence& seq) {
+  const TrackSet& gt = *seq.gt;
+  TrackSet held = gt;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    const int q = gt.query_frame[i];
+    if (q < 0) continue;
+    const Eigen::Vector3d x_in_cam = seq.cameras[q].cam_from_world * gt.Xyz(i, q).cast<double>();
+    for (int t = 0; t < gt.num_frames; ++t) {
+      held.Xyz(i, t) = (seq.cameras[t].WorldFromCam() * x_in_cam).cast<float>();
+    }
+  }
+  return held;
+}
+
 // A chained prediction starts exactly at each query and stays finite.
 void CheckStartsAtQueries(const TrackSet& gt, const TrackSet& pred) {
   for (int i = 0; i < gt.num_tracks; ++i) {
@@ -112,14 +139,24 @@ TEST_CASE("2D baselines on the real LSFOdyssey sample track its first frames") {
     std::string name, method;
     double min_visible_share, max_median_px;
   };
+  // The 2D wrong answer: every point held at its query pixel (the camera moves, so the image
+  // does): measured 27.1 px median; both trackers must beat it by half.
+  TrackSet still_2d = gt;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    if (gt.query_frame[i] < 0) continue;
+    for (int t = 0; t < gt.num_frames; ++t) still_2d.Uv(i, t) = gt.Uv(i, gt.query_frame[i]);
+  }
+  const double still_px = Median(Compare(gt, still_2d).uv_px);
   for (const Expected& expected : {Expected{"klt", "klt+bilinear", 0.35, 1.0},
                                    Expected{"dis", "dis-ultrafast+bilinear", 0.5, 2.5}}) {
     INFO(expected.name);
     const BaselineResult result = RunBaseline(expected.name, seq, options);
     CHECK(result.prediction.method == expected.method);
     const Errors e = Compare(gt, result.tracks_2d);
+    INFO("median 2D error " << Median(e.uv_px) << " px; held at the query pixel " << still_px << " px");
     CHECK(e.VisibleShare() > expected.min_visible_share);
     CHECK(Median(e.uv_px) < expected.max_median_px);
+    CHECK(Median(e.uv_px) < 0.5 * still_px);
   }
 
   // oracle2d without noise lifted with nearest depth lands on the GT 3D points. Measured: median
@@ -133,6 +170,11 @@ TEST_CASE("2D baselines on the real LSFOdyssey sample track its first frames") {
   CHECK(e.VisibleShare() == 1.0);
   CHECK(Median(e.xyz_m) < 0.04);
   CHECK(e.ShareWithin(0.5) > 0.95);
+  // Lifted with the query frame's camera instead of each frame's, the points would be where the
+  // camera-frame mix-up puts them (measured: median 11.9 cm); the lift must beat that by half.
+  const double held_in_camera = Median(Compare(gt, HeldInCamera(seq)).xyz_m);
+  INFO("oracle median 3D error " << Median(e.xyz_m) << " m; held in the camera " << held_in_camera << " m");
+  CHECK(Median(e.xyz_m) < 0.5 * held_in_camera);
 }
 
 TEST_CASE("chain-gt on the real LSFOdyssey sample follows the GT tracks") {
@@ -144,7 +186,14 @@ TEST_CASE("chain-gt on the real LSFOdyssey sample follows the GT tracks") {
   CHECK(result.prediction.method == "chain-gt");
   CheckStartsAtQueries(*seq.gt, result.prediction.tracks);
   const Errors e = Compare(*seq.gt, result.prediction.tracks);
-  CHECK(Median(e.xyz_m) < 0.01);
+  const double held_still = Median(Compare(*seq.gt, HeldStill(*seq.gt)).xyz_m);
+  const double held_in_camera = Median(Compare(*seq.gt, HeldInCamera(seq)).xyz_m);
+  INFO("median 3D error " << Median(e.xyz_m) << " m; held still " << held_still << " m, held in the camera "
+                          << held_in_camera << " m");
+  // GT flow chained (measured 0.17 mm) must beat zero flow (the points' own motion, measured
+  // 1.12 mm) by half of it, and the camera-frame mix-up (11.9 cm) tenfold.
+  CHECK(Median(e.xyz_m) < 0.5 * held_still);
+  CHECK(Median(e.xyz_m) < 0.1 * held_in_camera);
 }
 
 TEST_CASE("chain-model is listed in every build and runs only with the tracker") {
@@ -166,8 +215,12 @@ TEST_CASE("chain-model is listed in every build and runs only with the tracker")
   // (held at their queries: 1.2 mm), so this is the network's own spurious motion on a real
   // video it was not trained for; the bound catches a diverging or wrongly framed network.
   const Errors e = Compare(*seq.gt, result.prediction.tracks);
-  INFO("median 3D error " << Median(e.xyz_m) << " m");
-  CHECK(Median(e.xyz_m) < 0.08);
+  const double held_in_camera = Median(Compare(*seq.gt, HeldInCamera(seq)).xyz_m);
+  INFO("median 3D error " << Median(e.xyz_m) << " m; held in the camera " << held_in_camera << " m");
+  // It cannot beat zero flow here (the points barely move), but it must beat the camera-frame
+  // mix-up, computed here from the GT poses (measured: median 9.1 cm over these frames), by a
+  // third of it: the bound is 6.1 cm, between the measured 4.1 cm and the mix-up.
+  CHECK(Median(e.xyz_m) < 0.67 * held_in_camera);
   BaselineOptions missing;
   missing.checkpoint = "/nonexistent/sceneflow.pt";
   CHECK_THROWS_WITH(RunBaseline("chain-model", seq, missing), Catch::Contains("/nonexistent"));
@@ -190,10 +243,15 @@ TEST_CASE("chain-nsfp and chain-fastnsf run on the real LSFOdyssey sample") {
     const BaselineResult result = RunBaseline(name, seq, options);
     CHECK(result.prediction.method == name);
     CheckStartsAtQueries(*seq.gt, result.prediction.tracks);
-    // 10 Adam steps are far from converged (measured median 3D error at frame 1: 2.9 cm for
-    // NSFP, 6.0 cm for FastNSF); this bound catches a fit that diverges or a wrong frame.
+    // 10 Adam steps are far from converged. Measured median 3D error at frame 1: NSFP 2.86 cm,
+    // FastNSF 6.01 cm; the wrong answers: held still 0.13 cm (the points barely move), held in
+    // the camera 4.45 cm. NSFP must beat the camera-frame mix-up by a fifth (bound 3.6 cm);
+    // FastNSF does not beat it after 10 steps, so its bound (25 cm) only catches a diverging fit;
+    // its accuracy is checked on a rigid translation in baselines/neural_flow_test.cc.
     const Errors e = Compare(*seq.gt, result.prediction.tracks);
-    CHECK(Median(e.xyz_m) < 0.25);
+    const double held_in_camera = Median(Compare(*seq.gt, HeldInCamera(seq)).xyz_m);
+    INFO("median 3D error " << Median(e.xyz_m) << " m; held in the camera " << held_in_camera << " m");
+    CHECK(Median(e.xyz_m) < (name == "chain-nsfp" ? 0.8 * held_in_camera : 0.25));
   }
 }
 #endif

@@ -190,21 +190,30 @@ TEST_CASE("train_scene_pool_is_checked_and_recorded", "[tracker]") {
 namespace lt3d::tracker {
 namespace {
 
-TEST_CASE("translation_probe_reports_windows_of_error_and_no_motion_error", "[tracker]") {
+TEST_CASE("translation_probe_learns_a_rigid_translation_in_40_steps", "[tracker]") {
+  SetNumThreads(1);
   TranslationProbeOptions options;
-  options.steps = 3;
+  options.steps = 40;
   options.scenes = 1;
-  options.log_every = 2;
-  options.object = true;
+  options.log_every = 20;
   const TranslationProbeResult r = RunTranslationProbe(options);
-  REQUIRE(r.step == std::vector<int>{2, 3});
+  REQUIRE(r.step == std::vector<int>{20, 40});
   REQUIRE(r.error_m.size() == 2);
-  for (size_t i = 0; i < 2; ++i) {
-    CHECK(std::isfinite(r.error_m[i]));
-    CHECK(r.error_m[i] > 0);
-    // Half the queries sit on moved points, each moved by 0.06-0.3 m: L1 norms of that size.
-    CHECK(r.static_error_m[i] > 0.01);
-    CHECK(r.static_error_m[i] < 0.3 * std::sqrt(3.0));
+  // Measured (global translation, 1 scene, seed 0): steps 1-20 error 0.335 m against 0.267 m of
+  // predicting no motion (ratio 1.26: the initial network predicts motion of its own), steps
+  // 21-40 error 0.237 m against 0.275 m (ratio 0.86; 0.78 over steps 41-60). A network that
+  // does not learn the translation stays at ratio 1 or above (the cpu model before its fix:
+  // 1.001 after 400 steps, models/cpu/README.md), so the bound 0.93 sits between the two; and
+  // the error must fall by a sixth from the first window (measured: by 29%).
+  const double ratio = r.error_m[1] / r.static_error_m[1];
+  INFO("error " << r.error_m[0] << ", " << r.error_m[1] << " m; no motion " << r.static_error_m[0] << ", "
+                << r.static_error_m[1] << " m");
+  CHECK(ratio < 0.93);
+  CHECK(r.error_m[1] < 0.83 * r.error_m[0]);
+  // Half the queries sit on the cloud that moved by 0.06-0.3 m: the no-motion error is of that size.
+  for (double e : r.static_error_m) {
+    CHECK(e > 0.03);
+    CHECK(e < 0.3 * std::sqrt(3.0));
   }
   options.radius_m = 0;
   CHECK_THROWS_AS(RunTranslationProbe(options), InvalidArgument);
