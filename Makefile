@@ -8,7 +8,7 @@ SANITIZE_DIR ?= build-asan
 FUZZ_DIR ?= build-fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: setup build test reproduce reproduce-quick golden clean sanitize fuzz
+.PHONY: setup build test reproduce reproduce-quick golden golden-tracker clean sanitize fuzz
 
 setup:
 	bash scripts/setup.sh
@@ -42,3 +42,9 @@ golden: build
 	rm -rf $(BUILD_DIR)/golden_run
 	$(BUILD_DIR)/apps/lt3d -q reproduce --quick --out $(BUILD_DIR)/golden_run
 	python3 -c "import json; r=json.load(open('$(BUILD_DIR)/golden_run/results.json')); json.dump({'schema': r['schema'], 'note': 'methods of lt3d reproduce --quick (make golden)', 'methods': r['methods']}, open('reports/golden/reproduce_quick.json', 'w'), indent=1, sort_keys=True)"
+
+# Regenerates reports/golden/reproduce_tracker.json, the tracker's, chain-model's and stage-1 scene
+# flow's numbers on tests/reproduce_tracker_test.cc's fixed small suite (LibTorch build; after a
+# change of models/cpu, commit it with the reason). The test reruns and then compares against it.
+golden-tracker: build
+	cd $(BUILD_DIR) && LT3D_UPDATE_GOLDEN=1 ./tests/lt3d_cli_test "[tracker_golden]"
