@@ -8,9 +8,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <regex>
 #include <set>
@@ -116,6 +118,23 @@ std::set<long> CheckNoTruncatedOutput(const fs::path& dir) {
   return temp_pids;
 }
 
+// The complete data files and predictions under a reproduce output folder (what its cache holds),
+// with their modification times. AtomicFile writes each one by renaming a new temporary over it,
+// so a file the rerun recomputed has a new time even when its bytes are the same.
+std::map<fs::path, fs::file_time_type> CachedOutputs(const fs::path& dir) {
+  std::map<fs::path, fs::file_time_type> out;
+  for (const char* sub : {"data", "predictions"}) {
+    if (!fs::exists(dir / sub)) continue;
+    for (const auto& entry : fs::recursive_directory_iterator(dir / sub)) {
+      const std::string name = entry.path().filename().string();
+      if (entry.is_regular_file() && entry.path().extension() == ".h5" && name.find(".tmp.") == std::string::npos) {
+        out[entry.path()] = fs::last_write_time(entry.path());
+      }
+    }
+  }
+  return out;
+}
+
 // A reduced suite: 2 Kubric-like videos and one 48-frame long video, so that a full run takes
 // seconds (a few tens under sanitizers) and the kills land in different stages.
 std::vector<std::string> ReproduceArgs(const fs::path& out) {
@@ -155,7 +174,26 @@ TEST_CASE("lt3d reproduce killed at random moments resumes to the uninterrupted 
   }
   CHECK(kills >= 3);
 
+  // The final run must take what the killed runs finished from the cache, not recompute it
+  // (ignoring the cache would give the same numbers): every complete file keeps its time, and
+  // reproduce.json counts the data files found cached.
+  const auto cached = CachedOutputs(resumed);
+  REQUIRE_FALSE(cached.empty());
+  const auto cached_data = std::count_if(cached.begin(), cached.end(), [&](const auto& entry) {
+    return entry.first.parent_path().parent_path() == resumed / "data";
+  });
   REQUIRE(RunToEnd(ReproduceArgs(resumed)) == 0);
+  for (const auto& [path, time] : cached) {
+    INFO(path.string());
+    CHECK(fs::last_write_time(path) == time);
+  }
+  const auto finished = CachedOutputs(resumed);
+  CHECK(finished.size() > cached.size());  // and it computed the rest
+  CHECK(finished.size() == CachedOutputs(reference).size());
+  const nlohmann::json report = nlohmann::json::parse(Slurp(resumed / "reproduce.json"));
+  long reported_cached = 0;
+  for (const auto& d : report.at("data")) reported_cached += d.at("cached").get<bool>() ? 1 : 0;
+  CHECK(reported_cached == cached_data);
   // The final run left none of its own temporaries; killed runs' ones are ignored.
   for (long pid : CheckNoTruncatedOutput(resumed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
   const nlohmann::json actual = nlohmann::json::parse(Slurp(resumed / "results.json"));
@@ -183,13 +221,15 @@ TEST_CASE("lt3d eval killed at random moments leaves no partial results and reru
 
   const fs::path killed = dir / "killed";
   std::mt19937 rng(9);
-  std::uniform_int_distribution<long> moment(std::max<long>(full_ms / 10, 5), std::max<long>(full_ms, 10));
+  // Kill moments within the first half of a full run, so each kill lands while it is busy.
+  std::uniform_int_distribution<long> moment(std::max<long>(full_ms / 10, 5), std::max<long>(full_ms / 2, 10));
   std::set<pid_t> killed_pids;
-  for (int i = 0; i < 3; ++i) {
+  for (int attempt = 0; attempt < 6 && killed_pids.size() < 3; ++attempt) {
     const Outcome outcome = RunAndKill(eval_args(killed), std::chrono::milliseconds(moment(rng)));
     if (outcome.killed) killed_pids.insert(outcome.pid);
     for (long pid : CheckNoTruncatedOutput(killed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
   }
+  CHECK(killed_pids.size() >= 3);
   REQUIRE(RunToEnd(eval_args(killed)) == 0);
   for (long pid : CheckNoTruncatedOutput(killed)) CHECK(killed_pids.count(static_cast<pid_t>(pid)) == 1);
   const auto expected = nlohmann::json::parse(Slurp(reference / "results.json"));
