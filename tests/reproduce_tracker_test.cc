@@ -112,7 +112,8 @@ TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of 
   // The tolerance sits below half the distance to the nearest wrong answers, derived here from
   // the run's own predictions: the tracker holding its queries still or moving them half as far,
   // and the stage-1 network predicting zero or half flow. Measured with the models/cpu of
-  // 2026-12-17: 3D delta_avg 0.5457, held still 0.5602, half motion 0.5600 (tolerance 0.005);
+  // 2026-12-17 (static gate): 3D delta_avg 0.5766, held still 0.5602, half motion 0.5668
+  // (tolerance 0.004), so the tracker must beat both by twice the tolerance;
   // EPE3D 0.2324 m, zero flow 0.2381 m, half flow 0.2342 m (tolerance 0.0007 m). So a golden
   // value moved by its tolerance on another machine is still apart from every wrong answer.
   const nlohmann::json tolerance = ReadJson(golden_dir / "reproduce_tracker_tolerance.json");
@@ -129,8 +130,8 @@ TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of 
   const double still = EvalMean(kubric_gt, dir / "still", "seed3d", "delta_avg");
   const double half = EvalMean(kubric_gt, dir / "half", "seed3d", "delta_avg");
   INFO("tracker 3D delta_avg " << delta << ", held still " << still << ", half motion " << half);
-  CHECK(std::abs(delta - still) > 2 * delta_tolerance);
-  CHECK(std::abs(delta - half) > 2 * delta_tolerance);
+  CHECK(delta - still > 2 * delta_tolerance);
+  CHECK(delta - half > 2 * delta_tolerance);
 
   const fs::path flyingthings = dir / "one" / "data" / "flyingthings";
   const double epe = m["tracker-stage1"]["flyingthings"]["sceneflow"]["EPE3D"]["mean"].get<double>();
