@@ -128,7 +128,15 @@ def test_reference_formula_golden(golden_dir):
     assert {c["kind"] for c in cases} == {"seed3d", "pointodyssey_pips2", "sceneflow"}
     for index, case in enumerate(cases):
         result = run_reference_kind(case)
-        assert set(result) == set(case["expected"]), index
+        # Every golden key, plus (seed3d only) lt3d's moving/static split of each delta
+        # (docs/metrics.md), which the reference formulas predate.
+        extra = set(result) - set(case["expected"])
+        assert set(case["expected"]) <= set(result), index
+        if case["kind"] == "seed3d":
+            assert extra and all(k.startswith("delta") and k.endswith(("_moving", "_static")) for k in extra), index
+            assert {k.rsplit("_", 1)[0] for k in extra} <= set(case["expected"]), index
+        else:
+            assert extra == set(), index
         assert mismatches(case["expected"], result) == [], index
 
 
