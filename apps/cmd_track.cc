@@ -50,6 +50,10 @@ void SetupTrack(CLI::App& app) {
       ->check(CLI::IsMember({"cpu", "cuda"}))
       ->capture_default_str();
   app.add_option("--points", args->options.num_points, "Points per frame (default: the config's)");
+  app.add_option("--refine-iterations", args->options.refine_iterations,
+                 "Passes of the query pipeline per frame, each from the previous pass's motion (default: the config's "
+                 "refine_iterations)")
+      ->check(CLI::Range(1, 8));
   app.callback([args] { RunTrack(*args); });
 }
 

@@ -1,7 +1,8 @@
 // The 3D tracker's measurements (closing-note numbers):
-//   lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST]   3D delta_avg / delta_avg_occluded (metrics/seed3d.h,
-//        strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase + FIRST + i), the
-//        tracker (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt); inference
+//   lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS]   3D delta_avg / delta_avg_occluded
+//        (metrics/seed3d.h, strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase +
+//        FIRST + i), the tracker (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt), both with
+//        POINTS points a frame and ITERATIONS query-pipeline passes (0: the config's); inference
 //        frames/s with the videos' 256 queries; compression ratio per level.
 //   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker
 //        and of its stage-1 chaining (the in-process reference) at 2048 and 8192 points a frame, on 1
@@ -66,11 +67,13 @@ std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
   return j.dump();
 }
 
-int Eval(int videos, const std::filesystem::path& dir, int first) {
+int Eval(int videos, const std::filesystem::path& dir, int first, int points, int iterations) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
   track_options.checkpoint = dir / "track.pt";
-  tracker::TrackOptions chain_options;
+  track_options.num_points = points;
+  track_options.refine_iterations = iterations;
+  tracker::TrackOptions chain_options = track_options;
   chain_options.checkpoint = dir / "sceneflow.pt";
   chain_options.chain = true;
   tracker::TrackOptions ungated_options = track_options;
@@ -124,8 +127,9 @@ int Eval(int videos, const std::filesystem::path& dir, int first) {
   const auto m = metrics::Seed3dResult::FromCounts(counts_model);
   const auto c = metrics::Seed3dResult::FromCounts(counts_chain);
   const auto h = metrics::Seed3dResult::FromCounts(counts_static);
-  std::printf("tracker eval: %d kubric test videos (seeds %lu..), %d threads, %d points/frame, 256 queries\n", videos,
-              static_cast<unsigned long>(reports::kTestSeedBase + first), NumThreads(), model.Config().num_points);
+  std::printf("tracker eval: %d kubric test videos (seeds %lu..), %d threads, %d points/frame, %d passes, 256 queries\n",
+              videos, static_cast<unsigned long>(reports::kTestSeedBase + first), NumThreads(), model.Config().num_points,
+              model.Config().refine_iterations);
   // Pooled counts, so runs over disjoint seed ranges can be merged.
   std::printf("  counts tracker %s\n  counts chain %s\n", CountsJson(counts_model).c_str(), CountsJson(counts_chain).c_str());
   std::printf("  counts static %s\n", CountsJson(counts_static).c_str());
@@ -316,7 +320,8 @@ int main(int argc, char** argv) {
     if (mode == "eval") {
       return Eval(argc > 2 ? std::stoi(argv[2]) : 20,
                   argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
-                  argc > 4 ? std::stoi(argv[4]) : 0);
+                  argc > 4 ? std::stoi(argv[4]) : 0, argc > 5 ? std::stoi(argv[5]) : 0,
+                  argc > 6 ? std::stoi(argv[6]) : 0);
     }
     if (mode == "speed") {
       return Speed(argc > 2 ? std::stoi(argv[2]) : 2,

@@ -254,6 +254,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                              cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "Ours", {91.0, 65.1, 82.6, 52.0, 68.5, 35.0}, "tracker",
                              "odyssey", cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", "odyssey", cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "odyssey", cols, s, ctx));
@@ -274,6 +275,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                                                            "");
     Table t = MakeTable("lsfodyssey3d", "3D LSFOdyssey (seed paper's 3D metrics)", "lsfodyssey", cols, ctx);
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", "lsfodyssey", cols, s, ctx));
+    t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", "lsfodyssey", cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {
       const std::string id = tr + "+" + first_interp;
       t.rows.push_back(MakeRow(MethodLabel(id), "", {}, id, "lsfodyssey", cols, s, ctx));

@@ -821,8 +821,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& in : options.interps) methods.push_back(e.spec->name + "+" + in);
   }
   for (const auto& e : externals_3d) methods.push_back(e.spec->name);
-  // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey: the
-  // tracker only (the paper's PointOdyssey table has no other).
+  // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey and
+  // lsfodyssey: the tracker and its stage-1 chaining (not the ablations).
   std::vector<std::string> tracker_methods;
   std::string tracker_absent, tracker_checkpoint;
   std::map<std::string, std::string> ablation_absent;
@@ -855,9 +855,13 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                                   a.train_switch);
         }
       }
-      // The long videos first, so that they do not end up last on one core.
+      // The long videos first, so that they do not end up last on one core: the tracker and its
+      // stage-1 chaining (the reference every long-video table needs beside holding still).
       for (const std::string role : {"odyssey", "lsfodyssey"}) {
-        for (const auto& d : by_role[role]) tracker_jobs.push_back({"tracker", checkpoint, false, d});
+        for (const auto& d : by_role[role]) {
+          tracker_jobs.push_back({"tracker", checkpoint, false, d});
+          tracker_jobs.push_back({"chain-model", stage1_checkpoint, true, d});
+        }
       }
       for (const auto& d : by_role["kubric"]) {
         for (const auto& m : tracker_methods) tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d});
@@ -883,7 +887,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     auto restricted = restricted_roles.find(method);
     if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
     const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
-    return !is_tracker || role == "kubric" || method == "tracker";
+    return !is_tracker || role == "kubric" || method == "tracker" || method == "chain-model";
   };
   {
     long jobs = 0;
@@ -974,7 +978,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         {"3D tracker", true,
          fmt::format("{} on kubric{}: {} jobs ({} computed, the rest cached), one per core; "
                      "{:.2f} frames/s per job (forward + backward passes, as recorded when computed); checkpoint {}",
-                     fmt::join(tracker_methods, ", "), fmt::format("{}{}", by_role["odyssey"].empty() ? "" : ", tracker on odyssey", by_role["lsfodyssey"].empty() ? "" : ", tracker on lsfodyssey"), tracker_jobs.size(), std::accumulate(written.begin(), written.end(), 0),
+                     fmt::join(tracker_methods, ", "), fmt::format("{}{}", by_role["odyssey"].empty() ? "" : ", tracker and chain-model on odyssey", by_role["lsfodyssey"].empty() ? "" : ", tracker and chain-model on lsfodyssey"), tracker_jobs.size(), std::accumulate(written.begin(), written.end(), 0),
                      seconds > 0 ? frames / seconds : 0.0, tracker_checkpoint)});
   }
 #endif

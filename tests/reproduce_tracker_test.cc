@@ -148,8 +148,11 @@ TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of 
   CHECK(std::abs(epe - half_epe) > 2 * epe_tolerance);
   CHECK(m["tracker-single-appearance"]["kubric"]["seed3d"] == m["tracker"]["kubric"]["seed3d"]);
   CHECK(m["tracker"].contains("odyssey"));
-  CHECK_FALSE(m["chain-model"].contains("odyssey"));
+  // The long videos: the tracker and its stage-1 chaining (the reference of every window), not the ablations.
+  CHECK(m["chain-model"].contains("odyssey"));
+  CHECK_FALSE(m["tracker-single-appearance"].contains("odyssey"));
   CHECK(m["tracker"]["odyssey"]["odyssey_windows"].contains("delta_avg_full"));
+  CHECK(m["chain-model"]["odyssey"]["odyssey_windows"].contains("delta_avg_full"));
   // Selective decoding prunes level 1 (measured 3.7 on the test videos); level 4 is never pruned.
   CHECK(m["tracker"]["kubric"]["tracker_bench"]["compression_ratio_level1"]["mean"].get<double>() > 1.5);
   CHECK(m["tracker"]["kubric"]["tracker_bench"]["compression_ratio_level4"]["mean"].get<double>() == 1.0);

@@ -11,7 +11,7 @@ namespace lt3d::tracker {
 #define LT3D_TRACKER_FIELDS(X)                                                                  \
   X(name) X(num_points) X(voxel_base) X(channels) X(k) X(weight_mid) X(pcf_heads) X(query_dim) \
   X(cost_dim) X(motion_history) X(fusion_layers) X(fusion_heads) X(memory_offsets)              \
-  X(selective_decoding) X(multi_appearance) X(use_motion_prior) X(static_gate) X(gate_threshold_m) X(w_gate) X(train_width) X(train_height) \
+  X(selective_decoding) X(multi_appearance) X(use_motion_prior) X(static_gate) X(gate_threshold_m) X(w_gate) X(refine_iterations) X(train_width) X(train_height) \
   X(clip_frames) X(batch) X(train_queries) X(sceneflow_points) X(sceneflow_moving_fraction) X(moving_threshold_m) X(samples_per_scene) X(lr)       \
   X(weight_decay) X(lr_decay_steps) X(lr_decay) X(sceneflow_steps) X(track_steps)               \
   X(w_sceneflow) X(w_track) X(w_smooth) X(w_rigid) X(w_iso) X(w_occlusion) X(level_gamma)       \
@@ -55,6 +55,7 @@ void TrackerConfig::Validate() const {
   require(w_sceneflow >= 0 && w_track >= 0 && w_smooth >= 0 && w_rigid >= 0 && w_iso >= 0 &&
               w_occlusion >= 0,
           "w_*", ">= 0");
+  require(refine_iterations >= 1 && refine_iterations <= 8, "refine_iterations", "in [1, 8]");
   require(gate_threshold_m > 0 && std::isfinite(gate_threshold_m), "gate_threshold_m", "a positive number");
   require(w_gate >= 0, "w_gate", ">= 0");
   require(level_gamma > 0, "level_gamma", "> 0");

@@ -44,6 +44,11 @@ struct TrackerConfig {
   bool static_gate = true;
   double gate_threshold_m = 0.005;
   double w_gate = 1.0;
+  // Beyond the paper: passes of the coarse-to-fine query pipeline per frame. Pass i > 1 starts
+  // from the final motion of pass i - 1 (detached) and re-reads every level's cost volume around
+  // the query warped by it, so a motion larger than a level's neighbourhood is resolved in steps
+  // (as iterative 2D trackers do). 1: the paper's design (one pass).
+  int refine_iterations = 1;
 
   // Training data: synthetic kubric-like videos rendered at this size.
   int train_width = 256;

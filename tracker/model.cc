@@ -8,9 +8,9 @@
 #include <string>
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
 
 #include "core/error.h"
-#include "core/parallel.h"
 
 namespace lt3d::tracker {
 namespace {
@@ -102,7 +102,139 @@ GridSubsampleResult GridSubsample(const torch::Tensor& points, double voxel) {
   return {out.to(points.device()), assign.to(points.device())};
 }
 
-torch::Tensor Knn(const torch::Tensor& query, const torch::Tensor& ref, int k) {
+namespace {
+
+// The k best (squared distance, index) pairs seen so far, in lexicographic order: of equal
+// distances the lower index goes first, so the result does not depend on the visiting order.
+struct KBest {
+  explicit KBest(int k_) : k(k_) {}
+  void Offer(float d, int64_t j) {
+    if (count == k && !(d < dist[k - 1] || (d == dist[k - 1] && j < index[k - 1]))) return;
+    int pos = count < k ? count++ : k - 1;
+    while (pos > 0 && (dist[pos - 1] > d || (dist[pos - 1] == d && index[pos - 1] > j))) {
+      dist[pos] = dist[pos - 1];
+      index[pos] = index[pos - 1];
+      --pos;
+    }
+    dist[pos] = d;
+    index[pos] = j;
+  }
+  // When there were fewer than k candidates, the missing slots repeat the nearest one.
+  void Write(int64_t* out) const {
+    for (int s = 0; s < k; ++s) out[s] = index[s < count ? s : 0];
+  }
+  int k, count = 0;
+  std::array<float, 64> dist;
+  std::array<int64_t, 64> index;
+};
+
+// The same squared distance expression everywhere, so every path picks the same neighbours.
+inline float SquaredDistance(const float* r, float x, float y, float z) {
+  const float dx = r[0] - x, dy = r[1] - y, dz = r[2] - z;
+  return dx * dx + dy * dy + dz * dz;
+}
+
+// Uniform grid over the reference cloud: the points sorted by cell (counting sort, ascending
+// index within a cell) and each cell's range.
+struct KnnGrid {
+  double origin[3], cell;
+  double max_abs = 0;  // largest |coordinate| of the cloud
+  int64_t dims[3];
+  std::vector<int64_t> start;  // per cell + 1
+  std::vector<int64_t> order;  // point indices by cell
+  int64_t CellIndex(int64_t cx, int64_t cy, int64_t cz) const { return (cx * dims[1] + cy) * dims[2] + cz; }
+};
+
+// False when the cloud is not all finite or spreads over too many cells (the caller then searches
+// by brute force).
+bool BuildGrid(const float* rd, int64_t n, int k, KnnGrid* grid) {
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (int64_t j = 0; j < n; ++j) {
+    for (int c = 0; c < 3; ++c) {
+      const double v = rd[3 * j + c];
+      if (!std::isfinite(v)) return false;
+      lo[c] = std::min(lo[c], v);
+      hi[c] = std::max(hi[c], v);
+    }
+  }
+  // About k points a cell were the cloud spread through its box; clouds of surfaces are denser
+  // in their occupied cells, which costs time, never correctness.
+  double volume = 1, extent = 0;
+  for (int c = 0; c < 3; ++c) {
+    volume *= std::max(hi[c] - lo[c], 1e-6);
+    extent = std::max(extent, hi[c] - lo[c]);
+    grid->max_abs = std::max({grid->max_abs, std::abs(lo[c]), std::abs(hi[c])});
+  }
+  // At most about 1000 cells an axis, so that every point falls inside the grid.
+  grid->cell = std::max({std::cbrt(volume * k / static_cast<double>(n)), extent / 1000, 1e-6});
+  int64_t cells = 1;
+  for (int c = 0; c < 3; ++c) {
+    grid->origin[c] = lo[c];
+    grid->dims[c] = static_cast<int64_t>((hi[c] - lo[c]) / grid->cell) + 1;
+    cells *= grid->dims[c];
+  }
+  if (cells > 4 * n + 64) return false;  // degenerate spread: brute force is as good
+  auto cell_of = [&](const float* p, int c) {
+    return std::clamp<int64_t>(static_cast<int64_t>((p[c] - grid->origin[c]) / grid->cell), 0, grid->dims[c] - 1);
+  };
+  std::vector<int64_t> cell(n);
+  grid->start.assign(cells + 1, 0);
+  for (int64_t j = 0; j < n; ++j) {
+    const float* p = rd + 3 * j;
+    cell[j] = grid->CellIndex(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2));
+    ++grid->start[cell[j] + 1];
+  }
+  for (int64_t c = 0; c < cells; ++c) grid->start[c + 1] += grid->start[c];
+  grid->order.resize(n);
+  std::vector<int64_t> fill(grid->start.begin(), grid->start.end() - 1);
+  for (int64_t j = 0; j < n; ++j) grid->order[fill[cell[j]]++] = j;
+  return true;
+}
+
+// The k nearest of one query: shells of cells at Chebyshev distance r = 0, 1, ... around the
+// query's cell, until every unvisited cell is farther than the k-th best. A point in shell r + 1
+// is at least r * cell from the query (the query lies in its cell, or outside the grid, which only
+// adds), so the search may stop after shell r once the k-th distance is below (r * cell)^2, with
+// a margin for the float rounding of the distances (each coordinate difference is off by at most
+// an ulp of the largest coordinate; 1e-6 of it is several ulps).
+void GridSearch(const KnnGrid& grid, const float* rd, float x, float y, float z, KBest* best) {
+  const double q[3] = {x, y, z};
+  const double slack = 1e-6 * (std::max({grid.max_abs, std::abs(q[0]), std::abs(q[1]), std::abs(q[2])}) + 1);
+  int64_t qc[3];
+  int64_t reach = 0;  // shells needed to cover the whole grid from the query's cell
+  for (int c = 0; c < 3; ++c) {
+    const double f = std::floor((q[c] - grid.origin[c]) / grid.cell);
+    qc[c] = static_cast<int64_t>(std::clamp(f, -4e6, 4e6));
+    reach = std::max({reach, std::abs(qc[c]), std::abs(grid.dims[c] - 1 - qc[c])});
+  }
+  for (int64_t r = 0; r <= reach; ++r) {
+    for (int64_t cx = qc[0] - r; cx <= qc[0] + r; ++cx) {
+      if (cx < 0 || cx >= grid.dims[0]) continue;
+      const bool x_face = cx == qc[0] - r || cx == qc[0] + r;
+      for (int64_t cy = qc[1] - r; cy <= qc[1] + r; ++cy) {
+        if (cy < 0 || cy >= grid.dims[1]) continue;
+        const bool y_face = cy == qc[1] - r || cy == qc[1] + r;
+        // Only the shell: inner cells were visited at smaller r.
+        const int64_t step = (x_face || y_face) ? 1 : std::max<int64_t>(2 * r, 1);
+        for (int64_t cz = qc[2] - r; cz <= qc[2] + r; cz += step) {
+          if (cz < 0 || cz >= grid.dims[2]) continue;
+          const int64_t id = grid.CellIndex(cx, cy, cz);
+          for (int64_t s = grid.start[id]; s < grid.start[id + 1]; ++s) {
+            const int64_t j = grid.order[s];
+            best->Offer(SquaredDistance(rd + 3 * j, x, y, z), j);
+          }
+        }
+      }
+    }
+    if (best->count == best->k) {
+      const double bound = static_cast<double>(r) * grid.cell - slack;
+      if (bound > 0 && static_cast<double>(best->dist[best->k - 1]) < bound * bound) return;
+    }
+  }
+}
+
+// Both searches: `grid` false visits every point for every query (the reference).
+torch::Tensor KnnSearch(const torch::Tensor& query, const torch::Tensor& ref, int k, bool grid_search) {
   LT3D_CHECK_INPUT(k >= 1 && k <= 64, InvalidArgument, "Knn: k = {} outside [1, 64]", k);
   LT3D_CHECK_INPUT(ref.size(0) >= 1, InvalidArgument, "Knn: empty reference cloud");
   const torch::Tensor q = query.to(torch::kCPU, torch::kFloat).contiguous();
@@ -112,31 +244,35 @@ torch::Tensor Knn(const torch::Tensor& query, const torch::Tensor& ref, int k) {
   const float* qd = q.data_ptr<float>();
   const float* rd = r.data_ptr<float>();
   int64_t* od = out.data_ptr<int64_t>();
-  constexpr int64_t kBlock = 64;
-  ParallelFor(0, (m + kBlock - 1) / kBlock, [&](std::ptrdiff_t block) {
-    std::array<float, 64> best_d;
-    std::array<int64_t, 64> best_i;
-    for (int64_t i = block * kBlock; i < std::min(m, (block + 1) * kBlock); ++i) {
+  KnnGrid grid;
+  // Small clouds: a pass over every point is cheaper than the grid.
+  const bool use_grid = grid_search && n > 4 * k && static_cast<double>(n) * static_cast<double>(m) > 2e5 &&
+                        BuildGrid(rd, n, k, &grid);
+  // Queries are independent: LibTorch's intra-op pool (the threads the caller set) splits them,
+  // and any split gives the same neighbours.
+  at::parallel_for(0, m, 64, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
       const float x = qd[3 * i], y = qd[3 * i + 1], z = qd[3 * i + 2];
-      int count = 0;
-      for (int64_t j = 0; j < n; ++j) {
-        const float dx = rd[3 * j] - x, dy = rd[3 * j + 1] - y, dz = rd[3 * j + 2] - z;
-        const float d = dx * dx + dy * dy + dz * dz;
-        if (count == k && !(d < best_d[k - 1])) continue;
-        // Later indices go after equal distances: ties resolve to the lower index.
-        int pos = count < k ? count++ : k - 1;
-        while (pos > 0 && best_d[pos - 1] > d) {
-          best_d[pos] = best_d[pos - 1];
-          best_i[pos] = best_i[pos - 1];
-          --pos;
-        }
-        best_d[pos] = d;
-        best_i[pos] = j;
+      KBest best(k);
+      if (use_grid && std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) {
+        GridSearch(grid, rd, x, y, z, &best);
+      } else {
+        for (int64_t j = 0; j < n; ++j) best.Offer(SquaredDistance(rd + 3 * j, x, y, z), j);
       }
-      for (int s = 0; s < k; ++s) od[i * k + s] = best_i[s < count ? s : 0];
+      best.Write(od + i * k);
     }
   });
   return out.to(query.device());
+}
+
+}  // namespace
+
+torch::Tensor KnnBruteForce(const torch::Tensor& query, const torch::Tensor& ref, int k) {
+  return KnnSearch(query, ref, k, /*grid_search=*/false);
+}
+
+torch::Tensor Knn(const torch::Tensor& query, const torch::Tensor& ref, int k) {
+  return KnnSearch(query, ref, k, /*grid_search=*/true);
 }
 
 WeightNetImpl::WeightNetImpl(int out) {
@@ -345,9 +481,11 @@ StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryS
   const auto options = s.position.options();
   const torch::Tensor q = s.position;
   const torch::Tensor rows = torch::arange(m, options.dtype(torch::kLong));
-  torch::Tensor motion_up = torch::zeros({m, 3}, options);
-  torch::Tensor head_up = torch::zeros({m, d}, options);
   std::vector<torch::Tensor> current(num_levels);
+  // What a level reads of the query at T, the same in every pass: its feature, its appearances
+  // (with their validity) and the motion prior.
+  std::vector<torch::Tensor> query_feature(num_levels), appearances(num_levels), appearance_keys(num_levels),
+      appearance_valid(num_levels), prior(num_levels);
   StepOutput out;
   out.motion.resize(num_levels);
   out.occlusion.resize(num_levels);
@@ -386,63 +524,82 @@ StepOutput TrackerNetImpl::Step(FramePyramid& f0, FramePyramid& f1, const QueryS
       slots = torch::stack(list, 1);
       valid = torch::stack(masks, 1);
     }
-    // Cost volume per appearance around the warped query in p_{T+1}(l).
-    const torch::Tensor warped = q + motion_up;
-    const torch::Tensor nbr1 = Knn(warped, f1.points[l], k);
-    const auto [u1, inv1] = UniqueInverse(nbr1);
-    const torch::Tensor feats1 = backbone->Decode(f1, l, u1).index_select(0, inv1).view({m, k, channels});
-    const torch::Tensor rel1 = Relative(f1.points[l], nbr1, warped, voxel);
-    const torch::Tensor slot_keys = slots.slice(2, d);
-    slots = slots.slice(2, 0, d);
-    const torch::Tensor h = Leaky(lev.cost_q(slots).unsqueeze(2) + (lev.cost_p(feats1) + lev.cost_r(rel1)).unsqueeze(1));
-    torch::Tensor matched;  // [M,3] expected rel of the current appearance (voxel units)
-    torch::Tensor cost = (Leaky(lev.cost_2(h)) * lev.cost_weight(rel1).unsqueeze(1)).sum(2) / static_cast<double>(k);
-    {
-      const torch::Tensor keys1 = torch::nn::functional::normalize(
-          lev.corr_p(feats1), torch::nn::functional::NormalizeFuncOptions().dim(-1));  // [M,K,C]
-      const torch::Tensor corr = torch::einsum("mac,mkc->mak", {slot_keys, keys1}) * lev.corr_log_temp.exp();
-      const torch::Tensor att = torch::softmax(corr, -1);                    // [M,A,K]
-      const torch::Tensor expected = torch::einsum("mak,mkx->max", {att, rel1});  // [M,A,3]
-      cost = cost + lev.cost_e(torch::cat({expected, std::get<0>(att.max(-1, true))}, -1));
-      matched = expected.select(1, expected.size(1) - 1);
-    }
-    const int64_t a = slots.size(1);
-    torch::Tensor chat = Leaky(lev.direct2(Leaky(lev.direct1(torch::cat({cost.select(1, a - 1), fq}, 1)))));
+    query_feature[l] = fq;
+    appearance_keys[l] = slots.slice(2, d);
+    appearances[l] = slots.slice(2, 0, d);
+    appearance_valid[l] = valid;
     if (fusion) {
-      const torch::Tensor phi = config.use_motion_prior
-                                    ? lev.prior_norm(lev.prior2(Leaky(lev.prior1(history))))
-                                    : torch::zeros({m, d}, options);
-      torch::Tensor tokens = lev.token_proj(torch::cat({cost, slots}, 2));
-      tokens = torch::cat({tokens, lev.token_e.view({1, 1, d}).expand({m, 1, d})}, 1);
-      const torch::Tensor mask = torch::cat({valid, torch::ones({m, 1}, options.dtype(torch::kBool))}, 1);
-      const int heads = config.fusion_heads, dh = d / heads;
-      torch::Tensor x = lev.query_proj(torch::cat({phi, lev.token_query.view({1, d}).expand({m, d})}, 1));
-      for (int i = 0; i < config.fusion_layers; ++i) {
-        const torch::Tensor qh = lev.att_q[i](lev.ln_q[i](x)).view({m, heads, dh});
-        const torch::Tensor kv = lev.att_kv[i](lev.ln_kv[i](tokens)).view({m, a + 1, 2, heads, dh});
-        torch::Tensor scores = torch::einsum("mhd,mahd->mha", {qh, kv.select(2, 0)}) / std::sqrt(static_cast<double>(dh));
-        scores = scores.masked_fill(mask.logical_not().unsqueeze(1), -1e9);
-        const torch::Tensor att = torch::softmax(scores, -1);
-        x = x + lev.att_out[i](torch::einsum("mha,mahd->mhd", {att, kv.select(2, 1)}).reshape({m, d}));
-        x = x + lev.ff2[i](Leaky(lev.ff1[i](lev.ln_ff[i](x))));
+      prior[l] = config.use_motion_prior ? lev.prior_norm(lev.prior2(Leaky(lev.prior1(history))))
+                                         : torch::zeros({m, d}, options);
+    }
+  }
+  torch::Tensor start = torch::zeros({m, 3}, options);  // the motion a pass starts from
+  for (int pass = 0; pass < config.refine_iterations; ++pass) {
+    if (pass > 0) start = out.motion[0].detach();
+    torch::Tensor motion_up = start;
+    torch::Tensor head_up = torch::zeros({m, d}, options);
+    for (int l = num_levels - 1; l >= 0; --l) {
+      QueryLevelImpl& lev = *levels[l];
+      const double voxel = config.Voxel(l + 1);
+      const int64_t channels = config.channels[l];
+      const torch::Tensor& fq = query_feature[l];
+      const torch::Tensor& slots = appearances[l];
+      const torch::Tensor& slot_keys = appearance_keys[l];
+      // Cost volume per appearance around the warped query in p_{T+1}(l).
+      const torch::Tensor warped = q + motion_up;
+      const torch::Tensor nbr1 = Knn(warped, f1.points[l], k);
+      const auto [u1, inv1] = UniqueInverse(nbr1);
+      const torch::Tensor feats1 = backbone->Decode(f1, l, u1).index_select(0, inv1).view({m, k, channels});
+      const torch::Tensor rel1 = Relative(f1.points[l], nbr1, warped, voxel);
+      const torch::Tensor h = Leaky(lev.cost_q(slots).unsqueeze(2) + (lev.cost_p(feats1) + lev.cost_r(rel1)).unsqueeze(1));
+      torch::Tensor matched;  // [M,3] expected rel of the current appearance (voxel units)
+      torch::Tensor cost = (Leaky(lev.cost_2(h)) * lev.cost_weight(rel1).unsqueeze(1)).sum(2) / static_cast<double>(k);
+      {
+        const torch::Tensor keys1 = torch::nn::functional::normalize(
+            lev.corr_p(feats1), torch::nn::functional::NormalizeFuncOptions().dim(-1));  // [M,K,C]
+        const torch::Tensor corr = torch::einsum("mac,mkc->mak", {slot_keys, keys1}) * lev.corr_log_temp.exp();
+        const torch::Tensor att = torch::softmax(corr, -1);                    // [M,A,K]
+        const torch::Tensor expected = torch::einsum("mak,mkx->max", {att, rel1});  // [M,A,3]
+        cost = cost + lev.cost_e(torch::cat({expected, std::get<0>(att.max(-1, true))}, -1));
+        matched = expected.select(1, expected.size(1) - 1);
       }
-      chat = chat + lev.fuse2(Leaky(lev.fuse1(x + phi)));
+      const int64_t a = slots.size(1);
+      torch::Tensor chat = Leaky(lev.direct2(Leaky(lev.direct1(torch::cat({cost.select(1, a - 1), fq}, 1)))));
+      if (fusion) {
+        const torch::Tensor& phi = prior[l];
+        torch::Tensor tokens = lev.token_proj(torch::cat({cost, slots}, 2));
+        tokens = torch::cat({tokens, lev.token_e.view({1, 1, d}).expand({m, 1, d})}, 1);
+        const torch::Tensor mask =
+            torch::cat({appearance_valid[l], torch::ones({m, 1}, options.dtype(torch::kBool))}, 1);
+        const int heads = config.fusion_heads, dh = d / heads;
+        torch::Tensor x = lev.query_proj(torch::cat({phi, lev.token_query.view({1, d}).expand({m, d})}, 1));
+        for (int i = 0; i < config.fusion_layers; ++i) {
+          const torch::Tensor qh = lev.att_q[i](lev.ln_q[i](x)).view({m, heads, dh});
+          const torch::Tensor kv = lev.att_kv[i](lev.ln_kv[i](tokens)).view({m, a + 1, 2, heads, dh});
+          torch::Tensor scores = torch::einsum("mhd,mahd->mha", {qh, kv.select(2, 0)}) / std::sqrt(static_cast<double>(dh));
+          scores = scores.masked_fill(mask.logical_not().unsqueeze(1), -1e9);
+          const torch::Tensor att = torch::softmax(scores, -1);
+          x = x + lev.att_out[i](torch::einsum("mha,mahd->mhd", {att, kv.select(2, 1)}).reshape({m, d}));
+          x = x + lev.ff2[i](Leaky(lev.ff1[i](lev.ln_ff[i](x))));
+        }
+        chat = chat + lev.fuse2(Leaky(lev.fuse1(x + phi)));
+      }
+      // Flow head: residual on the level l+1 motion; occlusion logit.
+      const torch::Tensor head = Leaky(lev.flow2(Leaky(lev.flow1(torch::cat({chat, head_up, fq}, 1)))));
+      const torch::Tensor motion = motion_up + (lev.flow_out(head) + lev.corr_gain * matched) * voxel;
+      out.motion[l] = motion;
+      out.occlusion[l] = lev.occ2(Leaky(lev.occ1(chat))).squeeze(-1);
+      if (l == 0 && fusion && fu_gate1) {
+        // What the gate reads: the fused cost features, the flow head's features, the motion and
+        // the occlusion logit just predicted (in the last pass), and the motions applied in the
+        // last frames (zero for a query it has held).
+        const torch::Tensor in =
+            torch::cat({chat, head, motion / config.voxel_base, out.occlusion[0].unsqueeze(1), history}, 1).detach();
+        out.moving = fu_gate2(Leaky(fu_gate1(in))).squeeze(-1);
+      }
+      motion_up = motion;
+      head_up = head;
     }
-    // Flow head: residual on the level l+1 motion; occlusion logit.
-    const torch::Tensor head = Leaky(lev.flow2(Leaky(lev.flow1(torch::cat({chat, head_up, fq}, 1)))));
-    const torch::Tensor motion = motion_up + (lev.flow_out(head) + lev.corr_gain * matched) * voxel;
-    out.motion[l] = motion;
-    out.occlusion[l] = lev.occ2(Leaky(lev.occ1(chat))).squeeze(-1);
-    if (l == 0 && fusion && fu_gate1) {
-      // What the gate reads: the fused cost features, the flow head's features, the motion and the
-      // occlusion logit just predicted, and the motions applied in the last frames (zero for a query
-      // it has held).
-      const torch::Tensor in =
-          torch::cat({chat, head, motion / config.voxel_base, out.occlusion[0].unsqueeze(1), history}, 1).detach();
-      out.moving = fu_gate2(Leaky(fu_gate1(in))).squeeze(-1);
-    }
-    motion_up = motion;
-    head_up = head;
   }
   if (next) {
     const torch::Tensor appearance = torch::stack(current, 1);  // [M,L,D]

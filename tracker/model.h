@@ -33,7 +33,11 @@ GridSubsampleResult GridSubsample(const torch::Tensor& points, double voxel);
 
 // The k nearest points of `ref` [N,3] for each row of `query` [M,3], as [M,k] int64 indices sorted
 // by (distance, index). When N < k the missing slots repeat the nearest point.
+// Exact: a uniform grid over `ref` searched in shells, the same neighbours as KnnBruteForce (the
+// same float distances, ties to the lower index) on any thread count.
 torch::Tensor Knn(const torch::Tensor& query, const torch::Tensor& ref, int k);
+// The reference: every query against every point (tests and benchmarks).
+torch::Tensor KnnBruteForce(const torch::Tensor& query, const torch::Tensor& ref, int k);
 
 // Saves the global CPU random state and restores it on destruction: random draws inside its scope
 // leave every later draw as it would have been.

@@ -4,6 +4,8 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <limits>
+#include <string>
 #include <map>
 #include <numeric>
 
@@ -66,6 +68,45 @@ TEST_CASE("knn_matches_brute_force_reference", "[tracker]") {
   REQUIRE(small[0][0].item<int64_t>() == 0);
   REQUIRE(small[0][1].item<int64_t>() == 3);
   REQUIRE(small[0][7].item<int64_t>() == 0);
+}
+
+// The grid search must pick exactly the brute force's neighbours (same float distances, ties to
+// the lower index) on clouds that stress it: a surface (most cells empty), clusters, points 100 m
+// from the origin, a lattice (many equal distances), queries far outside the cloud, fewer points
+// than k, a non-finite query; on 1 and 2 threads. A wrong stopping bound or shell walk shows up as
+// a different index in some row.
+TEST_CASE("grid_knn_equals_brute_force_on_hard_clouds", "[tracker]") {
+  torch::manual_seed(11);
+  std::vector<std::pair<std::string, torch::Tensor>> clouds;
+  torch::Tensor plane = torch::rand({3000, 3}) * 4 - 2;
+  plane.select(1, 2).mul_(0.001);
+  clouds.push_back({"surface", plane});
+  clouds.push_back({"clusters", torch::cat({torch::randn({1500, 3}) * 0.05, torch::randn({1500, 3}) * 0.05 + 3})});
+  clouds.push_back({"far", torch::rand({2500, 3}) + 100});
+  clouds.push_back({"lattice", torch::randint(0, 12, {2000, 3}).to(torch::kFloat) * 0.1f});
+  clouds.push_back({"line", torch::cat({torch::rand({2000, 1}) * 10, torch::zeros({2000, 2})}, 1)});
+  const int saved = torch::get_num_threads();
+  for (const auto& [name, ref] : clouds) {
+    const torch::Tensor lo = std::get<0>(ref.min(0)), hi = std::get<0>(ref.max(0));
+    // Queries inside, around and far outside the cloud's box, and on its points (exact ties).
+    torch::Tensor query = torch::cat({lo + (hi - lo) * (torch::rand({300, 3}) * 1.4 - 0.2), ref.slice(0, 0, 50),
+                                      lo + (hi - lo) * 30 * torch::randn({20, 3})});
+    for (int k : {1, 8, 16}) {
+      const torch::Tensor expected = KnnBruteForce(query, ref, k);
+      for (int threads : {1, 2}) {
+        torch::set_num_threads(threads);
+        INFO(name << " k " << k << " threads " << threads);
+        CHECK(torch::equal(Knn(query, ref, k), expected));
+      }
+    }
+  }
+  torch::set_num_threads(saved);
+  // A NaN query (no grid cell) and a reference cloud with a NaN point fall back to brute force.
+  torch::Tensor ref = clouds[0].second.clone(), query = ref.slice(0, 0, 40).clone();
+  query[3][1] = std::numeric_limits<float>::quiet_NaN();
+  CHECK(torch::equal(Knn(query, ref, 8), KnnBruteForce(query, ref, 8)));
+  ref[7][0] = std::numeric_limits<float>::quiet_NaN();
+  CHECK(torch::equal(Knn(query, ref, 8), KnnBruteForce(query, ref, 8)));
 }
 
 TEST_CASE("grid_subsample_is_sorted_barycentres", "[tracker]") {
@@ -255,6 +296,49 @@ TEST_CASE("SingleThreadedBlas leaves OpenBLAS with one thread", "[tracker]") {
   // A product after it still runs (on the calling thread).
   const torch::Tensor a = torch::ones({64, 64});
   CHECK(a.matmul(a).sum().item<float>() == 64.f * 64.f * 64.f);
+}
+
+// TrackerConfig::refine_iterations (beyond the paper): pass i > 1 starts from pass i - 1's final
+// motion. With every flow head reduced to a constant (output weights and the correlation gain zero,
+// bias b_l), one pass moves a query by c = sum_l b_l * voxel_l wherever it is; two passes must move
+// it by exactly 2c, three by 3c. The nearest wrong answers: passes that restart from zero (c) or
+// that skip the later passes (c); the bound 1e-5 m sits far below |c| (about 0.1 m here).
+TEST_CASE("refine_iterations_start_each_pass_from_the_previous_motion", "[tracker]") {
+  const std::vector<torch::Tensor> clouds = {Cloud(300, 4), Cloud(280, 5) + 0.05};
+  const torch::Tensor colours0 = torch::rand({300, 3}), colours1 = torch::rand({280, 3});
+  const torch::Tensor queries = clouds[0].slice(0, 0, 12);
+  std::vector<torch::Tensor> motion(3);
+  for (int passes = 1; passes <= 3; ++passes) {
+    TrackerConfig config = SmallConfig();
+    config.refine_iterations = passes;
+    torch::manual_seed(0);
+    TrackerNet net(config);
+    net->eval();
+    torch::NoGradGuard no_grad;
+    for (size_t l = 0; l < net->levels.size(); ++l) {
+      net->levels[l]->flow_out->weight.zero_();
+      net->levels[l]->corr_gain.zero_();
+      net->levels[l]->flow_out->bias.copy_(torch::tensor({0.1f, -0.2f, 0.05f}) * static_cast<float>(l + 1));
+    }
+    FramePyramid f0 = net->Encode(clouds[0], colours0), f1 = net->Encode(clouds[1], colours1);
+    QueryState next;
+    motion[passes - 1] = net->Step(f0, f1, net->NewState(queries), /*fusion=*/false, &next).motion[0];
+    REQUIRE(torch::allclose(next.position, queries + motion[passes - 1]));
+  }
+  const double c = motion[0].abs().max().item<double>();
+  REQUIRE(c > 0.05);
+  CHECK((motion[1] - 2 * motion[0]).abs().max().item<double>() < 1e-5);
+  CHECK((motion[2] - 3 * motion[0]).abs().max().item<double>() < 1e-5);
+}
+
+TEST_CASE("refine_iterations_are_validated", "[tracker]") {
+  TrackerConfig config = SmallConfig();
+  config.refine_iterations = 0;
+  CHECK_THROWS_WITH(config.Validate(), Catch::Contains("refine_iterations"));
+  config.refine_iterations = 9;
+  CHECK_THROWS_WITH(config.Validate(), Catch::Contains("refine_iterations"));
+  config.refine_iterations = 2;
+  CHECK_NOTHROW(config.Validate());
 }
 
 }  // namespace

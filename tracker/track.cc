@@ -142,6 +142,7 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
   const auto checkpoint = options.checkpoint.empty() ? DefaultCheckpoint() : options.checkpoint;
   impl_->config = ReadFolderConfig(checkpoint.parent_path());
   if (options.num_points > 0) impl_->config.num_points = options.num_points;
+  if (options.refine_iterations > 0) impl_->config.refine_iterations = options.refine_iterations;
   SetUpCpuThread(options.threads > 0 ? options.threads : NumThreads());
   impl_->device = PickDevice(options.device);
   impl_->net = TrackerNet(impl_->config);

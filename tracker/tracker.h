@@ -117,6 +117,8 @@ struct TrackOptions {
   bool chain = false;
   std::string device = "cpu";  // "cpu" | "cuda" (the build's LibTorch must have CUDA)
   int num_points = 0;  // 0: the config's
+  // Passes of the query pipeline per frame (TrackerConfig::refine_iterations; 0: the config's).
+  int refine_iterations = 0;
   // Apply the checkpoint's static gate (TrackerConfig::static_gate) in fusion mode; false runs the
   // same weights with every query's motion applied (the gate's ablation without retraining).
   bool static_gate = true;
