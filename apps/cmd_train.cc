@@ -1,6 +1,7 @@
 // `lt3d train --stage sceneflow|track --config cpu|paper|FILE.json --out DIR [--resume]
-// [--steps N] [--seed S]`: trains one stage of the 3D tracker on synthetic scenes (tracker/).
-// Compiled only into builds with the tracker (LibTorch).
+// [--steps N] [--seed S] [--dist-timeout S]`: trains one stage of the 3D tracker on synthetic
+// scenes (tracker/); data-parallel over the processes that torchrun-style variables or srun
+// describe (tracker/distributed.h). Compiled only into builds with the tracker (LibTorch).
 #ifdef LT3D_HAVE_TRACKER
 
 #include <cstdio>
@@ -19,7 +20,9 @@ struct TrainArgs {
 
 void RunTrain(TrainArgs& args) {
   args.options.config = tracker::TrackerConfig::Load(args.config);
+  args.options.distributed = tracker::ReadDistributedEnv();
   const tracker::TrainSummary summary = tracker::Train(args.options);
+  if (summary.rank != 0) return;
   std::printf("%s: %d steps in %.0f s, last loss %.4f, validation error %.4f m\n", summary.checkpoint.string().c_str(),
               summary.steps, summary.seconds, summary.last_loss, summary.val_error_m);
 }
@@ -39,6 +42,10 @@ void SetupTrain(CLI::App& app) {
   app.add_option("--steps", args->options.steps, "Optimiser steps (default: the config's)");
   app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
       ->check(CLI::IsMember({"cpu", "cuda"}))
+      ->capture_default_str();
+  app.add_option("--dist-timeout", args->options.dist_timeout_s,
+                 "Distributed training: seconds a rank waits for the others (rendezvous, each collective) before "
+                 "it fails")
       ->capture_default_str();
   app.add_option("--seed", args->options.seed, "Initialisation and data seed")->capture_default_str();
   app.add_option("--val-scenes", args->options.val_scenes, "Validation scenes at the end")->capture_default_str();

@@ -1,11 +1,15 @@
 // Helpers shared by the tracker's training and inference code (LibTorch; tracker/ only).
 #pragma once
 
+#include <chrono>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <torch/torch.h>
 
+#include "tracker/distributed.h"
 #include "tracker/model.h"
 #include "tracker/tracker.h"
 
@@ -34,5 +38,34 @@ void SaveModule(const TrackerNet& net, const std::filesystem::path& path);
 // trained before the gate existed) loads into a net that has one, whose gate keeps its initial
 // weights; for stage-2 initialisation and chaining, which never use the gate.
 void LoadModule(TrackerNet& net, const std::filesystem::path& path, bool allow_missing_gate = false);
+
+// The collectives of data-parallel training: a c10d ProcessGroupGloo (CPU tensors) over a
+// TCPStore rendezvous at env.master_addr:master_port that rank 0 serves. Every collective waits at
+// most `timeout`; one that fails (a rank died, or did not answer in time) throws lt3d::Error with one
+// line naming this rank, the collective, the step and the timeout. Collectives must be called in
+// the same order on every rank.
+class DataParallel {
+ public:
+  DataParallel(const DistributedEnv& env, std::chrono::seconds timeout);  // joins the group
+  ~DataParallel();
+  DataParallel(const DataParallel&) = delete;
+  DataParallel& operator=(const DataParallel&) = delete;
+  int Rank() const { return env_.rank; }
+  int WorldSize() const { return env_.world_size; }
+  // Rank 0's values into every rank's tensors, in place. `what` names the collective in errors.
+  void Broadcast(std::vector<torch::Tensor>& tensors, const std::string& what);
+  // Sums `tensor` over the ranks, in place.
+  void SumInPlace(torch::Tensor& tensor, const std::string& what);
+  // Sums the gradients of `params` over the ranks in one collective. A parameter whose gradient is
+  // undefined on every rank keeps it undefined (Adam then skips it, as in one process); one that
+  // some rank left undefined counts zeros there.
+  void SumGradients(const std::vector<torch::Tensor>& params, const std::string& what);
+
+ private:
+  struct Impl;
+  DistributedEnv env_;
+  std::chrono::seconds timeout_;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace lt3d::tracker

@@ -22,6 +22,7 @@
 #include "core/sequence.h"
 #include "core/tracks.h"
 #include "tracker/config.h"
+#include "tracker/distributed.h"
 
 namespace lt3d::tracker {
 
@@ -68,6 +69,15 @@ struct TrainOptions {
   int scene_pool = 0;
   int log_every = 10;
   int checkpoint_every = 100;
+  // Data-parallel training (tracker/distributed.h; ReadDistributedEnv() fills it from the
+  // environment). With world size W > 1 the config's batch stays the global batch: rank r computes
+  // samples r, r+W, ... of every step's batch, so the samples, the loss normalisation (by the global
+  // batch) and hence the training are those of one process up to float rounding; gradients are
+  // summed over the ranks. Every rank reads the folder (a shared filesystem: config, --init,
+  // --resume state), rank 0's weights are broadcast before the first step, and rank 0 alone writes
+  // config.json, checkpoints, sidecars, the log and validation. CPU only (ProcessGroupGloo).
+  DistributedEnv distributed;
+  int dist_timeout_s = 300;  // the longest wait of any collective (and of the rendezvous)
 
   void Validate() const;  // throws InvalidArgument
 };
@@ -78,6 +88,7 @@ struct TrainSummary {
   double val_error_m = 0;  // stage 1: mean flow end-point error; stage 2: mean track error
   double seconds = 0;
   std::filesystem::path checkpoint;
+  int rank = 0, world_size = 1;  // of this process in data-parallel training
 };
 
 // Trains one stage, writing the checkpoint folder (see the top comment). Scenes come from the

@@ -395,12 +395,24 @@ void TrainOptions::Validate() const {
   LT3D_CHECK_INPUT(steps >= -1, InvalidArgument, "train: --steps must be >= 0");
   LT3D_CHECK_INPUT(val_scenes >= 0 && log_every >= 1 && checkpoint_every >= 1 && scene_pool >= 0, InvalidArgument,
                    "train: val_scenes >= 0, log_every >= 1, checkpoint_every >= 1 and scene_pool >= 0 expected");
+  LT3D_CHECK_INPUT(dist_timeout_s >= 1, InvalidArgument, "train: --dist-timeout must be >= 1 s, not {}", dist_timeout_s);
+  LT3D_CHECK_INPUT(!distributed.Active() || device == "cpu", InvalidArgument,
+                   "train: distributed training (world size {}) runs on the CPU with ProcessGroupGloo; ProcessGroupNCCL "
+                   "needs a LibTorch build with CUDA, which lt3d does not use yet (--device cpu)",
+                   distributed.world_size);
   config.Validate();
 }
 
 TrainSummary Train(const TrainOptions& options) {
   options.Validate();
   SetUpCpuThread(NumThreads());
+  // Joined before anything is written, so a failed rendezvous leaves no file behind.
+  std::unique_ptr<DataParallel> group;
+  if (options.distributed.Active()) {
+    group = std::make_unique<DataParallel>(options.distributed, std::chrono::seconds(options.dist_timeout_s));
+  }
+  const int rank = options.distributed.rank, world = options.distributed.world_size;
+  const bool writer = rank == 0;  // of config.json, checkpoints, sidecars, the log and progress lines
   const bool stage2 = options.stage == "track";
   const auto& dir = options.out_dir;
   std::filesystem::create_directories(dir);
@@ -415,7 +427,7 @@ TrainSummary Train(const TrainOptions& options) {
                      init_config.string(), init.string());
     config = ReadFolderConfig(init.parent_path());
     options.ablations.ApplyTo(config);
-    WriteFileAtomic(config_path, config.ToJson().dump(2) + "\n");
+    if (writer) WriteFileAtomic(config_path, config.ToJson().dump(2) + "\n");
   } else if (stage2 || options.resume) {
     LT3D_CHECK_INPUT(std::filesystem::exists(config_path), IoError,
                      "train: {} missing (stage 'track' and --resume continue an existing folder)", config_path.string());
@@ -425,8 +437,11 @@ TrainSummary Train(const TrainOptions& options) {
     config = ReadFolderConfig(dir);
   } else {
     options.ablations.ApplyTo(config);
-    WriteFileAtomic(config_path, config.ToJson().dump(2) + "\n");
+    if (writer) WriteFileAtomic(config_path, config.ToJson().dump(2) + "\n");
   }
+  LT3D_CHECK_INPUT(config.batch >= world, InvalidArgument,
+                   "train: batch {} (the global batch of a step) is smaller than the world size {}: every rank needs "
+                   "a sample (a config with batch >= the number of ranks)", config.batch, world);
   const int total_steps = options.steps >= 0 ? options.steps : (stage2 ? config.track_steps : config.sceneflow_steps);
   torch::manual_seed(options.seed);
   const torch::Device device = PickDevice(options.device);
@@ -459,6 +474,18 @@ TrainSummary Train(const TrainOptions& options) {
   }
   torch::optim::Adam optimizer(params, torch::optim::AdamOptions(config.lr).weight_decay(config.weight_decay));
   if (options.resume && std::filesystem::exists(optim_path)) torch::load(optimizer, optim_path.string());
+  if (group) {
+    // Every rank starts from rank 0's weights, at rank 0's step (each read the shared folder).
+    std::vector<torch::Tensor> state = net->parameters();
+    for (const auto& b : net->buffers()) state.push_back(b);
+    group->Broadcast(state, "the broadcast of rank 0's initial weights");
+    std::vector<torch::Tensor> rank0_step = {torch::full({1}, static_cast<double>(step), torch::kFloat64)};
+    group->Broadcast(rank0_step, "the broadcast of rank 0's step");
+    const int root_step = static_cast<int>(rank0_step[0].item<double>());
+    LT3D_CHECK_INPUT(root_step == step, IoError,
+                     "train: rank {} of {} read step {} from {}, rank 0 step {}: every rank must see the same "
+                     "checkpoint folder (a shared filesystem)", rank, world, step, sidecar_path.string(), root_step);
+  }
 
   auto save = [&](double loss, const nlohmann::json& validation) {
     SaveModule(net, model_path);
@@ -473,6 +500,7 @@ TrainSummary Train(const TrainOptions& options) {
     sidecar["data_seed"] = options.seed;
     sidecar["train_seed_base"] = synth::kTrainSeedBase;
     sidecar["step"] = step;
+    if (world > 1) sidecar["world_size"] = world;
     if (options.scene_pool > 0) sidecar["scene_pool"] = options.scene_pool;
     sidecar["last_loss"] = loss;
     if (!validation.is_null()) sidecar["validation"] = validation;
@@ -491,7 +519,7 @@ TrainSummary Train(const TrainOptions& options) {
     const double lr = config.lr * std::pow(config.lr_decay, step / config.lr_decay_steps);
     for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     optimizer.zero_grad();
-    for (int b = 0; b < config.batch; ++b) {
+    for (int b = rank; b < config.batch; b += world) {
       const int64_t sample = static_cast<int64_t>(step) * config.batch + b;
       int64_t index = sample / config.samples_per_scene;
       if (options.scene_pool > 0) index %= options.scene_pool;
@@ -506,9 +534,20 @@ TrainSummary Train(const TrainOptions& options) {
       for (const auto& [name, value] : terms) window_terms[name] += value.item<double>() / config.batch;
       ++window_samples;
     }
+    if (group) group->SumGradients(params, fmt::format("the gradient all-reduce of step {}", step + 1));
     optimizer.step();
     ++step;
     if (step % options.log_every == 0 || step == total_steps) {
+      if (group) {
+        // The window's terms and samples over every rank (the names are the same on each).
+        std::vector<double> values = {static_cast<double>(window_samples)};
+        for (const auto& [name, value] : window_terms) values.push_back(value);
+        torch::Tensor sums = torch::tensor(values, torch::kFloat64);
+        group->SumInPlace(sums, fmt::format("the loss all-reduce of step {}", step));
+        window_samples = static_cast<int>(sums[0].item<double>());
+        int64_t i = 1;
+        for (auto& entry : window_terms) entry.second = sums[i++].item<double>();
+      }
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - window_start).count();
       const int steps_in_window = window_samples / config.batch;
       nlohmann::json entry;
@@ -523,7 +562,7 @@ TrainSummary Train(const TrainOptions& options) {
       entry["samples_per_s"] = window_samples / seconds;
       entry["elapsed_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       log[options.stage].push_back(entry);
-      if (!IsQuiet()) {
+      if (writer && !IsQuiet()) {
         std::fprintf(stderr, "[train %s] step %d/%d loss %.4f (%s) %.2f samples/s lr %.1e\n", options.stage.c_str(), step,
                      total_steps, last_loss, terms_text.c_str() + 1, window_samples / seconds, lr);
       }
@@ -531,18 +570,21 @@ TrainSummary Train(const TrainOptions& options) {
       window_samples = 0;
       window_start = std::chrono::steady_clock::now();
     }
-    if (step % options.checkpoint_every == 0 && step < total_steps) save(last_loss, nullptr);
+    if (writer && step % options.checkpoint_every == 0 && step < total_steps) save(last_loss, nullptr);
   }
   net->eval();
-  nlohmann::json validation = options.val_scenes > 0 ? Validate(net, stage2, options.val_scenes) : nlohmann::json();
+  nlohmann::json validation =
+      writer && options.val_scenes > 0 ? Validate(net, stage2, options.val_scenes) : nlohmann::json();
   if (!IsQuiet() && !validation.is_null()) std::fprintf(stderr, "[train %s] validation %s\n", options.stage.c_str(), validation.dump().c_str());
-  save(last_loss, validation);
+  if (writer) save(last_loss, validation);
   TrainSummary summary;
   summary.steps = step;
   summary.last_loss = last_loss;
   if (!validation.is_null()) summary.val_error_m = validation.value(stage2 ? "track_error_m" : "flow_epe_m", 0.0);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.checkpoint = model_path;
+  summary.rank = rank;
+  summary.world_size = world;
   return summary;
 }
 

@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "tracker/internal.h"
+#include "tracker/test_nets.h"
 #include "tracker/tracker.h"
 
 namespace lt3d::tracker {
@@ -21,44 +22,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-TrainOptions TinyOptions(const fs::path& dir, const std::string& stage, int steps) {
-  TrainOptions options;
-  options.stage = stage;
-  options.out_dir = dir;
-  options.steps = steps;
-  options.val_scenes = 0;
-  options.log_every = 1;
-  options.checkpoint_every = 1000;
-  TrackerConfig& c = options.config;
-  c.num_points = 200;
-  c.voxel_base = 0.3;
-  c.channels = {8, 16};
-  c.k = 6;
-  c.query_dim = 16;
-  c.cost_dim = 8;
-  c.pcf_heads = 2;
-  c.train_width = 48;
-  c.train_height = 48;
-  c.clip_frames = 3;
-  c.train_queries = 12;
-  c.sceneflow_points = 24;
-  c.samples_per_scene = 2;
-  return options;
-}
-
-fs::path Scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("lt3d_train_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
-}
-
-std::vector<torch::Tensor> Weights(const fs::path& checkpoint) {
-  TrackerNet net(ReadFolderConfig(checkpoint.parent_path()));
-  LoadModule(net, checkpoint);
-  return net->parameters();
-}
-
-nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(ReadFileBytes(path)); }
+using test::ReadJson;
+using test::Scratch;
+using test::TinyOptions;
+using test::Weights;
 
 }  // namespace
 
