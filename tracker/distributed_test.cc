@@ -266,6 +266,25 @@ TEST_CASE("distributed_two_ranks_of_batch_2_train_as_one_rank_of_batch_4", "[tra
   CHECK(wrong_half > 0.1);
   CHECK(wrong_short > 0.1);
 
+  // --resume on 2 ranks from the one-process run a step short: every rank loads its weights, Adam
+  // state and step, and the last step brings it to the 2-rank (and the 1-process) result.
+  fs::copy(dir / "short", dir / "resumed", fs::copy_options::recursive);
+  std::vector<std::string> resume_args = TrainArgs(config, dir / "resumed", kSteps, 60);
+  resume_args.push_back("--resume");
+  const int resume_port = FreePort();
+  pids = {SpawnRank(0, 2, resume_port, resume_args, dir / "resume0.log"),
+          SpawnRank(1, 2, resume_port, resume_args, dir / "resume1.log")};
+  for (int rank = 0; rank < 2; ++rank) {
+    const int code = WaitFor(pids[rank], std::chrono::seconds(120));
+    INFO("rank " << rank << ": " << ReadFileBytes(dir / ("resume" + std::to_string(rank) + ".log")));
+    REQUIRE(code == 0);
+  }
+  const double resumed = RelativeDistance(test::Weights(dir / "resumed" / "sceneflow.pt"), reference, initial);
+  INFO("resumed on 2 ranks " << resumed);
+  CHECK(resumed < 1e-3);  // measured: 2e-5, as the 2-rank run; a step missing would be 0.33 (above)
+  CHECK(test::ReadJson(dir / "resumed" / "sceneflow.json").at("step") == kSteps);
+  CHECK(test::ReadJson(dir / "resumed" / "train_log.json").at("sceneflow").size() == kSteps);
+
   const nlohmann::json sidecar = test::ReadJson(dir / "two" / "sceneflow.json");
   CHECK(sidecar.at("step") == kSteps);
   CHECK(sidecar.at("world_size") == 2);
