@@ -6,6 +6,7 @@
 //   DIR/<stage>.pt                     model weights (torch::save), stage = sceneflow | track
 //   DIR/<stage>_optimizer.pt           Adam state, for --resume (not shipped)
 //   DIR/<stage>.json                   sidecar: stage, config, data seed, step, losses, validation
+//                                      (and world_size when trained on several ranks)
 //   DIR/train_log.json                 per stage, the logged steps (loss terms, throughput)
 // The `track` stage starts from DIR/sceneflow.pt. Inference takes a <stage>.pt path and reads
 // DIR/config.json next to it.
