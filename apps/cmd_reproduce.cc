@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "apps/commands.h"
+#include "core/error.h"
 #include "reports/reproduce.h"
 
 namespace lt3d::cli {
@@ -65,13 +66,27 @@ void SetupReproduce(CLI::App& app) {
   app.add_option("--bootstrap", options->bootstrap_resamples, "Bootstrap resamples for the 95% intervals")
       ->capture_default_str();
   app.add_option("--seed", options->seed, "Seed of the bootstrap")->capture_default_str();
-  app.callback([options, out, external, external_3d]() {
+  auto shard = std::make_shared<std::string>();
+  app.add_option("--shard", *shard,
+                 "Run shard K of N (K/N, 0 <= K < N, or auto: a Slurm job array's task) of the (method, video) jobs "
+                 "into --out, a folder the shards share; scores nothing (then --merge)");
+  auto merge = std::make_shared<bool>(false);
+  app.add_flag("--merge", *merge,
+               "Score the shards' jobs in --out and write the results, tables and report (fails naming the missing "
+               "jobs and their shards)");
+  app.callback([options, out, external, external_3d, shard, merge]() {
     options->out_dir = *out;
     for (const auto& text : *external) options->external.push_back(reports::ExternalPredictions::Parse(text));
     for (const auto& text : *external_3d) {
       options->external_3d.push_back(reports::External3dPredictions::Parse(text));
     }
-    const auto result = reports::RunReproduce(*options);
+    if (!shard->empty() && *merge) throw InvalidArgument("reproduce: give --shard K/N or --merge, not both");
+    if (!shard->empty()) {
+      const auto result = reports::RunReproduceShard(*options, reports::ShardSpec::Parse(*shard));
+      std::printf("%s", result.Summary().c_str());
+      return;
+    }
+    const auto result = *merge ? reports::MergeReproduce(*options) : reports::RunReproduce(*options);
     std::printf("%s", result.Summary().c_str());
   });
 }

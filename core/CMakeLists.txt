@@ -2,6 +2,7 @@ lt3d_add_library(NAME core
   SRCS
     atomic_file.cc
     error.cc
+    file_lock.cc
     file_info.cc
     flo.cc
     geometry.cc
@@ -38,6 +39,7 @@ lt3d_add_test(MODULE core
   TIMEOUT 300
   SRCS
     atomic_file_test.cc
+    file_lock_test.cc
     file_info_test.cc
     flo_test.cc
     geometry_test.cc

@@ -34,6 +34,10 @@ void WriteFileAtomic(const std::filesystem::path& path, const std::string& bytes
 // on any failure the temporary folder is removed and `dir` is left as it was.
 void WriteFolderAtomically(const std::filesystem::path& dir,
                            const std::function<void(const std::filesystem::path&)>& write);
+// Removes the temporaries of `target` ("<target>.tmp.<pid>.<n>[.ext]") whose writer is not a live
+// process on this host, i.e. the leftovers of a killed writer. Call it only while no other host
+// may write `target` (e.g. under its lock, core/file_lock.h). Returns how many it removed.
+int RemoveDeadTemporaries(const std::filesystem::path& target);
 // Reads a whole file; throws IoError naming the file when it cannot be read.
 std::string ReadFileBytes(const std::filesystem::path& path);
 

@@ -18,6 +18,7 @@ lt3d_add_library(NAME reports
     report_html.cc
     renders.cc
     reproduce.cc
+    shard.cc
     suite.cc
     tables.cc
   DEPS
@@ -30,4 +31,4 @@ target_link_libraries(lt3d_reports PUBLIC lt3d_loaders lt3d_data_manifest lt3d_l
 if(TARGET lt3d_tracker)
   target_link_libraries(lt3d_reports PUBLIC lt3d_tracker)
 endif()
-lt3d_add_test(MODULE reports SRCS compare_test.cc evaluate_test.cc real_baselines_test.cc report_html_test.cc tables_test.cc published_test.cc renders_test.cc DEPS lt3d_reports)
+lt3d_add_test(MODULE reports SRCS compare_test.cc evaluate_test.cc real_baselines_test.cc report_html_test.cc tables_test.cc published_test.cc renders_test.cc shard_test.cc DEPS lt3d_reports)

@@ -14,6 +14,7 @@
 #include "baselines/registry.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/file_lock.h"
 #include "core/hdf5_io.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -653,12 +654,105 @@ std::string ReproduceResult::Summary() const {
   return out;
 }
 
-ReproduceResult RunReproduce(const ReproduceOptions& options) {
-  const std::string why = options.Validate();
-  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "reproduce: {}", why);
-  const auto start = std::chrono::steady_clock::now();
-  ReproduceResult result;
+namespace {
+
+const std::vector<std::string> kTrackRoles = {"kubric", "odyssey", "tapvid3d", "lsfodyssey"};
+// TAPVid-3D ships no depth: without --depth only the methods that need none run there.
+bool NeedsDepth(const std::string& method) { return method != "static"; }
+
+struct ExternalRun {
+  const ExternalPredictions* spec;
+  std::map<std::string, fs::path> file_of;  // video name -> its file
+};
+struct External3dRun {
+  const External3dPredictions* spec;
+  std::map<std::string, fs::path> file_of;
+  long nan_where_visible = 0;
+};
+
+// What the stages share: the data, the methods and where each runs (made by MakePlan, the same
+// in a whole run, every shard and the merge).
+struct Plan {
+  ReproduceResult result;  // the data and the data stages, then the rest
+  std::map<std::string, std::vector<DataEntry>> by_role;
+  std::map<std::string, std::string> real_description;  // role -> the tables' data line
+  bool tapvid3d_has_depth = false;
+  std::vector<ExternalRun> externals;
+  std::vector<External3dRun> externals_3d;
+  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
+  std::vector<std::string> methods;  // every method scored, the tracker's last
+  std::vector<std::string> tracker_methods;
+  std::string tracker_absent, tracker_checkpoint;
+  std::map<std::string, std::string> ablation_absent;
+  fs::path stage1_checkpoint;
+#ifdef LT3D_HAVE_TRACKER
+  std::vector<TrackerJob> tracker_jobs;
+#endif
+
+  bool IsTracker(const std::string& method) const {
+    return std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
+  }
+  bool IsExternal3d(const std::string& method) const {
+    return std::any_of(externals_3d.begin(), externals_3d.end(), [&](const External3dRun& e) { return e.spec->name == method; });
+  }
+  // Which roles a method has predictions for.
+  bool RunsOn(const std::string& method, const std::string& role) const {
+    if (role == "tapvid3d") {
+      if (IsTracker(method)) return false;
+      if (!tapvid3d_has_depth && !IsExternal3d(method) && NeedsDepth(method)) return false;
+    }
+    auto restricted = restricted_roles.find(method);
+    if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
+    return !IsTracker(method) || role == "kubric" || method == "tracker";
+  }
+};
+
+// Whether the run shares its output folder with other processes (shards, a merge): then every
+// piece of shared work (a data file, a conversion, the retrained model, a job) is made under a
+// lock in DIR/locks (core/file_lock.h), and --force applies to the shard's own jobs only.
+struct Sharing {
+  bool shared = false;
+  ShardSpec shard;  // count 0 in a merge
+};
+
+fs::path LockPath(const fs::path& out, const std::string& what) { return out / "locks" / (what + ".lock"); }
+
+// fn() under the lock in a shared run (waiting while another process holds it), plainly otherwise.
+void WithSharedLock(const Sharing& sharing, const fs::path& lock, const std::function<void()>& fn) {
+  if (!sharing.shared) return fn();
+  MakeOnce(lock, [] { return false; }, fn);
+}
+
+// The synthetic files among concurrent shards: each starts at its own offset in the suite and
+// first makes the files that no other process is making, then waits for (or makes) the rest.
+void MakeSharedData(const std::vector<SuiteEntry>& suite, const fs::path& out, const ShardSpec& shard) {
+  const size_t n = suite.size();
+  if (n == 0) return;
+  auto path_of = [&](const SuiteEntry& e) { return out / "data" / e.role / (e.options.SequenceName() + ".h5"); };
+  auto lock_of = [&](const SuiteEntry& e) { return LockPath(out, "data/" + e.role + "/" + e.options.SequenceName()); };
+  auto done = [&](const SuiteEntry& e) { return fs::exists(path_of(e)) && IsLt3dHdf5(path_of(e)); };
+  const size_t offset = shard.count > 0 ? n * static_cast<size_t>(shard.index) / static_cast<size_t>(shard.count) : 0;
+  for (size_t k = 0; k < n; ++k) {
+    const SuiteEntry& e = suite[(offset + k) % n];
+    if (done(e)) continue;
+    if (auto lock = FileLock::TryAcquire(lock_of(e))) {
+      if (!done(e)) MakeData(e, out / "data", true);
+    }
+  }
+  for (const auto& e : suite) {
+    MakeOnce(lock_of(e), [&] { return done(e); }, [&] { MakeData(e, out / "data", true); });
+  }
+}
+
+// The data, the methods and the tracker's jobs (after retraining, with --retrain).
+Plan MakePlan(const ReproduceOptions& options, const Sharing& sharing) {
+  Plan plan;
+  ReproduceResult& result = plan.result;
   const fs::path& out = options.out_dir;
+  // Shared work is never forced: the shards would remake each other's files.
+  ReproduceOptions unforced = options;
+  unforced.force = false;
+  const ReproduceOptions& data_options = sharing.shared ? unforced : options;
 
   // 1. Data: the synthetic suite less the roles real datasets take, then the real datasets.
   std::map<std::string, std::string> real_of_role;  // role -> real dataset
@@ -673,13 +767,14 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   {
     Progress progress("synthetic data", static_cast<long>(suite.size()));
+    if (sharing.shared) MakeSharedData(suite, out, sharing.shard);
     for (const auto& entry : suite) {
-      result.data.push_back(MakeData(entry, out / "data", options.force));
+      result.data.push_back(MakeData(entry, out / "data", data_options.force));
       progress.Tick();
     }
   }
   result.stages.push_back({"synthetic data", !suite.empty(), fmt::format("{} test files under {}", suite.size(), (out / "data").string())});
-  std::map<std::string, std::string> real_description;  // role -> the tables' data line
+  std::map<std::string, std::string>& real_description = plan.real_description;  // role -> the tables' data line
   const fs::path data_root = DataRoot(options.data_root);
   for (const auto& [role, name] : real_of_role) {
     const data_manifest::Manifest& manifest = data_manifest::FindManifest(name);
@@ -690,7 +785,9 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     data_manifest::ConvertOptions co;
     co.out_dir = out / "data" / "real" / name;
     co.show_progress = !IsQuiet();
-    const data_manifest::ConvertResult converted = data_manifest::ConvertDataset(manifest, data_root, co);
+    data_manifest::ConvertResult converted;
+    WithSharedLock(sharing, LockPath(out, "real/" + name),
+                   [&] { converted = data_manifest::ConvertDataset(manifest, data_root, co); });
     std::vector<fs::path> files;
     for (const auto& path : converted.outputs) {
       if (path.parent_path().filename() == split) files.push_back(path);
@@ -714,7 +811,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                                             files.size(), split, role, converted.converted)});
   }
   if (std::find(options.suites.begin(), options.suites.end(), "tapvid3d") != options.suites.end()) {
-    const std::vector<DataEntry> videos = TapVid3dData(options, data_root);
+    std::vector<DataEntry> videos;
+    WithSharedLock(sharing, LockPath(out, "real/tapvid3d"), [&] { videos = TapVid3dData(data_options, data_root); });
     result.data.insert(result.data.end(), videos.begin(), videos.end());
     real_description["tapvid3d"] = fmt::format("real TAPVid-3D {} ({} videos under {}{})", options.tapvid3d_split,
                                                videos.size(), (data_root / "tapvid3d" / options.tapvid3d_split).string(),
@@ -724,7 +822,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                                             options.depth_dir.empty() ? "" : " with the given depth")});
   }
   if (std::find(options.suites.begin(), options.suites.end(), "lsfodyssey") != options.suites.end()) {
-    const std::vector<DataEntry> videos = LsfOdysseyData(options, data_root);
+    std::vector<DataEntry> videos;
+    WithSharedLock(sharing, LockPath(out, "real/lsfodyssey"), [&] { videos = LsfOdysseyData(data_options, data_root); });
     const int converted = static_cast<int>(std::count_if(videos.begin(), videos.end(), [](const DataEntry& d) { return !d.cached; }));
     result.data.insert(result.data.end(), videos.begin(), videos.end());
     const fs::path root = data_root / data_manifest::FindManifest("lsfodyssey").root / "test";
@@ -732,12 +831,10 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     result.stages.push_back({"real data", true, fmt::format("lsfodyssey: {} test videos as the lsfodyssey role ({} converted now)",
                                                             videos.size(), converted)});
   }
-  std::map<std::string, std::vector<DataEntry>> by_role;
+  auto& by_role = plan.by_role;
   for (const auto& d : result.data) by_role[d.role].push_back(d);
-  const std::vector<std::string> track_roles = {"kubric", "odyssey", "tapvid3d", "lsfodyssey"};
-  // TAPVid-3D ships no depth: without --depth only the methods that need none run there.
-  const bool tapvid3d_has_depth = !options.depth_dir.empty();
-  auto needs_depth = [](const std::string& method) { return method != "static"; };
+  const std::vector<std::string>& track_roles = kTrackRoles;
+  plan.tapvid3d_has_depth = !options.depth_dir.empty();
   // External 2D and 3D predictions, matched to the videos before any method runs: per role, a
   // file for every video or for none.
   std::map<std::string, std::vector<std::string>> names_by_role;
@@ -778,12 +875,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                      option, name, dir.string(), example);
     return files;
   };
-  struct ExternalRun {
-    const ExternalPredictions* spec;
-    std::map<std::string, fs::path> file_of;
-  };
-  std::vector<ExternalRun> externals;
-  std::map<std::string, std::set<std::string>> restricted_roles;  // method -> the roles it has
+  auto& externals = plan.externals;
+  auto& restricted_roles = plan.restricted_roles;
   for (const auto& e : options.external) {
     ExternalFiles files = match_external("external", e.name, e.dir);
     for (const auto& in : options.interps) restricted_roles[e.name + "+" + in] = files.roles;
@@ -791,12 +884,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   }
   // External 3D predictions are read in full now, so that a file of the wrong shape fails before
   // any method runs; they are converted to canonical predictions in the methods stage.
-  struct External3dRun {
-    const External3dPredictions* spec;
-    std::map<std::string, fs::path> file_of;
-    long nan_where_visible = 0;
-  };
-  std::vector<External3dRun> externals_3d;
+  auto& externals_3d = plan.externals_3d;
   for (const auto& e : options.external_3d) {
     ExternalFiles files = match_external("external-3d", e.name, e.dir);
     External3dRun run{&e, std::move(files.file_of), 0};
@@ -810,9 +898,8 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     externals_3d.push_back(std::move(run));
   }
 
-
   // 2. Methods.
-  std::vector<std::string> methods;
+  auto& methods = plan.methods;
   for (const auto& t : options.trackers_2d) {
     for (const auto& in : options.interps) methods.push_back(t + "+" + in);
   }
@@ -823,17 +910,18 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   for (const auto& e : externals_3d) methods.push_back(e.spec->name);
   // The tracker's methods, or why they do not run. kubric: every tracker method; odyssey: the
   // tracker only (the paper's PointOdyssey table has no other).
-  std::vector<std::string> tracker_methods;
-  std::string tracker_absent, tracker_checkpoint;
-  std::map<std::string, std::string> ablation_absent;
-  fs::path stage1_checkpoint;
+  auto& tracker_methods = plan.tracker_methods;
+  std::string& tracker_absent = plan.tracker_absent;
+  std::string& tracker_checkpoint = plan.tracker_checkpoint;
+  auto& ablation_absent = plan.ablation_absent;
+  fs::path& stage1_checkpoint = plan.stage1_checkpoint;
 #ifdef LT3D_HAVE_TRACKER
-  std::vector<TrackerJob> tracker_jobs;
+  auto& tracker_jobs = plan.tracker_jobs;
   if (!options.EffectiveRunTracker()) {
     tracker_absent = options.quick ? "--quick runs no LibTorch method (its golden results must not depend on LibTorch's CPU kernels)"
                                    : "not run (--no-tracker)";
   } else {
-    if (options.retrain) Retrain(options);
+    if (options.retrain) WithSharedLock(sharing, LockPath(out, "model"), [&] { Retrain(data_options); });
     const fs::path checkpoint = TrackerCheckpoint(options);
     stage1_checkpoint = checkpoint.parent_path() / "sceneflow.pt";
     if (!fs::exists(checkpoint) || !fs::exists(stage1_checkpoint)) {
@@ -871,71 +959,196 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
     for (const auto& a : TrackerAblations()) ablation_absent[a.method] = tracker_absent;
   }
   for (const auto& m : tracker_methods) methods.push_back(m);
-  // Which roles a method has predictions for.
-  auto is_external_3d = [&](const std::string& method) {
-    return std::any_of(externals_3d.begin(), externals_3d.end(), [&](const External3dRun& e) { return e.spec->name == method; });
+  return plan;
+}
+
+// One job to run: what it is, and the call that makes its outputs (the number of files written).
+struct JobRun {
+  ReproduceJob job;
+  // How its group runs: 0 the methods and 1 the external 3D conversions in order, 2 the tracker and
+  // 3 its stage 1 on the pairs one job per core, 4 the neural scene-flow fits in order.
+  int group = 0;
+  std::function<int()> run;
+};
+
+// Rough cost of a job: frames x points x a weight per kind of method. Only the balance between
+// shards depends on it; the weights order the kinds (the tracker's network far above a 2D tracker,
+// a 2D tracker above lifting or holding points still), they are not measured seconds.
+double FramePoints(const DataEntry& d) { return std::max(d.num_frames, 1) * static_cast<double>(std::max(d.num_tracks, 1)); }
+// A scene-flow file (num_tracks = its pairs) counts 2 frames of 8,192 points a pair.
+double PairPoints(const DataEntry& d) { return std::max(d.num_tracks, 1) * 2.0 * 8192; }
+
+std::vector<JobRun> PlanJobs(const Plan& plan, const ReproduceOptions& o) {
+  std::vector<JobRun> jobs;
+  auto add = [&](int group, const std::string& method, const DataEntry& d, double cost, std::vector<fs::path> outputs,
+                 std::function<int()> run) {
+    ReproduceJob job;
+    job.method = method;
+    job.role = d.role;
+    job.video = d.name;
+    job.cost = cost;
+    job.outputs = std::move(outputs);
+    jobs.push_back({std::move(job), group, std::move(run)});
   };
-  auto runs_on = [&](const std::string& method, const std::string& role) {
-    if (role == "tapvid3d") {
-      if (std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end()) return false;
-      if (!tapvid3d_has_depth && !is_external_3d(method) && needs_depth(method)) return false;
-    }
-    auto restricted = restricted_roles.find(method);
-    if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
-    const bool is_tracker = std::find(tracker_methods.begin(), tracker_methods.end(), method) != tracker_methods.end();
-    return !is_tracker || role == "kubric" || method == "tracker";
+  auto prediction = [](const std::string& method, const DataEntry& d) {
+    return fs::path("predictions") / method / d.role / (d.name + ".h5");
   };
-  {
-    long jobs = 0;
-    for (const auto& role : track_roles) {
-      jobs += static_cast<long>(by_role[role].size() * (options.trackers_2d.size() + options.methods_3d.size()));
+  auto lifted = [&](const std::string& tracker, const DataEntry& d) {
+    std::vector<fs::path> outputs;
+    for (const auto& in : o.interps) outputs.push_back(prediction(tracker + "+" + in, d));
+    return outputs;
+  };
+  const double lift_weight = 0.1 * static_cast<double>(o.interps.size());
+  for (const auto& role : kTrackRoles) {
+    auto videos = plan.by_role.find(role);
+    if (videos == plan.by_role.end()) continue;
+    const bool depthless = role == "tapvid3d" && !plan.tapvid3d_has_depth;
+    for (const auto& d : videos->second) {
+      for (const auto& t : o.trackers_2d) {
+        if (depthless) continue;
+        const double weight = (t == "oracle2d" ? 0.1 : 1.0) + lift_weight;
+        add(0, t, d, FramePoints(d) * weight, lifted(t, d), [t, d, &o] { return Run2dTracker(t, d, o); });
+      }
+      for (const auto& m : o.methods_3d) {
+        if (depthless && NeedsDepth(m)) continue;
+        add(0, m, d, FramePoints(d) * 0.1, {prediction(m, d)}, [m, d, &o] { return Run3dMethod(m, d, o); });
+      }
+      for (const auto& e : plan.externals) {
+        auto file = e.file_of.find(d.name);
+        if (file == e.file_of.end() || depthless) continue;
+        BaselineOptions bo;
+        bo.pred2d = file->second;
+        bo.coords = e.spec->coords;
+        add(0, e.spec->name, d, FramePoints(d) * (0.1 + lift_weight), lifted(e.spec->name, d),
+            [name = e.spec->name, d, bo, &o] { return Run2dTracker(name, d, o, bo, "external"); });
+      }
     }
-    for (const auto& e : externals) jobs += static_cast<long>(e.file_of.size());
-    Progress progress("methods", jobs);
-    int written = 0;
-    for (const auto& role : track_roles) {
-      const bool depthless = role == "tapvid3d" && !tapvid3d_has_depth;
-      for (const auto& d : by_role[role]) {
-        for (const auto& t : options.trackers_2d) {
-          if (!depthless) written += Run2dTracker(t, d, options);
-          progress.Tick();
-        }
-        for (const auto& m : options.methods_3d) {
-          if (!depthless || !needs_depth(m)) written += Run3dMethod(m, d, options);
-          progress.Tick();
-        }
-        for (const auto& e : externals) {
-          auto file = e.file_of.find(d.name);
-          if (file == e.file_of.end() || depthless) continue;
-          BaselineOptions bo;
-          bo.pred2d = file->second;
-          bo.coords = e.spec->coords;
-          written += Run2dTracker(e.spec->name, d, options, bo, "external");
-          progress.Tick();
-        }
+  }
+  // External 3D predictions, converted anew on every run (cheap, and never stale).
+  for (const auto& e : plan.externals_3d) {
+    for (const auto& d : plan.result.data) {
+      auto file = e.file_of.find(d.name);
+      if (file == e.file_of.end()) continue;
+      add(1, e.spec->name, d, FramePoints(d) * 0.05, {prediction(e.spec->name, d)},
+          [file = file->second, d, spec = e.spec, &o] {
+            External3dRead r = ReadExternal3d(file, d, spec->frame);
+            r.prediction.method = spec->name;
+            Hdf5WriteOptions wo;
+            wo.query_mode = r.query_mode;
+            WritePredictionHdf5(PredictionPath(o.out_dir, spec->name, d), r.prediction, d.name, wo);
+            return 1;
+          });
+    }
+  }
+  auto flyingthings = plan.by_role.find("flyingthings");
+#ifdef LT3D_HAVE_TRACKER
+  for (const auto& job : plan.tracker_jobs) {
+    const fs::path stats = fs::path("stats") / job.method / job.data.role / (job.data.name + ".json");
+    add(2, job.method, job.data, FramePoints(job.data) * 50, {stats, prediction(job.method, job.data)},
+        [job, &o] { return RunTrackerJob(job, o); });
+  }
+  if (!plan.tracker_methods.empty() && flyingthings != plan.by_role.end()) {
+    for (const auto& d : flyingthings->second) {
+      add(3, "tracker-stage1", d, PairPoints(d) * 50, {prediction("tracker-stage1", d)},
+          [checkpoint = plan.stage1_checkpoint, d, &o] { return RunTrackerSceneFlow(checkpoint, d, o); });
+    }
+  }
+#endif
+  if (o.run_sceneflow && HasNeuralSceneFlow() && flyingthings != plan.by_role.end()) {
+    for (const auto& est : o.sceneflow_estimators) {
+      for (const auto& d : flyingthings->second) {
+        add(4, est, d, PairPoints(d) * o.EffectiveSceneFlowIterations(), {prediction(est, d)},
+            [est, d, &o] { return RunSceneFlowEstimator(est, d, o); });
+      }
+    }
+  }
+  return jobs;
+}
+
+// True when every output of the job is there (an output that exists is complete: written atomically).
+bool JobDone(const ReproduceJob& job, const fs::path& out) {
+  return std::all_of(job.outputs.begin(), job.outputs.end(), [&](const fs::path& p) { return fs::exists(out / p); });
+}
+
+// Files written per group of jobs (the stages' notes).
+struct JobTally {
+  int methods_written = 0;
+  int tracker_written = 0;
+  int computed = 0;  // jobs that wrote a file
+};
+
+// Runs the selected jobs, each group as it always ran. In a shared run each job is made under its
+// lock (DIR/locks/jobs/<method>/<role>/<video>.lock), so two processes given the same job do it
+// once, and the temporaries a killed process left of its outputs are removed.
+JobTally RunJobs(const std::vector<JobRun>& jobs, const std::vector<bool>& selected, const ReproduceOptions& o,
+                 const Sharing& sharing) {
+  JobTally tally;
+  std::vector<int> written(jobs.size(), 0);
+  auto run_one = [&](size_t i) {
+    const JobRun& j = jobs[i];
+    if (!sharing.shared) {
+      written[i] = j.run();
+      return;
+    }
+    // External 3D files are converted on every run; the rest is made when missing or forced.
+    const bool always = j.group == 1 || o.force;
+    MakeOnce(LockPath(o.out_dir, "jobs/" + j.job.Id()), [&] { return !always && JobDone(j.job, o.out_dir); },
+             [&] {
+               // Under the job's lock: what a killed process left of these outputs goes.
+               for (const auto& output : j.job.outputs) RemoveDeadTemporaries(o.out_dir / output);
+               written[i] = j.run();
+             });
+  };
+  static const char* kGroupNames[] = {"methods", "external 3D", "3D tracker", "tracker stage-1 scene flow", "scene flow"};
+  for (int group = 0; group < 5; ++group) {
+    std::vector<size_t> todo;
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      if (selected[i] && jobs[i].group == group) todo.push_back(i);
+    }
+    if (todo.empty()) continue;
+    Progress progress(kGroupNames[group], static_cast<long>(todo.size()));
+    if (group == 2 || group == 3) {
+      ParallelForRethrow(static_cast<int>(todo.size()), [&](int k) {
+        run_one(todo[k]);
+        progress.Tick();
+      });
+    } else {
+      for (size_t i : todo) {
+        run_one(i);
+        progress.Tick();
       }
     }
     progress.Finish();
-    result.stages.push_back({"methods", true,
-                             fmt::format("{} methods x {} videos ({} predictions computed, the rest cached)",
-                                         methods.size() - tracker_methods.size() - externals_3d.size(),
-                                         std::accumulate(track_roles.begin(), track_roles.end(), size_t{0},
-                                                         [&](size_t n, const std::string& r) { return n + by_role[r].size(); }),
-                                         written)});
   }
-  // External 3D predictions, converted anew on every run (cheap, and never stale).
-  for (const auto& e : externals_3d) {
-    int converted = 0;
-    for (const auto& d : result.data) {
-      auto file = e.file_of.find(d.name);
-      if (file == e.file_of.end()) continue;
-      External3dRead r = ReadExternal3d(file->second, d, e.spec->frame);
-      r.prediction.method = e.spec->name;
-      Hdf5WriteOptions wo;
-      wo.query_mode = r.query_mode;
-      WritePredictionHdf5(PredictionPath(out, e.spec->name, d), r.prediction, d.name, wo);
-      ++converted;
-    }
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (jobs[i].group == 0) tally.methods_written += written[i];
+    if (jobs[i].group == 2) tally.tracker_written += written[i];
+    tally.computed += written[i] > 0 ? 1 : 0;
+  }
+  return tally;
+}
+
+// Scores the predictions of every job and writes the results, tables, renders and report.
+void Score(Plan& plan, const ReproduceOptions& options, const std::vector<JobRun>& jobs, const JobTally& tally,
+           std::chrono::steady_clock::time_point start) {
+  ReproduceResult& result = plan.result;
+  const fs::path& out = options.out_dir;
+  auto& by_role = plan.by_role;
+  const auto& real_description = plan.real_description;
+  const auto& methods = plan.methods;
+  const auto& tracker_methods = plan.tracker_methods;
+  const std::string& tracker_absent = plan.tracker_absent;
+  const auto& ablation_absent = plan.ablation_absent;
+  const std::vector<std::string>& track_roles = kTrackRoles;
+  auto runs_on = [&plan](const std::string& method, const std::string& role) { return plan.RunsOn(method, role); };
+  result.stages.push_back({"methods", true,
+                           fmt::format("{} methods x {} videos ({} predictions computed, the rest cached)",
+                                       methods.size() - tracker_methods.size() - plan.externals_3d.size(),
+                                       std::accumulate(track_roles.begin(), track_roles.end(), size_t{0},
+                                                       [&](size_t n, const std::string& r) { return n + by_role[r].size(); }),
+                                       tally.methods_written)});
+  for (const auto& e : plan.externals_3d) {
+    const auto converted = std::count_if(jobs.begin(), jobs.end(), [&](const JobRun& j) { return j.group == 1 && j.job.method == e.spec->name; });
     result.stages.push_back(
         {"external 3D", true,
          fmt::format("{}: {} files from {} ({} frame for .npz), scored without lifting; {} points NaN where the GT is "
@@ -943,14 +1156,9 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                      e.spec->name, converted, e.spec->dir.string(), PointFrameName(e.spec->frame), e.nan_where_visible)});
   }
 #ifdef LT3D_HAVE_TRACKER
+  const auto& tracker_jobs = plan.tracker_jobs;
+  const std::string& tracker_checkpoint = plan.tracker_checkpoint;
   if (!tracker_jobs.empty()) {
-    Progress progress("3D tracker", static_cast<long>(tracker_jobs.size()));
-    std::vector<int> written(tracker_jobs.size(), 0);
-    ParallelForRethrow(static_cast<int>(tracker_jobs.size()), [&](int i) {
-      written[i] = RunTrackerJob(tracker_jobs[i], options);
-      progress.Tick();
-    });
-    progress.Finish();
     // The compression ratio per kubric video (the selective-decoding table) and the speed.
     std::vector<metrics::MetricMap> per_video;
     double frames = 0, seconds = 0;
@@ -974,12 +1182,11 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
         {"3D tracker", true,
          fmt::format("{} on kubric{}: {} jobs ({} computed, the rest cached), one per core; "
                      "{:.2f} frames/s per job (forward + backward passes, as recorded when computed); checkpoint {}",
-                     fmt::join(tracker_methods, ", "), fmt::format("{}{}", by_role["odyssey"].empty() ? "" : ", tracker on odyssey", by_role["lsfodyssey"].empty() ? "" : ", tracker on lsfodyssey"), tracker_jobs.size(), std::accumulate(written.begin(), written.end(), 0),
+                     fmt::join(tracker_methods, ", "), fmt::format("{}{}", by_role["odyssey"].empty() ? "" : ", tracker on odyssey", by_role["lsfodyssey"].empty() ? "" : ", tracker on lsfodyssey"), tracker_jobs.size(), tally.tracker_written,
                      seconds > 0 ? frames / seconds : 0.0, tracker_checkpoint)});
   }
 #endif
   if (tracker_methods.empty()) result.stages.push_back({"3D tracker", false, tracker_absent});
-
   // 3. Metrics.
   std::string per_video_csv = "method,role,video,family,metric,value\n";
   {
@@ -1082,12 +1289,6 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   };
 #ifdef LT3D_HAVE_TRACKER
   if (!tracker_methods.empty() && !flyingthings.empty()) {
-    Progress progress("tracker stage-1 scene flow", static_cast<long>(flyingthings.size()));
-    ParallelForRethrow(static_cast<int>(flyingthings.size()), [&](int i) {
-      RunTrackerSceneFlow(stage1_checkpoint, flyingthings[i], options);
-      progress.Tick();
-    });
-    progress.Finish();
     score_sceneflow("tracker-stage1");
   }
 #endif
@@ -1099,15 +1300,7 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
   } else if (!HasNeuralSceneFlow()) {
     result.stages.push_back({"scene flow", !sceneflow_run.empty(), stage1_note + "this build has no LibTorch, so no neural scene-flow estimator"});
   } else if (!flyingthings.empty()) {
-    Progress progress("scene flow", static_cast<long>(options.sceneflow_estimators.size() * flyingthings.size()));
-    for (const auto& est : options.sceneflow_estimators) {
-      for (const auto& d : flyingthings) {
-        RunSceneFlowEstimator(est, d, options);
-        progress.Tick();
-      }
-      score_sceneflow(est);
-    }
-    progress.Finish();
+    for (const auto& est : options.sceneflow_estimators) score_sceneflow(est);
     result.stages.push_back({"scene flow", true,
                              fmt::format("{}, {} flyingthings files, {} iterations per neural fit", fmt::join(sceneflow_run, ", "),
                                          flyingthings.size(), options.EffectiveSceneFlowIterations())});
@@ -1223,7 +1416,154 @@ ReproduceResult RunReproduce(const ReproduceOptions& options) {
                                  {"seconds", result.seconds}}
                           .dump(2) +
                       "\n");
+}
+
+}  // namespace
+
+
+ReproduceResult RunReproduce(const ReproduceOptions& options) {
+  const std::string why = options.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "reproduce: {}", why);
+  const auto start = std::chrono::steady_clock::now();
+  Plan plan = MakePlan(options, Sharing{});
+  const std::vector<JobRun> jobs = PlanJobs(plan, options);
+  const JobTally tally = RunJobs(jobs, std::vector<bool>(jobs.size(), true), options, Sharing{});
+  Score(plan, options, jobs, tally, start);
+  return std::move(plan.result);
+}
+
+namespace {
+
+fs::path ManifestPath(const fs::path& out) { return out / "shards.json"; }
+
+// The jobs, each with its owner among the manifest's shards, and those not done.
+ShardProgress ProgressOf(const std::vector<JobRun>& runs, const ReproduceOptions& options) {
+  ShardProgress progress;
+  for (const auto& r : runs) progress.jobs.push_back(r.job);
+  const fs::path manifest_path = ManifestPath(options.out_dir);
+  if (fs::exists(manifest_path)) {
+    nlohmann::json manifest;
+    try {
+      manifest = nlohmann::json::parse(ReadFileBytes(manifest_path));
+      progress.num_shards = manifest.at("num_shards").get<int>();
+    } catch (const nlohmann::json::exception& e) {
+      throw FormatError(fmt::format("{}: not a shard manifest of lt3d reproduce --shard ({})", manifest_path.string(), e.what()));
+    }
+    std::map<std::string, int> owner;
+    for (const auto& j : manifest.at("jobs")) owner[j.at("id").get<std::string>()] = j.at("shard").get<int>();
+    std::set<std::string> ids;
+    for (auto& job : progress.jobs) {
+      ids.insert(job.Id());
+      auto it = owner.find(job.Id());
+      LT3D_CHECK_INPUT(it != owner.end(), InvalidArgument,
+                       "reproduce: {} lists {} jobs and not {} of these options: the shards ran with other options "
+                       "(give the merge the shards' options)",
+                       manifest_path.string(), owner.size(), job.Id());
+      job.shard = it->second;
+    }
+    for (const auto& [id, shard] : owner) {
+      LT3D_CHECK_INPUT(ids.count(id) > 0, InvalidArgument,
+                       "reproduce: {} lists job {}, which these options do not make: the shards ran with other options "
+                       "(give the merge the shards' options)",
+                       manifest_path.string(), id);
+    }
+  }
+  for (const auto& job : progress.jobs) {
+    if (!JobDone(job, options.out_dir)) progress.missing.push_back(job);
+  }
+  return progress;
+}
+
+}  // namespace
+
+std::string ShardProgress::Describe(const fs::path& out_dir) const {
+  if (missing.empty()) return fmt::format("all {} jobs are done in {}", jobs.size(), out_dir.string());
+  std::vector<std::string> names;
+  for (size_t i = 0; i < missing.size() && i < 20; ++i) {
+    names.push_back(num_shards > 0 ? fmt::format("{} (shard {}/{})", missing[i].Id(), missing[i].shard, num_shards)
+                                   : missing[i].Id());
+  }
+  std::string text = fmt::format("{} of {} jobs are missing in {}: {}{}", missing.size(), jobs.size(), out_dir.string(),
+                                 fmt::join(names, ", "), missing.size() > 20 ? fmt::format(" and {} more", missing.size() - 20) : "");
+  if (num_shards == 0) {
+    text += fmt::format(" (no shard manifest {}: run lt3d reproduce --shard K/N with these options first)",
+                        ManifestPath(out_dir).string());
+  } else {
+    std::set<int> shards;
+    for (const auto& job : missing) shards.insert(job.shard);
+    text += fmt::format("; rerun shard{} {} of {} with the same options", shards.size() == 1 ? "" : "s",
+                        fmt::join(shards, ", "), num_shards);
+  }
+  return text;
+}
+
+nlohmann::json ShardResult::ToJson() const {
+  nlohmann::json j = {{"shard", shard.Name()}, {"total_jobs", total_jobs}, {"total_cost", total_cost},
+                      {"computed", computed}, {"seconds", seconds}};
+  j["jobs"] = nlohmann::json::array();
+  for (const auto& job : jobs) j["jobs"].push_back({{"id", job.Id()}, {"cost", job.cost}});
+  return j;
+}
+
+std::string ShardResult::Summary() const {
+  double cost = 0;
+  for (const auto& job : jobs) cost += job.cost;
+  return fmt::format("shard {}: {} of {} jobs ({:.1f}% of the estimated cost), {} computed now, {} found done; {:.1f} s\n"
+                     "when every shard is done: lt3d reproduce --merge with the same options\n",
+                     shard.Name(), jobs.size(), total_jobs, total_cost > 0 ? 100 * cost / total_cost : 0.0, computed,
+                     static_cast<int>(jobs.size()) - computed, seconds);
+}
+
+ShardResult RunReproduceShard(const ReproduceOptions& options, const ShardSpec& shard) {
+  const std::string why = options.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "reproduce: {}", why);
+  LT3D_CHECK_INPUT(shard.count > 0 && shard.index >= 0 && shard.index < shard.count, InvalidArgument,
+                   "reproduce --shard {}: expected 0 <= K < N", shard.Name());
+  const auto start = std::chrono::steady_clock::now();
+  const Sharing sharing{true, shard};
+  Plan plan = MakePlan(options, sharing);
+  const std::vector<JobRun> runs = PlanJobs(plan, options);
+  std::vector<double> costs;
+  for (const auto& r : runs) costs.push_back(r.job.cost);
+  const std::vector<int> owner = AssignShards(costs, shard.count);
+  // Every shard writes the same manifest (the merge names the missing jobs' owners from it).
+  nlohmann::json manifest = {{"schema", "lt3d-shards-1"}, {"num_shards", shard.count}, {"jobs", nlohmann::json::array()}};
+  ShardResult result;
+  result.shard = shard;
+  result.total_jobs = static_cast<int>(runs.size());
+  std::vector<bool> selected(runs.size(), false);
+  for (size_t i = 0; i < runs.size(); ++i) {
+    manifest["jobs"].push_back({{"id", runs[i].job.Id()}, {"shard", owner[i]}, {"cost", runs[i].job.cost}});
+    result.total_cost += runs[i].job.cost;
+    selected[i] = owner[i] == shard.index;
+    if (selected[i]) {
+      result.jobs.push_back(runs[i].job);
+      result.jobs.back().shard = shard.index;
+    }
+  }
+  WriteFileAtomic(ManifestPath(options.out_dir), manifest.dump(1) + "\n");
+  result.computed = RunJobs(runs, selected, options, sharing).computed;
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 
-}  // namespace lt3d::reports
+ShardProgress CheckShards(const ReproduceOptions& options) {
+  const std::string why = options.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "reproduce: {}", why);
+  Plan plan = MakePlan(options, Sharing{true, {}});
+  return ProgressOf(PlanJobs(plan, options), options);
+}
+
+ReproduceResult MergeReproduce(const ReproduceOptions& options) {
+  const std::string why = options.Validate();
+  LT3D_CHECK_INPUT(why.empty(), InvalidArgument, "reproduce: {}", why);
+  const auto start = std::chrono::steady_clock::now();
+  Plan plan = MakePlan(options, Sharing{true, {}});
+  const std::vector<JobRun> runs = PlanJobs(plan, options);
+  const ShardProgress progress = ProgressOf(runs, options);
+  LT3D_CHECK_INPUT(progress.missing.empty(), IoError, "reproduce --merge: {}", progress.Describe(options.out_dir));
+  Score(plan, options, runs, JobTally{}, start);
+  return std::move(plan.result);
+}
+
+}  // namespace lt3d

@@ -24,6 +24,7 @@
 
 #include "baselines/external2d.h"
 #include "loaders/prediction_io.h"
+#include "reports/shard.h"
 #include "reports/suite.h"
 #include "reports/tables.h"
 
@@ -167,5 +168,43 @@ struct ReproduceResult {
 };
 
 ReproduceResult RunReproduce(const ReproduceOptions& options);
+
+// What one shard did (RunReproduceShard).
+struct ShardResult {
+  ShardSpec shard;
+  int total_jobs = 0;
+  double total_cost = 0;
+  std::vector<ReproduceJob> jobs;  // this shard's, in the run's order
+  int computed = 0;  // jobs that wrote a file now (the rest were found done)
+  double seconds = 0;
+
+  nlohmann::json ToJson() const;
+  std::string Summary() const;
+};
+
+// Sharded runs over machines that share the output folder (README, "Sharding and Slurm"):
+// RunReproduceShard makes the data (shared work: every file made once among the shards at work,
+// under locks in DIR/locks, core/file_lock.h), records the shard count and every job's owner in
+// DIR/shards.json, and runs its own share of the (method, video) jobs (AssignShards over the
+// job list, which the same options make the same in every shard); it scores nothing and writes no
+// results, tables or report. Two shards given the same K do each job once; a shard killed
+// mid-job and run again resumes from the per-job cache.
+ShardResult RunReproduceShard(const ReproduceOptions& options, const ShardSpec& shard);
+
+// The jobs of a sharded run with the same options, and those whose outputs are not all there
+// (each with its owner from DIR/shards.json). InvalidArgument when DIR/shards.json lists other
+// jobs than these options make (the shards ran with other options).
+struct ShardProgress {
+  int num_shards = 0;  // from DIR/shards.json; 0 when no shard ran here
+  std::vector<ReproduceJob> jobs;
+  std::vector<ReproduceJob> missing;
+  std::string Describe(const std::filesystem::path& out_dir) const;  // one line
+};
+ShardProgress CheckShards(const ReproduceOptions& options);
+
+// Scores the shards' cache and writes what RunReproduce writes (results.json, tables, per-video
+// CSV, report), with the same numbers and bytes; IoError listing the missing jobs and their shards
+// (ShardProgress::Describe) when a job is not done, before anything is written.
+ReproduceResult MergeReproduce(const ReproduceOptions& options);
 
 }  // namespace lt3d::reports

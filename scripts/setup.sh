@@ -27,6 +27,7 @@ PACKAGES=(
   pybind11-dev python3-pybind11 python3-dev
   python3-numpy python3-pytest
   python3-setuptools python3-wheel python3-venv
+  slurmctld slurmd slurm-client munge
 )
 
 for tool in dpkg-query apt-get; do

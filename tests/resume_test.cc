@@ -26,97 +26,18 @@
 
 #include "core/hdf5_io.h"
 #include "tests/cli_runner.h"
+#include "tests/kill_runner.h"
 #include "tests/test_util.h"
 
 namespace lt3d {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  return bytes.str();
-}
-
-struct Outcome {
-  pid_t pid = -1;
-  bool killed = false;  // false: the run ended by itself before the timer
-  int exit_code = -1;
-};
-
-// Runs `lt3d ARGS` (stdout and stderr to /dev/null) and SIGKILLs it after `after` unless it
-// ended before.
-Outcome RunAndKill(const std::vector<std::string>& args, std::chrono::milliseconds after) {
-  std::vector<std::string> argv_strings = {LT3D_BIN};
-  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& s : argv_strings) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  Outcome outcome;
-  outcome.pid = ::fork();
-  REQUIRE(outcome.pid >= 0);
-  if (outcome.pid == 0) {
-    std::freopen("/dev/null", "w", stdout);
-    std::freopen("/dev/null", "w", stderr);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  const auto deadline = std::chrono::steady_clock::now() + after;
-  int status = 0;
-  while (std::chrono::steady_clock::now() < deadline) {
-    if (::waitpid(outcome.pid, &status, WNOHANG) == outcome.pid) {
-      outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      return outcome;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  ::kill(outcome.pid, SIGKILL);
-  ::waitpid(outcome.pid, &status, 0);
-  outcome.killed = WIFSIGNALED(status);
-  if (WIFEXITED(status)) outcome.exit_code = WEXITSTATUS(status);
-  return outcome;
-}
-
-int RunToEnd(const std::vector<std::string>& args) {
-  return RunAndKill(args, std::chrono::hours(1)).exit_code;
-}
-
-// Checks that every output under `dir` is complete. Returns the pids of the AtomicFile
-// temporaries left there.
-std::set<long> CheckNoTruncatedOutput(const fs::path& dir) {
-  // Video renders keep their extension after the suffix (the encoder picks the codec by it).
-  static const std::regex kTemp(R"(.*\.tmp\.(\d+)\.(\d+)(\.[A-Za-z0-9]+)?$)");
-  std::set<long> temp_pids;
-  if (!fs::exists(dir)) return temp_pids;
-  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
-    const fs::path& path = entry.path();
-    const std::string name = path.filename().string();
-    INFO(path.string());
-    std::smatch match;
-    if (name.find(".tmp.") != std::string::npos) {
-      REQUIRE(std::regex_match(name, match, kTemp));
-      temp_pids.insert(std::stol(match[1].str()));
-      continue;
-    }
-    if (!entry.is_regular_file()) continue;
-    const std::string ext = path.extension().string();
-    if (ext == ".h5") {
-      CHECK(IsLt3dHdf5(path));
-      CHECK_NOTHROW(ReadHdf5Header(path));
-    } else if (ext == ".json") {
-      CHECK_NOTHROW(nlohmann::json::parse(Slurp(path)));
-    } else if (ext == ".csv" || ext == ".md" || ext == ".tex" || ext == ".html") {
-      const std::string text = Slurp(path);
-      CHECK_FALSE(text.empty());
-      CHECK((text.back() == '\n' || ext == ".html"));
-    } else {
-      CHECK(fs::file_size(path) > 0);
-    }
-  }
-  return temp_pids;
-}
+using test::CheckNoTruncatedOutput;
+using test::Outcome;
+using test::RunAndKill;
+using test::RunToEnd;
+using test::Slurp;
 
 // The complete data files and predictions under a reproduce output folder (what its cache holds),
 // with their modification times. AtomicFile writes each one by renaming a new temporary over it,
