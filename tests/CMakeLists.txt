@@ -39,7 +39,8 @@ add_test(NAME cli/report_in_chromium
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_report.sh ${LT3D_QUICK_DIR})
 set_tests_properties(cli/report_in_chromium PROPERTIES FIXTURES_REQUIRED reproduce_quick TIMEOUT 300)
 # Sharded reproduce through a real single-node Slurm (munged, slurmctld, slurmd as root): the quick
-# suite as 2 shards and the afterok merge, compared with cli/reproduce_quick's unsharded output.
+# suite as 2 shards and the afterok merge, compared with cli/reproduce_quick's unsharded output;
+# then scripts/slurm/train.sbatch trains a tiny config on 2 srun tasks over c10d.
 add_test(NAME slurm/reproduce_quick_sharded
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_reproduce.sh $<TARGET_FILE:lt3d> ${LT3D_QUICK_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(slurm/reproduce_quick_sharded PROPERTIES FIXTURES_REQUIRED reproduce_quick TIMEOUT 400)
+set_tests_properties(slurm/reproduce_quick_sharded PROPERTIES FIXTURES_REQUIRED reproduce_quick TIMEOUT 540)

@@ -184,3 +184,41 @@ def deterministic(path):
 sys.exit(0 if deterministic(sys.argv[1]) == deterministic(sys.argv[2]) else 1)
 PY
 echo "slurm test: merged output equals the unsharded quick run ($((SECONDS - started)) s in all)"
+
+# Data-parallel training through the same cluster: scripts/slurm/train.sbatch starts 2 tasks with
+# srun, each `lt3d train` takes its rank from srun's variables (SLURM_PROCID, SLURM_NTASKS, the
+# step's first node as master) and they meet over c10d. A tiny config (global batch 2) for 3 steps:
+# the sidecar, written by rank 0 alone, records a group of 2, and the logged losses equal one
+# process's with batch 2 within 1e-4 relative (the rounding of the summed gradients). The
+# parameters themselves, against the nearest wrong answers, are compared by
+# tracker/distributed_test.cc.
+cat >"$tmp/tiny.json" <<'JSON'
+{"num_points": 200, "voxel_base": 0.3, "channels": [8, 16], "k": 6, "query_dim": 16, "cost_dim": 8,
+ "pcf_heads": 2, "train_width": 48, "train_height": 48, "clip_frames": 3, "train_queries": 12,
+ "sceneflow_points": 24, "samples_per_scene": 2, "batch": 2}
+JSON
+train_args=(--stage sceneflow --config "$tmp/tiny.json" --steps 3 --val-scenes 0 --log-every 1 --dist-timeout 60)
+train_job=$(cd "$tmp" && LT3D=$lt3d sbatch --parsable --ntasks=2 --cpus-per-task=1 --output="$tmp/train-%j.out" \
+  "$source_dir/scripts/slurm/train.sbatch" "${train_args[@]}" --out "$tmp/train_two")
+"$lt3d" -q -j 1 train "${train_args[@]}" --out "$tmp/train_one" >/dev/null
+train_state=""
+while ((SECONDS - started < limit + 120)); do
+  train_state=$(scontrol show job "$train_job" -o 2>/dev/null | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p')
+  [[ "$train_state" == COMPLETED || "$train_state" == FAILED || "$train_state" == CANCELLED ]] && break
+  sleep 1
+done
+[[ "$train_state" == COMPLETED ]] || fail "train job $train_job ended as '$train_state' (or not in time)"
+/usr/bin/python3 - "$tmp/train_one" "$tmp/train_two" <<'PY' || fail "the 2-task Slurm training differs from one process with the same global batch"
+import json, sys
+one, two = sys.argv[1], sys.argv[2]
+sidecar = json.load(open(two + "/sceneflow.json"))
+assert sidecar.get("world_size") == 2, f"world_size {sidecar.get('world_size')} in {two}/sceneflow.json"
+assert sidecar["step"] == 3
+log_one = json.load(open(one + "/train_log.json"))["sceneflow"]
+log_two = json.load(open(two + "/train_log.json"))["sceneflow"]
+assert len(log_one) == len(log_two) == 3, (len(log_one), len(log_two))
+for a, b in zip(log_one, log_two):
+    assert abs(a["loss"] - b["loss"]) <= 1e-4 * abs(a["loss"]), (a["step"], a["loss"], b["loss"])
+print(f"slurm test: 2 srun tasks logged losses {[round(r['loss'], 6) for r in log_two]} = one process's")
+PY
+echo "slurm test: training through srun done ($((SECONDS - started)) s in all)"
