@@ -2,7 +2,7 @@
 // EPE3D / Acc3DS / Acc3DR / Outliers3D (metrics/sceneflow.h, over the valid pc1 points of each
 // pair, averaged over pairs), the wall time per pair, the mean Adam steps and how many fits
 // stopped early (converged: `patience` steps without a min_delta improvement of the loss), next
-// to the zero-flow baseline. Scenes come from the test seed range (reports/suite.h), 4 pairs of
+// to the zero-flow baseline. Scenes come from the test seed range (reports/suite.h), 8 pairs (default) of
 // 8192 points each. Each estimator runs with its own defaults (DefaultNeuralFlowOptions), but for
 // the arguments given. Usage:
 // lt3d_bench_sceneflow [num_pairs=8] [max_iterations=0] [patience=0] [threads=0]

@@ -912,10 +912,10 @@ Plan MakePlan(const ReproduceOptions& options, const Sharing& sharing) {
   // lsfodyssey: the tracker and its stage-1 chaining (not the ablations).
   auto& tracker_methods = plan.tracker_methods;
   std::string& tracker_absent = plan.tracker_absent;
-  std::string& tracker_checkpoint = plan.tracker_checkpoint;
   auto& ablation_absent = plan.ablation_absent;
-  fs::path& stage1_checkpoint = plan.stage1_checkpoint;
 #ifdef LT3D_HAVE_TRACKER
+  std::string& tracker_checkpoint = plan.tracker_checkpoint;
+  fs::path& stage1_checkpoint = plan.stage1_checkpoint;
   auto& tracker_jobs = plan.tracker_jobs;
   if (!options.EffectiveRunTracker()) {
     tracker_absent = options.quick ? "--quick runs no LibTorch method (its golden results must not depend on LibTorch's CPU kernels)"
