@@ -10,7 +10,7 @@ pybind11_add_module(lt3d_python MODULE NO_EXTRAS
   bind_data.cc
   bind_metrics.cc
   module.cc)
-target_link_libraries(lt3d_python PRIVATE lt3d_reports lt3d_synth lt3d_loaders lt3d_lifting
+target_link_libraries(lt3d_python PRIVATE lt3d_reports lt3d_data_manifest lt3d_synth lt3d_loaders lt3d_lifting
                                           lt3d_metrics lt3d_core)
 target_include_directories(lt3d_python PRIVATE ${PROJECT_SOURCE_DIR})
 set_target_properties(lt3d_python PROPERTIES

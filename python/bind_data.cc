@@ -1,6 +1,7 @@
 // Sequences, tracks, lifting, evaluation and results for Python: thin shells over
 // loaders/registry.h (OpenSequence, OpenSceneFlowPairs), lifting/lift.h (LiftTracks),
-// reports/evaluate.h (Evaluate), reports/compare.h (FlattenResults) and synth/write_format.h.
+// reports/evaluate.h (Evaluate), reports/compare.h (FlattenResults), synth/write_format.h,
+// loaders/describe.h (DescribeData: `lt3d info`) and data_manifest/manifest.h (`lt3d data`).
 //
 // Arrays that already sit in memory are returned as read-only numpy views that keep their owner
 // alive (a frame's cv::Mat, a TrackSet's vectors, a scene-flow pair's matrices): no copy.
@@ -16,8 +17,10 @@
 
 #include "core/sequence.h"
 #include "core/tracks.h"
+#include "data_manifest/manifest.h"
 #include "lifting/lift.h"
 #include "loaders/data_spec.h"
+#include "loaders/describe.h"
 #include "loaders/registry.h"
 #include "metrics/common.h"
 #include "python/array_args.h"
@@ -427,6 +430,54 @@ py::dict WriteSynth(const std::string& preset,
   return out;
 }
 
+// `lt3d info`: what a data spec or a single data file holds, as FileInfo's JSON.
+py::object Info(const std::string& input,
+                const std::string& root,
+                const std::string& sequence,
+                int max_videos,
+                int depth_frames,
+                int64_t max_pairs) {
+  if (max_pairs < 0) throw py::value_error(fmt::format("max_pairs: {} found, expected >= 0", max_pairs));
+  DescribeDataOptions options;
+  options.data_root = root;
+  options.sequence = sequence;
+  options.max_videos = max_videos;
+  options.depth_frames = depth_frames;
+  options.max_pairs = static_cast<size_t>(max_pairs);
+  const std::string error = options.Validate();
+  if (!error.empty()) throw py::value_error(error);
+  nlohmann::json json;
+  RunReleased(0, [&] { json = DescribeData(input, options).ToJson(); });
+  return JsonToPython(json);
+}
+
+// `lt3d data list`: every built-in manifest's status under the data root (folders and counts,
+// without looking inside each video).
+py::list DataList(const std::string& root) {
+  const std::filesystem::path data_root = DataRoot(root);
+  py::list out;
+  for (const auto& manifest : data_manifest::BuiltinManifests()) {
+    data_manifest::VerifyOptions options;
+    options.check_entries = false;
+    nlohmann::json json;
+    RunReleased(0, [&] { json = data_manifest::CheckDataset(manifest, data_root, options).ToJson(); });
+    out.append(JsonToPython(json));
+  }
+  return out;
+}
+
+// `lt3d data verify NAME`: one dataset's status, each video's files checked (and the manifest's
+// checksums when asked). Returned whether complete or not ("complete" says which).
+py::object DataVerify(const std::string& name, const std::string& root, bool checksums) {
+  const data_manifest::Manifest& manifest = data_manifest::FindManifest(name);
+  data_manifest::VerifyOptions options;
+  options.check_checksums = checksums;
+  const std::filesystem::path data_root = DataRoot(root);
+  nlohmann::json json;
+  RunReleased(0, [&] { json = data_manifest::CheckDataset(manifest, data_root, options).ToJson(); });
+  return JsonToPython(json);
+}
+
 }  // namespace
 
 void BindData(py::module_& m) {
@@ -444,6 +495,10 @@ void BindData(py::module_& m) {
         py::arg("bootstrap_resamples"), py::arg("seed"), py::arg("out"), py::arg("root"),
         py::arg("threads"));
   m.def("flatten_results", &FlattenResultsText, py::arg("text"));
+  m.def("info", &Info, py::arg("input"), py::arg("root"), py::arg("sequence"),
+        py::arg("max_videos"), py::arg("depth_frames"), py::arg("max_pairs"));
+  m.def("data_list", &DataList, py::arg("root"));
+  m.def("data_verify", &DataVerify, py::arg("name"), py::arg("root"), py::arg("checksums"));
   m.def("write_synth", &WriteSynth, py::arg("preset"), py::arg("seed"), py::arg("format"),
         py::arg("out_dir"), py::arg("num_frames"), py::arg("num_tracks"), py::arg("width"),
         py::arg("height"));

@@ -29,7 +29,7 @@ from ._lt3d import num_threads, set_num_threads
 
 __all__ = [
     "open", "list_sequences", "open_scene_flow", "lift", "evaluate", "load_results",
-    "write_synth", "Results", "Sequence", "TrackSet", "SceneFlowPair", "FormatError", "IoError",
+    "write_synth", "info", "data_list", "data_verify", "Results", "Sequence", "TrackSet", "SceneFlowPair", "FormatError", "IoError",
     "DEPTH_ORIGINS", "METRIC_FAMILIES", "set_num_threads", "num_threads", "metrics", "tapvid",
     "tapvid3d",
 ]
@@ -176,3 +176,32 @@ def write_synth(preset: str, seed: int, format: str, out_dir: PathLike,  # pylin
     flyingthings, flyingthings-hpl."""
     return _lt3d.write_synth(preset, seed, format, os.fspath(out_dir), num_frames, num_tracks,
                              width, height)
+
+
+def info(spec: PathLike, root: Optional[PathLike] = None, sequence: Optional[str] = None,
+         max_videos: int = 1, depth_frames: int = 8, max_pairs: int = 8) -> dict:
+    """``lt3d info --json``: what a data spec names (its videos' frames, cameras, depth range and
+    tracks, or its scene-flow pairs) or what a single data file holds, as a dict.
+
+    ``sequence`` picks one video of a multi-video spec, else the first ``max_videos`` are
+    described; ``depth_frames`` frames per video are sampled for the depth range (0 = every
+    frame); ``max_pairs`` scene-flow pairs are read (0 = all)."""
+    return _lt3d.info(os.fspath(spec), os.fspath(root) if root else "", sequence or "",
+                      max_videos, depth_frames, max_pairs)
+
+
+def data_list(root: Optional[PathLike] = None) -> List[dict]:
+    """``lt3d data list``: for every dataset lt3d has a manifest of, where it would be under the
+    data root (``root``, else $LT3D_DATA_ROOT, else ~/lt3d_data), whether it is there and how
+    complete its splits are, counted by folders (each video's files are not opened; see
+    data_verify)."""
+    return _lt3d.data_list(os.fspath(root) if root else "")
+
+
+def data_verify(name: str, root: Optional[PathLike] = None, checksums: bool = False) -> dict:
+    """``lt3d data verify NAME``: one dataset's status against its manifest, every video's
+    required files checked (and the manifest's sha256 checksums when ``checksums``). Returned
+    whether complete or not: ``status["complete"]``, ``status["completeness"]``, and per split
+    ``found``, ``expected``, ``incomplete`` (videos lacking files) and ``missing_listed``.
+    An unknown name raises ValueError listing the known ones."""
+    return _lt3d.data_verify(name, os.fspath(root) if root else "", checksums)

@@ -5,7 +5,6 @@ TAPVid-3D .npz (tracks_XYZ (T,N,3) + visibility (T,N)) with numpy: lt3d's evalua
 back into the world frame with the GT cameras."""
 
 import json
-import os
 import pathlib
 import subprocess
 
@@ -113,14 +112,9 @@ def test_load_results_of_a_reproduce_bundle(tmp_path):
         loaded.metric("klt+bilinear", "kubric", "tapvid3d", "average_jaccard")
 
 
-def test_evaluate_equals_the_cli(scene, tmp_path):
-    # `lt3d eval` and lt3d.evaluate make the same results.json (the binary is built beside the
-    # extension: BUILD_DIR/apps/lt3d).
-    # The binary beside the extension (BUILD_DIR/apps/lt3d), or $LT3D_BIN (scripts/pytest.sh).
-    binary = pathlib.Path(os.environ.get(
-        "LT3D_BIN", pathlib.Path(lt3d.__file__).resolve().parents[2] / "apps" / "lt3d"))
-    if not binary.exists():
-        pytest.fail(f"{binary}: the lt3d binary is not built (build the target lt3d, or set LT3D_BIN)")
+def test_evaluate_equals_the_cli(scene, tmp_path, lt3d_binary):
+    # `lt3d eval` and lt3d.evaluate make the same results.json.
+    binary = lt3d_binary
     cli_out = tmp_path / "cli.json"
     subprocess.run([str(binary), "-q", "eval", "--gt", scene["spec"], "--pred", str(scene["pred"]),
                     "--metrics", "seed3d,tapvid3d", "--bootstrap", "50", "--out", str(cli_out)],
