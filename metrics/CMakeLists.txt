@@ -13,9 +13,19 @@ lt3d_add_library(NAME metrics
     seed3d.cc
     tapvid.cc
     tapvid3d.cc
+    tapvid3d_simd.cc
   DEPS
     lt3d_core
     nlohmann_json::nlohmann_json)
+
+# The TAPVid-3D AVX2 kernels (tapvid3d_simd.h): one file with AVX2 and without FMA, so that its
+# results are the SSE2 kernels' bit for bit, chosen at run time where the CPU has AVX2.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(lt3d_metrics PRIVATE tapvid3d_avx2.cc)
+  set_source_files_properties(tapvid3d_avx2.cc PROPERTIES
+    COMPILE_OPTIONS "-mavx2;-mpopcnt;-mno-fma;-ffp-contract=off")
+  target_compile_definitions(lt3d_metrics PRIVATE LT3D_HAVE_AVX2_KERNELS=1)
+endif()
 
 lt3d_add_test(MODULE metrics
   SRCS

@@ -2,6 +2,7 @@
 // predictions), plus property tests of the fast kernels against metrics/reference.h.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <random>
@@ -20,6 +21,7 @@
 #include "metrics/seed3d.h"
 #include "metrics/tapvid.h"
 #include "metrics/tapvid3d.h"
+#include "metrics/tapvid3d_simd.h"
 #include "tests/test_util.h"
 
 namespace lt3d::metrics {
@@ -108,6 +110,23 @@ Video RandomVideo3d(std::mt19937& rng, int n, int T) {
   return v;
 }
 
+// A video's input d with other xyz arrays (of any precision) in place of its own.
+template <typename Real>
+Tapvid3dInput<Real> WithXyz(const Tapvid3dInput<double>& d, const Real* gt, const Real* pred) {
+  Tapvid3dInput<Real> in;
+  in.num_tracks = d.num_tracks;
+  in.num_frames = d.num_frames;
+  in.gt_xyz = gt;
+  in.pred_xyz = pred;
+  in.gt_occluded = d.gt_occluded;
+  in.pred_occluded = d.pred_occluded;
+  in.valid = d.valid;
+  in.query_frame = d.query_frame;
+  in.fx = d.fx;
+  in.fy = d.fy;
+  return in;
+}
+
 // Float copies of a video's xyz, as the TrackSet entry points pass them; the flags stay the
 // video's, which must outlive this.
 struct FloatTapvid3d {
@@ -115,19 +134,9 @@ struct FloatTapvid3d {
   Tapvid3dInput<float> in;
 
   explicit FloatTapvid3d(const Video& v)
-      : gt(v.gt.begin(), v.gt.end()), pred(v.pred.begin(), v.pred.end()) {
-    const Tapvid3dInput<double> d = v.Tapvid3d();
-    in.num_tracks = d.num_tracks;
-    in.num_frames = d.num_frames;
-    in.gt_xyz = gt.data();
-    in.pred_xyz = pred.data();
-    in.gt_occluded = d.gt_occluded;
-    in.pred_occluded = d.pred_occluded;
-    in.valid = d.valid;
-    in.query_frame = d.query_frame;
-    in.fx = d.fx;
-    in.fy = d.fy;
-  }
+      : gt(v.gt.begin(), v.gt.end()),
+        pred(v.pred.begin(), v.pred.end()),
+        in(WithXyz(v.Tapvid3d(), gt.data(), pred.data())) {}
 };
 
 void RequireSameValues(const MetricMap& a, const MetricMap& b, double tolerance) {
@@ -143,15 +152,18 @@ void RequireSameValues(const MetricMap& a, const MetricMap& b, double tolerance)
   }
 }
 
+// The scalings the reference computes per video (all but the local neighbourhood).
+constexpr Tapvid3dScaling kVideoLevelScalings[] = {Tapvid3dScaling::kNone,
+                                                   Tapvid3dScaling::kMedian,
+                                                   Tapvid3dScaling::kMean,
+                                                   Tapvid3dScaling::kPerTrajectory,
+                                                   Tapvid3dScaling::kMedianOnQueries,
+                                                   Tapvid3dScaling::kReproduce2d};
+
 // Fast kernel against the reference loop for every scaling the reference covers.
 template <typename Real>
 void RequireTapvid3dLikeReference(const Tapvid3dInput<Real>& in, double tolerance) {
-  for (Tapvid3dScaling scaling : {Tapvid3dScaling::kNone,
-                                  Tapvid3dScaling::kMedian,
-                                  Tapvid3dScaling::kMean,
-                                  Tapvid3dScaling::kPerTrajectory,
-                                  Tapvid3dScaling::kMedianOnQueries,
-                                  Tapvid3dScaling::kReproduce2d}) {
+  for (Tapvid3dScaling scaling : kVideoLevelScalings) {
     for (bool fixed : {false, true}) {
       INFO(Tapvid3dScalingName(scaling) << " fixed=" << fixed);
       Tapvid3dOptions options;
@@ -525,6 +537,13 @@ TEST_CASE("tapvid3d: float track kernel counts exactly like the per-point code",
   }
 }
 
+// Runs the TAPVid-3D kernels at one SIMD level while it lives.
+struct SimdLevelGuard {
+  simd::Level previous;
+  explicit SimdLevelGuard(simd::Level level) : previous(simd::SetLevel(level)) {}
+  ~SimdLevelGuard() { simd::SetLevel(previous); }
+};
+
 // The vector kernels count the depth-adaptive thresholds from bit patterns where m2 = (z_gt /
 // mean_focal)^2 is in range; this checks them, point by point, against d2 < x^2 * m2 evaluated
 // here as spec/metrics.md writes it, on the values where the bit form could go wrong: distances
@@ -606,8 +625,15 @@ void CheckExponentThresholds() {
 }
 
 TEST_CASE("tapvid3d: vector threshold counts equal the comparisons on edge values", "[tapvid3d]") {
-  SECTION("float") { CheckExponentThresholds<float>(); }
-  SECTION("double") { CheckExponentThresholds<double>(); }
+  // Each kernel the CPU can run: AVX2's groups of 8 points hold two of the groups of 4 above.
+  std::vector<simd::Level> levels = {simd::Level::kSse2};
+  if (simd::Avx2Available()) levels.push_back(simd::Level::kAvx2);
+  for (simd::Level level : levels) {
+    INFO("AVX2 " << (level == simd::Level::kAvx2));
+    SimdLevelGuard guard(level);
+    CheckExponentThresholds<float>();
+    CheckExponentThresholds<double>();
+  }
 }
 
 TEST_CASE("tapvid3d: thresholds are strict, a point exactly on one misses it", "[tapvid3d]") {
@@ -759,6 +785,178 @@ TEST_CASE("tapvid3d: neighbours share the centre track's scale and weight", "[ta
   // Track 1 (scale 0.5) sees track 0 scaled to half its depth (a miss) and itself exact.
   CHECK(r[1].pts_within[4] == 0.5);
   CHECK(r[0].counts.visible == Approx(1.0));  // 2 neighbours weighted by 1 / 2
+}
+
+// The AVX2 kernels (metrics/tapvid3d_avx2.cc) against the SSE2 ones and against per-point code,
+// on the values where a lane could go its own way. Where this build or CPU has no AVX2 the
+// comparisons cannot run; the test says so.
+
+// Coordinates a point may take: ordinary ones, and NaN of either sign, infinities, zero, the
+// smallest subnormal and normal numbers and values whose squares overflow.
+template <typename Real>
+Real EdgeCoordinate(std::mt19937& rng, Real ordinary) {
+  using Limits = std::numeric_limits<Real>;
+  const Real edges[] = {Limits::quiet_NaN(), -Limits::quiet_NaN(), Limits::infinity(),
+                        -Limits::infinity(), Real(0), Limits::denorm_min(), Limits::min(),
+                        std::sqrt(Limits::max()), Limits::max()};
+  std::uniform_int_distribution<int> pick(0, 59);
+  const int k = pick(rng);
+  return k < static_cast<int>(std::size(edges)) ? edges[k] : ordinary;
+}
+
+// A random video whose points take edge values about one coordinate in 20.
+template <typename Real>
+struct EdgeVideo3d {
+  Video v;
+  std::vector<Real> gt, pred;
+  EdgeVideo3d(std::mt19937& rng, int n, int T) : v(RandomVideo3d(rng, n, T)) {
+    for (double& x : v.gt) gt.push_back(EdgeCoordinate(rng, static_cast<Real>(x)));
+    for (double& x : v.pred) pred.push_back(EdgeCoordinate(rng, static_cast<Real>(x)));
+  }
+  Tapvid3dInput<Real> In(bool with_valid) const {
+    Tapvid3dInput<Real> in = WithXyz(v.Tapvid3d(), gt.data(), pred.data());
+    if (!with_valid) in.valid = nullptr;
+    return in;
+  }
+};
+
+// Same doubles bit for bit (NaN included).
+void RequireSameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  for (size_t k = 0; k < a.size(); ++k) {
+    INFO(k << ": " << a[k] << " vs " << b[k]);
+    CHECK(std::memcmp(&a[k], &b[k], sizeof(double)) == 0);
+  }
+}
+
+std::vector<double> ResultBits(const TapvidResult& r) {
+  std::vector<double> bits;
+  for (const auto& [name, value] : r.Values()) bits.push_back(value);
+  const TapvidCounts& c = r.counts;
+  bits.insert(bits.end(), {c.evaluated, c.occlusion_correct, c.visible});
+  for (int k = 0; k < kNumThresholds; ++k) {
+    bits.insert(bits.end(), {c.within[k], c.true_positives[k], c.false_positives[k]});
+  }
+  return bits;
+}
+
+template <typename Real>
+std::vector<double> AllOutputs(const Tapvid3dInput<Real>& in) {
+  std::vector<double> out;
+  for (Tapvid3dScaling scaling : kVideoLevelScalings) {
+    const std::vector<double> scales = Tapvid3dTrackScales(in, scaling);
+    out.insert(out.end(), scales.begin(), scales.end());
+    for (bool fixed : {false, true}) {
+      Tapvid3dOptions options;
+      options.scaling = scaling;
+      options.use_fixed_metric_threshold = fixed;
+      const std::vector<double> bits = ResultBits(ComputeTapvid3d(in, options));
+      out.insert(out.end(), bits.begin(), bits.end());
+    }
+  }
+  return out;
+}
+
+template <typename Real>
+void CheckAvx2LikeSse2() {
+  // 509 x 301 points: the windowed median runs (at least 64 x 2,048 points), and neither the
+  // tracks nor the chunks are multiples of 8, 16 or 64 points.
+  for (const auto& [n, T] : {std::pair{509, 301}, std::pair{3, 37}}) {
+    std::mt19937 rng(41 + n);
+    const EdgeVideo3d<Real> video(rng, n, T);
+    for (bool with_valid : {true, false}) {
+      INFO(n << " x " << T << " valid mask " << with_valid);
+      const Tapvid3dInput<Real> in = video.In(with_valid);
+      std::vector<double> sse2, avx2;
+      {
+        SimdLevelGuard level(simd::Level::kSse2);
+        sse2 = AllOutputs(in);
+      }
+      {
+        SimdLevelGuard level(simd::Level::kAvx2);
+        avx2 = AllOutputs(in);
+      }
+      RequireSameBits(sse2, avx2);
+      // The edge values reach the metrics: some scale or value is NaN and some is not.
+      CHECK(std::any_of(sse2.begin(), sse2.end(), [](double x) { return std::isnan(x); }));
+      CHECK(std::any_of(sse2.begin(), sse2.end(), [](double x) { return x > 0; }));
+    }
+  }
+}
+
+// The AVX2 window pass against the per-point definition: count, below count and the values
+// inside [lo, hi] in index order; on runs of every length up to a chunk's, so that the 64- and
+// 32-point blocks, the 8-point groups and the caller's tail all occur.
+template <typename Real>
+void CheckAvx2WindowRun() {
+  std::mt19937 rng(43);
+  const int kMax = 256;
+  const EdgeVideo3d<Real> video(rng, 1, kMax);
+  const Tapvid3dInput<Real> in = video.In(true);
+  std::vector<Real> norm2(kMax), window(kMax + 1);
+  for (int n : {0, 7, 8, 9, 31, 32, 40, 63, 64, 65, 127, 200, 255, 256}) {
+    for (bool with_valid : {true, false}) {
+      INFO("n " << n << " valid mask " << with_valid);
+      // The window around 9 m^2 (norms of 1..5 m): about a fifth of the points inside.
+      const Real lo = 6, hi = 12;
+      size_t kept = 0, below = 0, inside = 0;
+      const uint8_t* valid = with_valid ? in.valid : nullptr;
+      const int done =
+          simd::WindowRunAvx2(in.gt_xyz, valid, in.gt_occluded, in.pred_occluded, n, lo, hi,
+                              norm2.data(), &kept, &below, window.data(), &inside);
+      CHECK(done == n - n % 8);
+      size_t expected_kept = 0, expected_below = 0;
+      std::vector<Real> expected_window;
+      for (int k = 0; k < done; ++k) {
+        const Real* x = in.gt_xyz + 3 * k;
+        const Real s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+        const Real f = s < Real(1e-12) ? Real(1e-12) : s;
+        CHECK((std::isnan(f) ? std::isnan(norm2[k]) : f == norm2[k]));
+        if ((valid && !valid[k]) || in.gt_occluded[k] || in.pred_occluded[k] || std::isnan(f)) {
+          continue;
+        }
+        ++expected_kept;
+        expected_below += f < lo;
+        if (f >= lo && f <= hi) expected_window.push_back(f);
+      }
+      CHECK(kept == expected_kept);
+      CHECK(below == expected_below);
+      REQUIRE(inside == expected_window.size());
+      CHECK(std::equal(expected_window.begin(), expected_window.end(), window.begin()));
+      // Runs of 64 points and more hold points inside the window and outside it.
+      if (n >= 64) CHECK((inside > 0 && inside < expected_kept));
+    }
+  }
+}
+
+TEST_CASE("tapvid3d: AVX2 kernels give the SSE2 kernels' bits on edge values", "[tapvid3d]") {
+  if (!simd::Avx2Available()) {
+    WARN("this build or CPU has no AVX2 kernels: nothing to compare");
+    return;
+  }
+  SECTION("float") {
+    CheckAvx2LikeSse2<float>();
+    CheckAvx2WindowRun<float>();
+  }
+  SECTION("double") {
+    CheckAvx2LikeSse2<double>();
+    CheckAvx2WindowRun<double>();
+  }
+}
+
+TEST_CASE("tapvid3d: SIMD levels: SSE2 can be forced, AVX2 only where present", "[tapvid3d]") {
+  const simd::Level before = simd::ActiveLevel();
+  {
+    SimdLevelGuard level(simd::Level::kSse2);
+    CHECK(simd::ActiveLevel() == simd::Level::kSse2);
+  }
+  CHECK(simd::ActiveLevel() == before);
+  if (simd::Avx2Available()) {
+    SimdLevelGuard level(simd::Level::kAvx2);
+    CHECK(simd::ActiveLevel() == simd::Level::kAvx2);
+  } else {
+    CHECK_THROWS_AS(simd::SetLevel(simd::Level::kAvx2), InvalidArgument);
+  }
 }
 
 TEST_CASE("pips2: hand-made errors", "[pips2]") {

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "metrics/tapvid3d_simd.h"
 #include "metrics/tapvid_kernels.h"
 
 namespace lt3d::metrics {
@@ -321,26 +322,12 @@ void WindowBlock16(const Real* xyz,
 }
 #endif
 
-// Appends v[k] for the set bits k of `inside` (points of a run of len <= 64) to out[count..), in
-// order, and returns the new count. About a tenth of the points are inside, at random: 8 steps
-// take the next one without a branch (a step past the last one writes a value that the next
-// append overwrites, so out has one slot more than it keeps), and a loop only the rare rest.
-template <typename Real>
-size_t AppendInside(const Real* v, uint64_t inside, int len, Real* out, size_t count) {
-  for (int step = 0; step < 8; ++step) {
-    // With no bit left, ctz of the top bit: a point of the run, written but not counted.
-    const int at = std::min(__builtin_ctzll(inside | (uint64_t{1} << 63)), len - 1);
-    out[count] = v[at];
-    count += inside != 0;
-    inside &= inside - 1;
-  }
-  for (; inside != 0; inside &= inside - 1) out[count++] = v[__builtin_ctzll(inside)];
-  return count;
-}
+using simd::AppendInside;
 
 // The window pass over a run of n <= kChunk points: counts the kept points that are not NaN
 // and those below the window into `counts`, and appends the floored squared norms inside it to
-// window[*in..). Without branches on the flags, 16 points at a time with SSE2.
+// window[*in..). Without branches on the flags, 64 points at a time with AVX2 where
+// simd::ActiveLevel() says so, else 16 at a time with SSE2.
 template <typename Real>
 void WindowRun(const Real* xyz,
                const uint8_t* valid,
@@ -354,40 +341,59 @@ void WindowRun(const Real* xyz,
                Real* window,
                size_t* in) {
   int k = 0;
-#if defined(__SSE2__)
-  using S = kernels::Simd<Real>;
-  const auto vlo = S::Set1(lo), vhi = S::Set1(hi);
-  const __m128i zero = _mm_setzero_si128();
-  const auto load = [](const uint8_t* p) {
-    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-  };
-  // Byte counters of at most kChunk / 16 increments (-1 per kept point subtracted), summed once.
-  static_assert(kChunk / 16 < 256, "byte counters overflow");
-  __m128i kept_bytes = zero, below_bytes = zero;
-  for (int base = 0; base + 16 <= n; base += 64) {
-    uint64_t inside_bits = 0;
-    const int end = std::min(n - n % 16, base + 64);
-    for (k = base; k < end; k += 16) {
-      __m128i kept = _mm_and_si128(_mm_cmpeq_epi8(load(gt_occluded + k), zero),
-                                   _mm_cmpeq_epi8(load(pred_occluded + k), zero));
-      if (valid) kept = _mm_andnot_si128(_mm_cmpeq_epi8(load(valid + k), zero), kept);
-      __m128i not_nan, below, inside;
-      WindowBlock16(xyz + 3 * k, vlo, vhi, norm2 + k, &not_nan, &below, &inside);
-      kept_bytes = _mm_sub_epi8(kept_bytes, _mm_and_si128(kept, not_nan));
-      below_bytes = _mm_sub_epi8(below_bytes, _mm_and_si128(kept, below));
-      const auto bits = static_cast<uint32_t>(_mm_movemask_epi8(_mm_and_si128(kept, inside)));
-      inside_bits |= static_cast<uint64_t>(bits) << (k - base);
-    }
-    *in = AppendInside(norm2 + base, inside_bits, end - base, window, *in);
+#if defined(LT3D_HAVE_AVX2_KERNELS)
+  if (simd::ActiveLevel() == simd::Level::kAvx2) {
+    k = simd::WindowRunAvx2(xyz,
+                            valid,
+                            gt_occluded,
+                            pred_occluded,
+                            n,
+                            lo,
+                            hi,
+                            norm2,
+                            &counts->kept,
+                            &counts->below,
+                            window,
+                            in);
   }
-  const auto sum_bytes = [zero](__m128i bytes) {
-    const __m128i sums = _mm_sad_epu8(bytes, zero);
-    return static_cast<size_t>(_mm_cvtsi128_si32(sums) +
-                               _mm_cvtsi128_si32(_mm_unpackhi_epi64(sums, sums)));
-  };
-  counts->kept += sum_bytes(kept_bytes);
-  counts->below += sum_bytes(below_bytes);
-  k = n - n % 16;
+#endif
+#if defined(__SSE2__)
+  // After the AVX2 pass (k > 0, or n < 8) fewer than 8 points are left: no SSE2 block of 16.
+  if (k == 0) {
+    using S = kernels::Simd<Real>;
+    const auto vlo = S::Set1(lo), vhi = S::Set1(hi);
+    const __m128i zero = _mm_setzero_si128();
+    const auto load = [](const uint8_t* p) {
+      return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    };
+    // Byte counters of at most kChunk / 16 increments (-1 per kept point subtracted), summed once.
+    static_assert(kChunk / 16 < 256, "byte counters overflow");
+    __m128i kept_bytes = zero, below_bytes = zero;
+    for (int base = 0; base + 16 <= n; base += 64) {
+      uint64_t inside_bits = 0;
+      const int end = std::min(n - n % 16, base + 64);
+      for (k = base; k < end; k += 16) {
+        __m128i kept = _mm_and_si128(_mm_cmpeq_epi8(load(gt_occluded + k), zero),
+                                     _mm_cmpeq_epi8(load(pred_occluded + k), zero));
+        if (valid) kept = _mm_andnot_si128(_mm_cmpeq_epi8(load(valid + k), zero), kept);
+        __m128i not_nan, below, inside;
+        WindowBlock16(xyz + 3 * k, vlo, vhi, norm2 + k, &not_nan, &below, &inside);
+        kept_bytes = _mm_sub_epi8(kept_bytes, _mm_and_si128(kept, not_nan));
+        below_bytes = _mm_sub_epi8(below_bytes, _mm_and_si128(kept, below));
+        const auto bits = static_cast<uint32_t>(_mm_movemask_epi8(_mm_and_si128(kept, inside)));
+        inside_bits |= static_cast<uint64_t>(bits) << (k - base);
+      }
+      *in = AppendInside(norm2 + base, inside_bits, end - base, window, *in);
+    }
+    const auto sum_bytes = [zero](__m128i bytes) {
+      const __m128i sums = _mm_sad_epu8(bytes, zero);
+      return static_cast<size_t>(_mm_cvtsi128_si32(sums) +
+                                 _mm_cvtsi128_si32(_mm_unpackhi_epi64(sums, sums)));
+    };
+    counts->kept += sum_bytes(kept_bytes);
+    counts->below += sum_bytes(below_bytes);
+    k = n - n % 16;
+  }
 #endif
   for (; k < n; ++k) {
     const bool kept = (!valid || valid[k] != 0) && gt_occluded[k] == 0 && pred_occluded[k] == 0;
@@ -666,6 +672,12 @@ void ThresholdsPassed(const Real* g,
                       const ThresholdBounds<Real>& b,
                       uint8_t* passed) {
   int k = 0;
+#if defined(LT3D_HAVE_AVX2_KERNELS)
+  if (simd::ActiveLevel() == simd::Level::kAvx2) {
+    k = simd::ThresholdsPassedAvx2<kFixed, kPerPointScale>(
+        g, p, n, scale, b.bound, b.mean_focal, passed);
+  }
+#endif
 #if defined(__SSE2__)
   using S = kernels::Simd<Real>;
   using V = typename S::V;

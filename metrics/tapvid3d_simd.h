@@ -1,0 +1,79 @@
+// The TAPVid-3D kernels' instruction-set dispatch (internal to lt3d_metrics): AVX2 versions of the
+// window pass and the threshold counts live in tapvid3d_avx2.cc, a translation unit of their own
+// compiled with -mavx2 -mno-fma -ffp-contract=off, and run only where the CPU has AVX2 (and
+// popcnt). Each lane does the SSE2 and scalar code's operations in their order, without FMA, so
+// every result is the same bit for bit on either path; metrics_test.cc compares them.
+//
+// The level is read once: AVX2 where the CPU supports it, unless the environment variable
+// LT3D_SIMD=sse2 forces the SSE2 path (for comparing the two, or for a CPU whose AVX2 is slow).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace lt3d::metrics::simd {
+
+enum class Level { kSse2, kAvx2 };
+
+// Whether this build has the AVX2 kernels and this CPU can run them.
+bool Avx2Available();
+
+// The level the kernels use now: the environment's choice at the first call, or SetLevel's.
+Level ActiveLevel();
+
+// For tests: switches the level (kAvx2 only where Avx2Available()); returns the previous one.
+// Not to be called while another thread computes metrics.
+Level SetLevel(Level level);
+
+// AVX2 window pass over xyz[0..n): per point f = max(1e-12, |x|^2) into norm2[k]; adds the kept
+// (valid where valid is not null, visible in GT and prediction) points whose f is not NaN to
+// *kept, those with f < lo to *below, and appends f for lo <= f <= hi to window[*in..) in index
+// order (window has one slot more than it keeps). Handles the first n - n % 8 points and returns
+// that count; the caller does the rest.
+template <typename Real>
+int WindowRunAvx2(const Real* xyz,
+                  const uint8_t* valid,
+                  const uint8_t* gt_occluded,
+                  const uint8_t* pred_occluded,
+                  int n,
+                  Real lo,
+                  Real hi,
+                  Real* norm2,
+                  size_t* kept,
+                  size_t* below,
+                  Real* window,
+                  size_t* in);
+
+// AVX2 thresholds passed: passed[k] = #{j : d2 < bound[j] (kFixed) or bound[j] * m^2}, with
+// d2 = |p * s - g|^2, s = scale or (kPerPointScale) g_z / p_z, m = g_z / mean_focal. Handles the
+// first n - n % 8 (float) or n - n % 4 (double) points and returns that count.
+template <bool kFixed, bool kPerPointScale, typename Real>
+int ThresholdsPassedAvx2(const Real* g,
+                         const Real* p,
+                         int n,
+                         Real scale,
+                         const Real* bound,
+                         Real mean_focal,
+                         uint8_t* passed);
+
+// Appends v[k] for the set bits k of `inside` (points of a run of len <= 64) to out[count..), in
+// order, and returns the new count. About a tenth of the points are inside, at random: 8 steps
+// take the next one without a branch (a step past the last one writes a value that the next
+// append overwrites, so out has one slot more than it keeps), and a loop only the rare rest.
+// Internal linkage: each translation unit compiles its own copy for its instruction set.
+template <typename Real>
+static inline size_t AppendInside(
+    const Real* v, uint64_t inside, int len, Real* out, size_t count) {
+  for (int step = 0; step < 8; ++step) {
+    // With no bit left, ctz of the top bit: a point of the run, written but not counted.
+    const int bit = __builtin_ctzll(inside | (uint64_t{1} << 63));
+    const int at = bit < len - 1 ? bit : len - 1;
+    out[count] = v[at];
+    count += inside != 0;
+    inside &= inside - 1;
+  }
+  for (; inside != 0; inside &= inside - 1) out[count++] = v[__builtin_ctzll(inside)];
+  return count;
+}
+
+}  // namespace lt3d::metrics::simd
