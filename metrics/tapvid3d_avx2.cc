@@ -148,10 +148,10 @@ WindowBits WindowGroup8(const Real* xyz,
     const int shift = A::kLanes * g;
     bits.not_nan |= A::Bits(A::template Cmp<_CMP_EQ_OQ>(f, f)) << shift;
     bits.below |= A::Bits(A::template Cmp<_CMP_LT_OQ>(f, lo)) << shift;
-    bits.inside |=
-        A::Bits(A::And(A::template Cmp<_CMP_GE_OQ>(f, lo), A::template Cmp<_CMP_LE_OQ>(f, hi)))
-        << shift;
+    bits.inside |= A::Bits(A::template Cmp<_CMP_LE_OQ>(f, hi)) << shift;
   }
+  // lo <= f <= hi is f <= hi and not f < lo: both comparisons are false for NaN.
+  bits.inside &= ~bits.below;
   return bits;
 }
 
