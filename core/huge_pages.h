@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 namespace lt3d {
@@ -22,6 +23,25 @@ void AssignOnHugePages(std::vector<T>& v, size_t n, const T& value) {
   v.reserve(n);
   AdviseHugePages(v.data(), n * sizeof(T));
   v.assign(n, value);
+}
+
+// v empty, with capacity for n elements, reserved and advised: for a vector that grows by
+// appends or resizes into that capacity.
+template <typename T>
+void ReserveOnHugePages(std::vector<T>& v, size_t n) {
+  v.clear();
+  v.reserve(n);
+  AdviseHugePages(v.data(), n * sizeof(T));
+}
+
+// n default-initialised elements (for arithmetic types: not written), advised: for scratch
+// arrays whose every element is written before it is read, where a zero fill would be a wasted
+// pass over memory.
+template <typename T>
+std::unique_ptr<T[]> UninitialisedOnHugePages(size_t n) {
+  std::unique_ptr<T[]> p(new T[n]);
+  AdviseHugePages(p.get(), n * sizeof(T));
+  return p;
 }
 
 // v = a copy of `source`, likewise.

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/huge_pages.h"
 #include "core/parallel.h"
+#include "lifting/lift_kernels.h"
 
 namespace lt3d {
 
@@ -17,6 +19,9 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 // Tracks per parallel task: large enough to amortise scheduling, small enough to balance.
 constexpr int kTracksPerBlock = 512;
+// Blocks per thread between two growths of the result's arrays: their fill and values of that
+// many blocks (T=8: 110 KB a block) stay in the caches between being zeroed and written.
+constexpr int kBlocksPerThreadStep = 4;
 
 }  // namespace
 
@@ -113,13 +118,12 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
 
   // Frame-major copies of the 2D source (a blocked transpose: each block of tracks is read
   // once), so that each frame's sampling reads and writes contiguous rows instead of one
-  // element per track row.
-  // The arrays of N * T points are allocated on huge pages (core/huge_pages.h): their page
-  // faults cost more than the sampling.
-  std::vector<float> uv_ft;
-  std::vector<uint8_t> visible_ft;
-  AssignOnHugePages(uv_ft, 2 * N * num_frames, 0.0f);
-  AssignOnHugePages(visible_ft, N * num_frames, uint8_t{0});
+  // element per track row. The frame-major arrays are scratch whose every element is written
+  // before it is read, so they are not zeroed, and they live on huge pages
+  // (core/huge_pages.h): their page faults cost more than the sampling.
+  const size_t num_points = N * num_frames;
+  const std::unique_ptr<float[]> uv_ft = UninitialisedOnHugePages<float>(2 * num_points);
+  const std::unique_ptr<uint8_t[]> visible_ft = UninitialisedOnHugePages<uint8_t>(num_points);
   ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
     const auto [i0, i1] = block_range(b);
     for (int i = i0; i < i1; ++i) {
@@ -132,14 +136,9 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       }
     }
   });
-  // Per frame: the packed positions of the visible points, their depths, and whether they got
-  // one; then the frame-major depth and sampled flag of every point.
-  std::vector<float> uv_t(2 * N), z_t(N), previous_z_t(edge_aware ? N : 0);
-  std::vector<uint8_t> has_t(N), edge_t(edge_aware ? N : 0);
-  std::vector<float> z_ft;
-  std::vector<uint8_t> sampled_ft;
-  AssignOnHugePages(z_ft, N * num_frames, kNaN);
-  AssignOnHugePages(sampled_ft, N * num_frames, uint8_t{0});
+  // Per frame: the depth of every point (read only where it was sampled) and whether it was.
+  const std::unique_ptr<float[]> z_ft = UninitialisedOnHugePages<float>(num_points);
+  const std::unique_ptr<uint8_t[]> sampled_ft = UninitialisedOnHugePages<uint8_t>(num_points);
   // Edge-aware memory: the world point of the track's last sampled frame, re-expressed in each
   // new camera so that camera motion does not read as a depth change.
   std::vector<Eigen::Vector3d> last_x_in_world(edge_aware ? N : 0);
@@ -177,10 +176,26 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       uint8_t* sampled_row = &sampled_ft[N * t];
       ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
         const auto [i0, i1] = block_range(b);
+        const size_t num_visible = std::count(visible_row + i0, visible_row + i1, uint8_t{1});
+        if (!edge_aware && num_visible == static_cast<size_t>(i1 - i0)) {
+          // Every point visible: sample the row in place.
+          SampleDepths(view,
+                       &uv_row[2 * i0],
+                       num_visible,
+                       options.sampling,
+                       nullptr,
+                       &z_row[i0],
+                       &sampled_row[i0],
+                       nullptr);
+          return;
+        }
         // Only visible points are sampled (an occluded pixel shows the occluder's depth): they
-        // are packed into slots i0, i0 + 1, ... of the frame scratch; a slot's track is found
-        // again by walking the visible flags in the same order.
-        size_t slot = i0;
+        // are packed into the block's scratch; a slot's track is found again by walking the
+        // visible flags in the same order.
+        float uv_t[2 * kTracksPerBlock] = {}, z_t[kTracksPerBlock] = {};
+        float previous_z_t[kTracksPerBlock] = {};
+        uint8_t has_t[kTracksPerBlock] = {}, edge_t[kTracksPerBlock] = {};
+        size_t slot = 0;
         for (int i = i0; i < i1; ++i) {
           uv_t[2 * slot] = uv_row[2 * i];
           uv_t[2 * slot + 1] = uv_row[2 * i + 1];
@@ -191,17 +206,17 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
           }
           slot += visible_row[i];
         }
-        const size_t count = slot - i0;
         SampleDepths(view,
-                     &uv_t[2 * i0],
-                     count,
+                     uv_t,
+                     slot,
                      options.sampling,
-                     edge_aware ? &previous_z_t[i0] : nullptr,
-                     &z_t[i0],
-                     &has_t[i0],
-                     edge_aware ? &edge_t[i0] : nullptr);
-        slot = i0;
+                     edge_aware ? previous_z_t : nullptr,
+                     z_t,
+                     has_t,
+                     edge_aware ? edge_t : nullptr);
+        slot = 0;
         for (int i = i0; i < i1; ++i) {
+          sampled_row[i] = 0;
           if (!visible_row[i]) continue;
           if (has_t[slot]) {
             z_row[i] = z_t[slot];
@@ -219,73 +234,91 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       });
     }
   }
-  uv_ft = {};
-  visible_ft = {};
 
   // Back to track-major, block by block: the temporal fill, back-projection with each frame's
-  // K and world_from_cam, the depth origins and the counts (integers per block, added in block
-  // order).
+  // K and world_from_cam (lifting/lift_kernels.h), the depth origins and the counts (integers
+  // per block, added in block order). The result's arrays are reserved on huge pages and grown
+  // a few blocks at a time just before those blocks are written, so that their zero fill and
+  // their values meet in the cache instead of each crossing memory; the 2D source's arrays are
+  // appended as copies, without a fill.
   LiftResult result;
   TrackSet& out = result.tracks;
   out.num_tracks = num_tracks;
   out.num_frames = num_frames;
-  CopyOnHugePages(out.uv, tracks_2d.uv);
-  CopyOnHugePages(out.occluded, tracks_2d.occluded);
-  CopyOnHugePages(out.valid, tracks_2d.valid);
+  ReserveOnHugePages(out.uv, tracks_2d.uv.size());
+  ReserveOnHugePages(out.occluded, num_points);
+  ReserveOnHugePages(out.valid, num_points);
+  ReserveOnHugePages(out.xyz, 3 * num_points);
+  ReserveOnHugePages(result.z_in_cam, num_points);
+  ReserveOnHugePages(result.origin, num_points);
   out.query_frame = tracks_2d.query_frame;
   out.query_uv = tracks_2d.query_uv;
   out.query_xyz.resize(3 * N);
-  const size_t num_points = N * num_frames;
-  AssignOnHugePages(out.xyz, 3 * num_points, 0.0f);
-  AssignOnHugePages(result.z_in_cam, num_points, 0.0f);
-  AssignOnHugePages(result.origin, num_points, DepthOrigin::kNone);
-  std::vector<Rigid3> world_from_cams;
-  world_from_cams.reserve(seq.cameras.size());
-  for (const Camera& cam : seq.cameras) world_from_cams.push_back(cam.WorldFromCam());
+  const LiftCameras cameras(seq.cameras);
   struct BlockCounts {
     long visible = 0, sampled = 0, interpolated = 0, held = 0, none = 0;
   };
   std::vector<BlockCounts> block_counts(num_blocks);
-  ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
-    const auto [i0, i1] = block_range(b);
-    BlockCounts& c = block_counts[b];
-    std::vector<uint8_t> sampled(num_frames);
-    for (int i = i0; i < i1; ++i) {
-      const size_t p0 = tracks_2d.Index(i, 0);
-      float* z = &result.z_in_cam[p0];
-      DepthOrigin* origin = &result.origin[p0];
-      for (int t = 0; t < num_frames; ++t) {
-        const size_t ft = static_cast<size_t>(t) * N + i;
-        z[t] = z_ft[ft];
-        sampled[t] = sampled_ft[ft];
-        c.sampled += sampled[t];
-        c.visible += tracks_2d.occluded[p0 + t] == 0;
-      }
-      InterpolateDepthOverTime(num_frames, sampled.data(), z, origin);
-      for (int t = 0; t < num_frames; ++t) {
-        const size_t p = p0 + t;
-        const double u = tracks_2d.uv[2 * p], v = tracks_2d.uv[2 * p + 1], depth = z[t];
-        float* xyz = &out.xyz[3 * p];
-        if (std::isfinite(u) && std::isfinite(v) && std::isfinite(depth)) {
-          const Eigen::Vector3d x_in_world =
-              world_from_cams[t] * seq.cameras[t].intrinsics.Unproject(u, v, depth);
-          for (int k = 0; k < 3; ++k) xyz[k] = static_cast<float>(x_in_world[k]);
-        } else {
-          // A point whose pixel is not finite cannot be back-projected whatever its depth.
-          xyz[0] = xyz[1] = xyz[2] = kNaN;
+  const std::ptrdiff_t blocks_per_step = kBlocksPerThreadStep * NumThreads();
+  for (std::ptrdiff_t b0 = 0; b0 < num_blocks; b0 += blocks_per_step) {
+    const std::ptrdiff_t b1 = std::min(num_blocks, b0 + blocks_per_step);
+    const size_t p0 = tracks_2d.Index(block_range(b0).first, 0);
+    const size_t p1 = tracks_2d.Index(block_range(b1 - 1).second, 0);
+    const float* uv_2d = tracks_2d.uv.data();
+    const uint8_t *occluded_2d = tracks_2d.occluded.data(), *valid_2d = tracks_2d.valid.data();
+    out.uv.insert(out.uv.end(), uv_2d + 2 * p0, uv_2d + 2 * p1);
+    out.occluded.insert(out.occluded.end(), occluded_2d + p0, occluded_2d + p1);
+    out.valid.insert(out.valid.end(), valid_2d + p0, valid_2d + p1);
+    out.xyz.resize(3 * p1);
+    result.z_in_cam.resize(p1);
+    result.origin.resize(p1);
+    ParallelFor(b0, b1, [&](std::ptrdiff_t b) {
+      const auto [i0, i1] = block_range(b);
+      BlockCounts& c = block_counts[b];
+      std::vector<uint8_t> sampled(num_frames);
+      const size_t q0 = tracks_2d.Index(i0, 0), q1 = tracks_2d.Index(i1, 0);
+      c.visible = std::count(
+          tracks_2d.occluded.data() + q0, tracks_2d.occluded.data() + q1, uint8_t{0});
+      for (int i = i0; i < i1; ++i) {
+        const size_t row = tracks_2d.Index(i, 0);
+        float* z = result.z_in_cam.data() + row;
+        DepthOrigin* origin = result.origin.data() + row;
+        int num_sampled = 0;
+        for (int t = 0; t < num_frames; ++t) {
+          const size_t ft = static_cast<size_t>(t) * N + i;
+          z[t] = z_ft[ft];
+          sampled[t] = sampled_ft[ft];
+          num_sampled += sampled[t];
         }
-        if (std::isnan(xyz[0])) origin[t] = DepthOrigin::kNone;
-        c.interpolated += origin[t] == DepthOrigin::kInterpolated;
-        c.held += origin[t] == DepthOrigin::kHeld;
-        c.none += origin[t] == DepthOrigin::kNone;
+        c.sampled += num_sampled;
+        if (num_sampled == num_frames) {
+          std::fill(origin, origin + num_frames, DepthOrigin::kSampled);
+        } else {
+          InterpolateDepthOverTime(num_frames, sampled.data(), z, origin);
+        }
       }
-      const int q = tracks_2d.query_frame[i];
-      const bool has_query = q >= 0 && q < num_frames;
-      for (int k = 0; k < 3; ++k) {
-        out.query_xyz[3 * i + k] = has_query ? out.xyz[3 * (p0 + q) + k] : kNaN;
+      BackProjectRun(cameras,
+                     0,
+                     tracks_2d.uv.data() + 2 * q0,
+                     result.z_in_cam.data() + q0,
+                     q1 - q0,
+                     out.xyz.data() + 3 * q0,
+                     result.origin.data() + q0);
+      for (size_t p = q0; p < q1; ++p) {
+        const DepthOrigin origin = result.origin[p];
+        c.interpolated += origin == DepthOrigin::kInterpolated;
+        c.held += origin == DepthOrigin::kHeld;
+        c.none += origin == DepthOrigin::kNone;
       }
-    }
-  });
+      for (int i = i0; i < i1; ++i) {
+        const int q = tracks_2d.query_frame[i];
+        const bool has_query = q >= 0 && q < num_frames;
+        for (int k = 0; k < 3; ++k) {
+          out.query_xyz[3 * i + k] = has_query ? out.xyz[3 * (tracks_2d.Index(i, q)) + k] : kNaN;
+        }
+      }
+    });
+  }
   LiftStats& stats = result.stats;
   stats.num_points = static_cast<long>(num_points);
   for (const BlockCounts& c : block_counts) {
