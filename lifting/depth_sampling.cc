@@ -2,10 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 namespace lt3d {
 
@@ -99,6 +104,105 @@ inline float Bilinear(const DepthView& d, float u, float v, float max_depth_m) {
   }
   return BilinearGeneral(d, u, v, max_depth_m);
 }
+
+#if defined(__x86_64__)
+bool HasAvx2() {
+  static const bool has_avx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
+  return has_avx2;
+}
+
+// ValidDepth lane by lane.
+__attribute__((target("avx2"))) inline __m256 ValidDepths(__m256 z, __m256 max_z) {
+  return _mm256_and_ps(_mm256_cmp_ps(z, _mm256_setzero_ps(), _CMP_GT_OQ),
+                       _mm256_cmp_ps(z, max_z, _CMP_LE_OQ));
+}
+
+// One corner of BlendValid lane by lane: num += w * z and den += w where the pixel is valid,
+// + 0 elsewhere (as the scalar loop adds).
+__attribute__((target("avx2"))) inline void BlendCorner(
+    __m256 w, __m256 z, __m256 valid, __m256* num, __m256* den) {
+  const __m256 w_used = _mm256_and_ps(w, valid);
+  *num = _mm256_add_ps(*num, _mm256_mul_ps(w_used, _mm256_and_ps(z, valid)));
+  *den = _mm256_add_ps(*den, w_used);
+}
+
+// Bilinear 8 positions at a time, without branches inside the fast region (u, v >= 0 and a cell
+// inside the map): Bilinear's fast path and, for positions next to an invalid pixel,
+// BlendValid, lane by lane with the same IEEE operations in the same order (no FMA), so the bits
+// are the scalar loop's; positions outside the fast region take BilinearGeneral as there.
+__attribute__((target("avx2"))) void BilinearAvx2(
+    const DepthView& d, const float* uv, size_t n, float max_depth_m, float* z_out) {
+  const __m256i deinterleave = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+  const __m256 zero = _mm256_setzero_ps(), max_z = _mm256_set1_ps(max_depth_m);
+  const __m256 x_end = _mm256_set1_ps(d.width - 1.0f), y_end = _mm256_set1_ps(d.height - 1.0f);
+  const __m256i stride = _mm256_set1_epi32(static_cast<int>(d.stride));
+  const float* row0 = d.data;
+  const float* row1 = d.data + d.stride;
+  size_t k = 0;
+  for (; k + 8 <= n; k += 8) {
+    // (u0 u1 u2 u3 v0 v1 v2 v3) and (u4 .. u7 v4 .. v7), then their halves.
+    const __m256 a = _mm256_permutevar8x32_ps(_mm256_loadu_ps(uv + 2 * k), deinterleave);
+    const __m256 b = _mm256_permutevar8x32_ps(_mm256_loadu_ps(uv + 2 * k + 8), deinterleave);
+    const __m256 u = _mm256_permute2f128_ps(a, b, 0x20), v = _mm256_permute2f128_ps(a, b, 0x31);
+    const __m256 in = _mm256_and_ps(
+        _mm256_and_ps(_mm256_cmp_ps(u, zero, _CMP_GE_OQ), _mm256_cmp_ps(v, zero, _CMP_GE_OQ)),
+        _mm256_and_ps(_mm256_cmp_ps(u, x_end, _CMP_LT_OQ), _mm256_cmp_ps(v, y_end, _CMP_LT_OQ)));
+    const __m256i x0 = _mm256_cvttps_epi32(u), y0 = _mm256_cvttps_epi32(v);
+    const __m256i index = _mm256_add_epi32(_mm256_mullo_epi32(y0, stride), x0);
+    // Each position's two pixel pairs, (z00 z10) and (z01 z11), as 8-byte loads (AVX2's gathers
+    // measured slower here); lanes outside the fast region read pixels (0, 0) to (1, 1).
+    alignas(32) int32_t offset[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(offset),
+                       _mm256_and_si256(index, _mm256_castps_si256(in)));
+    __m128 pairs[2][4];
+    for (int r = 0; r < 2; ++r) {
+      const float* row = r == 0 ? row0 : row1;
+      for (int q = 0; q < 4; ++q) {
+        const __m128 lo = _mm_castpd_ps(
+            _mm_load_sd(reinterpret_cast<const double*>(row + offset[2 * q])));
+        pairs[r][q] = _mm_loadh_pi(lo, reinterpret_cast<const __m64*>(row + offset[2 * q + 1]));
+      }
+    }
+    // pairs[r][q] = (left, right of position 2q, left, right of position 2q + 1).
+    const __m256 top_a = _mm256_set_m128(pairs[0][2], pairs[0][0]);
+    const __m256 top_b = _mm256_set_m128(pairs[0][3], pairs[0][1]);
+    const __m256 bottom_a = _mm256_set_m128(pairs[1][2], pairs[1][0]);
+    const __m256 bottom_b = _mm256_set_m128(pairs[1][3], pairs[1][1]);
+    const __m256 z00 = _mm256_shuffle_ps(top_a, top_b, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 z10 = _mm256_shuffle_ps(top_a, top_b, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m256 z01 = _mm256_shuffle_ps(bottom_a, bottom_b, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256 z11 = _mm256_shuffle_ps(bottom_a, bottom_b, _MM_SHUFFLE(3, 1, 3, 1));
+    const __m256 valid00 = ValidDepths(z00, max_z), valid10 = ValidDepths(z10, max_z);
+    const __m256 valid01 = ValidDepths(z01, max_z), valid11 = ValidDepths(z11, max_z);
+    const __m256 all_valid =
+        _mm256_and_ps(_mm256_and_ps(valid00, valid10), _mm256_and_ps(valid01, valid11));
+    const __m256 ax = _mm256_sub_ps(u, _mm256_cvtepi32_ps(x0));
+    const __m256 ay = _mm256_sub_ps(v, _mm256_cvtepi32_ps(y0));
+    const __m256 top = _mm256_add_ps(z00, _mm256_mul_ps(ax, _mm256_sub_ps(z10, z00)));
+    const __m256 bottom = _mm256_add_ps(z01, _mm256_mul_ps(ax, _mm256_sub_ps(z11, z01)));
+    const __m256 interpolated = _mm256_add_ps(top, _mm256_mul_ps(ay, _mm256_sub_ps(bottom, top)));
+    // Inside the fast region with an invalid pixel: BlendValid with every corner in the map
+    // (there FloorFromMinusOne is the truncation, so the weights are GatherCorners').
+    const __m256 one = _mm256_set1_ps(1.0f);
+    const __m256 bx = _mm256_sub_ps(one, ax), by = _mm256_sub_ps(one, ay);
+    __m256 num = zero, den = zero;
+    BlendCorner(_mm256_mul_ps(bx, by), z00, valid00, &num, &den);
+    BlendCorner(_mm256_mul_ps(ax, by), z10, valid10, &num, &den);
+    BlendCorner(_mm256_mul_ps(bx, ay), z01, valid01, &num, &den);
+    BlendCorner(_mm256_mul_ps(ax, ay), z11, valid11, &num, &den);
+    const __m256 blended = _mm256_blendv_ps(_mm256_set1_ps(kNaN),
+                                            _mm256_div_ps(num, den),
+                                            _mm256_cmp_ps(den, zero, _CMP_GT_OQ));
+    _mm256_storeu_ps(z_out + k, _mm256_blendv_ps(blended, interpolated, all_valid));
+    // Outside the fast region (near the border, outside the map, NaN): the scalar rules.
+    for (unsigned slow = ~_mm256_movemask_ps(in) & 0xffu; slow != 0; slow &= slow - 1) {
+      const size_t j = k + __builtin_ctz(slow);
+      z_out[j] = BilinearGeneral(d, uv[2 * j], uv[2 * j + 1], max_depth_m);
+    }
+  }
+  for (; k < n; ++k) z_out[k] = Bilinear(d, uv[2 * k], uv[2 * k + 1], max_depth_m);
+}
+#endif
 
 inline float Nearest(const DepthView& d, float u, float v, float max_depth_m) {
   if (!InMap(d, u, v)) return kNaN;
@@ -238,6 +342,35 @@ DepthSample SampleDepth(const DepthView& depth,
   return sample;
 }
 
+bool KernelPathAvailable(KernelPath path) {
+  if (path != KernelPath::kAvx2) return true;
+#if defined(__x86_64__)
+  return HasAvx2();
+#else
+  return false;
+#endif
+}
+
+void SampleBilinear(const DepthView& depth,
+                    const float* uv,
+                    size_t n,
+                    float max_depth_m,
+                    float* z_out,
+                    KernelPath path) {
+  LT3D_ASSERT_MSG(KernelPathAvailable(path), "the AVX2 sampling kernel needs an AVX2 CPU");
+#if defined(__x86_64__)
+  // 32-bit pixel offsets (maps of up to 2^31 elements), and pixels (0, 0) to (1, 1) to read.
+  const bool fits = static_cast<size_t>(depth.height) * depth.stride <
+                        static_cast<size_t>(std::numeric_limits<int32_t>::max()) &&
+                    depth.width >= 2 && depth.height >= 2;
+  if (fits && (path == KernelPath::kAvx2 || (path == KernelPath::kAuto && HasAvx2()))) {
+    BilinearAvx2(depth, uv, n, max_depth_m, z_out);
+    return;
+  }
+#endif
+  for (size_t k = 0; k < n; ++k) z_out[k] = Bilinear(depth, uv[2 * k], uv[2 * k + 1], max_depth_m);
+}
+
 void SampleDepths(const DepthView& depth,
                   const float* uv,
                   size_t n,
@@ -249,9 +382,7 @@ void SampleDepths(const DepthView& depth,
   // One loop per mode so the bilinear kernel runs without per-point dispatch.
   switch (options.interp) {
     case Interp::kBilinear:
-      for (size_t k = 0; k < n; ++k) {
-        z_out[k] = Bilinear(depth, uv[2 * k], uv[2 * k + 1], options.max_depth_m);
-      }
+      SampleBilinear(depth, uv, n, options.max_depth_m, z_out);
       break;
     case Interp::kNearest:
       for (size_t k = 0; k < n; ++k) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <random>
@@ -334,6 +335,99 @@ TEST_CASE("fast kernels match a double-precision reference on random maps with h
     CHECK(num_with_depth > n / 2);
     CHECK(num_with_depth < n);
   }
+}
+
+}  // namespace
+}  // namespace lt3d
+
+namespace lt3d {
+namespace {
+
+// The bilinear mode's two paths on the same positions, compared bit for bit.
+bool SameBilinearBits(const cv::Mat& depth,
+                      const std::vector<float>& uv,
+                      float max_depth_m,
+                      std::vector<float>* scalar_out) {
+  const DepthView view = DepthView::FromMat(depth);
+  const size_t n = uv.size() / 2;
+  std::vector<float> scalar(n, -1.0f), avx2(n, -2.0f);
+  SampleBilinear(view, uv.data(), n, max_depth_m, scalar.data(), KernelPath::kScalar);
+  SampleBilinear(view, uv.data(), n, max_depth_m, avx2.data(), KernelPath::kAvx2);
+  if (scalar_out) *scalar_out = scalar;
+  return std::memcmp(scalar.data(), avx2.data(), n * sizeof(float)) == 0;
+}
+
+TEST_CASE("bilinear's AVX2 path gives the scalar path's bits on holes, borders and bad positions") {
+  if (!KernelPathAvailable(KernelPath::kAvx2)) {
+    WARN("no AVX2 on this CPU: only the scalar path runs");
+    return;
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const float bad_depth[] = {0.0f, -0.0f, -2.0f, kNaN, kInf, -kInf, 1e-42f, 80.0f};
+  // Maps down to one pixel (no fast region), with a hole in one pixel of four; a sub-matrix so
+  // that the row stride is not the width.
+  for (auto [width, height] : {std::pair{1, 1}, {2, 1}, {1, 3}, {2, 2}, {3, 5}, {37, 23}}) {
+    cv::Mat full(height + 2, width + 3, CV_32FC1);
+    for (int y = 0; y < full.rows; ++y) {
+      for (int x = 0; x < full.cols; ++x) {
+        full.at<float>(y, x) = unit(rng) < 0.25f ? bad_depth[rng() % 8] : 0.5f + 10 * unit(rng);
+      }
+    }
+    const cv::Mat depth = full(cv::Rect(1, 1, width, height));
+    // Random positions across and past the map, exact pixel centres and cell edges, the map's
+    // bounds and the values next to them, and positions that are not finite.
+    std::vector<float> uv;
+    for (int k = 0; k < 3000; ++k) {
+      uv.push_back(-1.5f + (width + 2) * unit(rng));
+      uv.push_back(-1.5f + (height + 2) * unit(rng));
+    }
+    const float w = static_cast<float>(width), h = static_cast<float>(height);
+    const float special_u[] = {-0.5f, std::nextafter(-0.5f, 0.0f), -0.0f, 0.0f, 0.5f, 1.0f,
+                               w - 1.0f, std::nextafter(w - 1.0f, 0.0f), w - 0.5f,
+                               std::nextafter(w - 0.5f, 0.0f), kNaN, kInf, -kInf, 1e-40f};
+    const float special_v[] = {-0.5f, std::nextafter(-0.5f, 0.0f), -0.0f, 0.0f, 0.5f, 1.0f,
+                               h - 1.0f, std::nextafter(h - 1.0f, 0.0f), h - 0.5f,
+                               std::nextafter(h - 0.5f, 0.0f), kNaN, kInf, -kInf, 1e-40f};
+    for (float u : special_u) {
+      for (float v : special_v) {
+        uv.push_back(u);
+        uv.push_back(v);
+      }
+    }
+    for (int x = 0; x < width; ++x) {
+      for (int y = 0; y < height; ++y) {
+        uv.push_back(static_cast<float>(x));
+        uv.push_back(static_cast<float>(y));
+      }
+    }
+    for (float max_depth_m : {std::numeric_limits<float>::max(), 6.0f}) {
+      INFO(width << "x" << height << " map, max depth " << max_depth_m);
+      REQUIRE(SameBilinearBits(depth, uv, max_depth_m, nullptr));
+    }
+  }
+  // The comparison sees a wrong answer: the map one pixel to the right (off by one) gives other
+  // bits on the same positions, and the 960x540 case has both paths' fast and renormalised lanes.
+  cv::Mat big(540, 961, CV_32FC1);
+  for (int y = 0; y < big.rows; ++y) {
+    for (int x = 0; x < big.cols; ++x) {
+      big.at<float>(y, x) = unit(rng) < 0.05f ? kNaN : 1.0f + 0.01f * x + 0.02f * y;
+    }
+  }
+  std::vector<float> uv;
+  for (int k = 0; k < 20000; ++k) {
+    uv.push_back(959.0f * unit(rng));
+    uv.push_back(539.0f * unit(rng));
+  }
+  std::vector<float> scalar, shifted;
+  REQUIRE(SameBilinearBits(big(cv::Rect(0, 0, 960, 540)), uv, 100.0f, &scalar));
+  REQUIRE(SameBilinearBits(big(cv::Rect(1, 0, 960, 540)), uv, 100.0f, &shifted));
+  REQUIRE(std::memcmp(scalar.data(), shifted.data(), scalar.size() * sizeof(float)) != 0);
+  const size_t num_none = std::count_if(scalar.begin(), scalar.end(), [](float z) {
+    return std::isnan(z);
+  });
+  // About 0.05^4 of the positions have no valid corner: some, far from all.
+  REQUIRE(num_none < scalar.size() / 100);
 }
 
 }  // namespace

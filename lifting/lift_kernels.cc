@@ -48,11 +48,6 @@ void BackProjectScalar(const LiftCameras& cams,
 }
 
 #if defined(__x86_64__)
-bool HasAvx2() {
-  static const bool has_avx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
-  return has_avx2;
-}
-
 // Lanes whose value is finite (NaN and infinities fail the comparison).
 __attribute__((target("avx2"))) inline __m256d Finite(__m256d x) {
   const __m256d abs = _mm256_andnot_pd(_mm256_set1_pd(-0.0), x);
@@ -154,15 +149,6 @@ LiftCameras::LiftCameras(const std::vector<Camera>& cams)
   }
 }
 
-bool LiftKernelAvailable(LiftKernel kernel) {
-  if (kernel != LiftKernel::kAvx2) return true;
-#if defined(__x86_64__)
-  return HasAvx2();
-#else
-  return false;
-#endif
-}
-
 void BackProjectRun(const LiftCameras& cams,
                     int t0,
                     const float* uv,
@@ -170,12 +156,13 @@ void BackProjectRun(const LiftCameras& cams,
                     size_t n,
                     float* xyz,
                     DepthOrigin* origin,
-                    LiftKernel kernel) {
+                    KernelPath path) {
   if (n == 0) return;
   LT3D_ASSERT_MSG(t0 >= 0 && t0 < cams.num_frames, "frame {} of {}", t0, cams.num_frames);
-  LT3D_ASSERT_MSG(LiftKernelAvailable(kernel), "the AVX2 lifting kernel needs an AVX2 CPU");
+  LT3D_ASSERT_MSG(KernelPathAvailable(path), "the AVX2 lifting kernel needs an AVX2 CPU");
 #if defined(__x86_64__)
-  if (kernel == LiftKernel::kAvx2 || (kernel == LiftKernel::kAuto && HasAvx2())) {
+  if (path == KernelPath::kAvx2 ||
+      (path == KernelPath::kAuto && KernelPathAvailable(KernelPath::kAvx2))) {
     BackProjectAvx2(cams, t0, uv, z, n, xyz, origin);
     return;
   }

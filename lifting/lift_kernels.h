@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/geometry.h"
+#include "lifting/depth_sampling.h"
 #include "lifting/lift.h"
 
 namespace lt3d {
@@ -27,15 +28,9 @@ struct LiftCameras {
   explicit LiftCameras(const std::vector<Camera>& cams);
 };
 
-enum class LiftKernel { kAuto, kScalar, kAvx2 };
-
-// Whether `kernel` can run on this CPU (kAuto and kScalar always can).
-bool LiftKernelAvailable(LiftKernel kernel);
-
 // Points k = 0 .. n-1 of frames (t0 + k) mod num_frames, t0 in [0, num_frames): writes
 // xyz[3k .. 3k+2] (world frame, float) from uv[2k], uv[2k+1] and z[k]; all three NaN where u, v
 // or z is not finite, and then origin[k] = DepthOrigin::kNone (origin is not touched elsewhere).
-// kAuto picks AVX2 where the CPU has it.
 void BackProjectRun(const LiftCameras& cams,
                     int t0,
                     const float* uv,
@@ -43,6 +38,6 @@ void BackProjectRun(const LiftCameras& cams,
                     size_t n,
                     float* xyz,
                     DepthOrigin* origin,
-                    LiftKernel kernel = LiftKernel::kAuto);
+                    KernelPath path = KernelPath::kAuto);
 
 }  // namespace lt3d

@@ -60,11 +60,11 @@ Run BackProject(const LiftCameras& cams,
                 int t0,
                 const std::vector<float>& uv,
                 const std::vector<float>& z,
-                LiftKernel kernel) {
+                KernelPath path) {
   Run run;
   run.xyz.assign(3 * z.size(), -7.0f);
   run.origin.assign(z.size(), DepthOrigin::kHeld);
-  BackProjectRun(cams, t0, uv.data(), z.data(), z.size(), run.xyz.data(), run.origin.data(), kernel);
+  BackProjectRun(cams, t0, uv.data(), z.data(), z.size(), run.xyz.data(), run.origin.data(), path);
   return run;
 }
 
@@ -81,7 +81,7 @@ TEST_CASE("BackProjectRun's scalar path is Unproject then world_from_cam, NaN wh
   std::vector<float> uv, z;
   RandomPoints(1000, rng, &uv, &z);
   const int t0 = 2;
-  const Run run = BackProject(lift_cams, t0, uv, z, LiftKernel::kScalar);
+  const Run run = BackProject(lift_cams, t0, uv, z, KernelPath::kScalar);
   size_t num_none = 0;
   for (size_t k = 0; k < z.size(); ++k) {
     const int t = static_cast<int>((t0 + k) % 3);
@@ -105,7 +105,7 @@ TEST_CASE("BackProjectRun's scalar path is Unproject then world_from_cam, NaN wh
 }
 
 TEST_CASE("BackProjectRun's AVX2 path gives the scalar path's bits on edge values") {
-  if (!LiftKernelAvailable(LiftKernel::kAvx2)) {
+  if (!KernelPathAvailable(KernelPath::kAvx2)) {
     WARN("no AVX2 on this CPU: only the scalar path runs");
     return;
   }
@@ -117,8 +117,8 @@ TEST_CASE("BackProjectRun's AVX2 path gives the scalar path's bits on edge value
       std::vector<float> uv, z;
       RandomPoints(n, rng, &uv, &z);
       for (int t0 = 0; t0 < num_frames; ++t0) {
-        const Run scalar = BackProject(cams, t0, uv, z, LiftKernel::kScalar);
-        const Run avx2 = BackProject(cams, t0, uv, z, LiftKernel::kAvx2);
+        const Run scalar = BackProject(cams, t0, uv, z, KernelPath::kScalar);
+        const Run avx2 = BackProject(cams, t0, uv, z, KernelPath::kAvx2);
         INFO("frames " << num_frames << ", points " << n << ", first frame " << t0);
         REQUIRE(SameBits(scalar, avx2));
       }
@@ -129,9 +129,9 @@ TEST_CASE("BackProjectRun's AVX2 path gives the scalar path's bits on edge value
   const LiftCameras cams(RandomCameras(5, rng));
   std::vector<float> uv, z;
   RandomPoints(1001, rng, &uv, &z);
-  const Run scalar = BackProject(cams, 0, uv, z, LiftKernel::kScalar);
-  REQUIRE(SameBits(scalar, BackProject(cams, 0, uv, z, LiftKernel::kAvx2)));
-  REQUIRE_FALSE(SameBits(scalar, BackProject(cams, 1, uv, z, LiftKernel::kAvx2)));
+  const Run scalar = BackProject(cams, 0, uv, z, KernelPath::kScalar);
+  REQUIRE(SameBits(scalar, BackProject(cams, 0, uv, z, KernelPath::kAvx2)));
+  REQUIRE_FALSE(SameBits(scalar, BackProject(cams, 1, uv, z, KernelPath::kAvx2)));
 }
 
 // LiftTracks against a per-point reference written from its contract (lift.h): sample each
