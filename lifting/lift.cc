@@ -136,9 +136,9 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       }
     }
   });
-  // Per frame: the depth of every point (read only where it was sampled) and whether it was.
+  // Per frame: the depth of every point, NaN where it was not sampled (occluded, or no valid
+  // depth at its pixel: SampleDepths gives NaN exactly where it finds none).
   const std::unique_ptr<float[]> z_ft = UninitialisedOnHugePages<float>(num_points);
-  const std::unique_ptr<uint8_t[]> sampled_ft = UninitialisedOnHugePages<uint8_t>(num_points);
   // Edge-aware memory: the world point of the track's last sampled frame, re-expressed in each
   // new camera so that camera motion does not read as a depth change.
   std::vector<Eigen::Vector3d> last_x_in_world(edge_aware ? N : 0);
@@ -173,19 +173,19 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       const float* uv_row = &uv_ft[2 * N * t];
       const uint8_t* visible_row = &visible_ft[N * t];
       float* z_row = &z_ft[N * t];
-      uint8_t* sampled_row = &sampled_ft[N * t];
       ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
         const auto [i0, i1] = block_range(b);
         const size_t num_visible = std::count(visible_row + i0, visible_row + i1, uint8_t{1});
         if (!edge_aware && num_visible == static_cast<size_t>(i1 - i0)) {
           // Every point visible: sample the row in place.
+          uint8_t has[kTracksPerBlock];
           SampleDepths(view,
                        &uv_row[2 * i0],
                        num_visible,
                        options.sampling,
                        nullptr,
                        &z_row[i0],
-                       &sampled_row[i0],
+                       has,
                        nullptr);
           return;
         }
@@ -216,11 +216,10 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
                      edge_aware ? edge_t : nullptr);
         slot = 0;
         for (int i = i0; i < i1; ++i) {
-          sampled_row[i] = 0;
+          z_row[i] = kNaN;
           if (!visible_row[i]) continue;
           if (has_t[slot]) {
             z_row[i] = z_t[slot];
-            sampled_row[i] = 1;
             if (edge_aware) {
               last_x_in_world[i] =
                   world_from_cam *
@@ -275,27 +274,33 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
     ParallelFor(b0, b1, [&](std::ptrdiff_t b) {
       const auto [i0, i1] = block_range(b);
       BlockCounts& c = block_counts[b];
-      std::vector<uint8_t> sampled(num_frames);
       const size_t q0 = tracks_2d.Index(i0, 0), q1 = tracks_2d.Index(i1, 0);
       c.visible = std::count(
           tracks_2d.occluded.data() + q0, tracks_2d.occluded.data() + q1, uint8_t{0});
-      for (int i = i0; i < i1; ++i) {
-        const size_t row = tracks_2d.Index(i, 0);
-        float* z = result.z_in_cam.data() + row;
-        DepthOrigin* origin = result.origin.data() + row;
-        int num_sampled = 0;
-        for (int t = 0; t < num_frames; ++t) {
-          const size_t ft = static_cast<size_t>(t) * N + i;
-          z[t] = z_ft[ft];
-          sampled[t] = sampled_ft[ft];
-          num_sampled += sampled[t];
+      // The block's depths, frame-major rows to track-major (a tile that stays in L1/L2),
+      // counting each track's frames without depth.
+      const int count = i1 - i0;
+      float* z_block = result.z_in_cam.data() + q0;
+      int missing[kTracksPerBlock] = {};
+      for (int t = 0; t < num_frames; ++t) {
+        const float* z_row = &z_ft[static_cast<size_t>(t) * N + i0];
+        for (int j = 0; j < count; ++j) {
+          z_block[static_cast<size_t>(j) * num_frames + t] = z_row[j];
+          missing[j] += std::isnan(z_row[j]);
         }
-        c.sampled += num_sampled;
-        if (num_sampled == num_frames) {
-          std::fill(origin, origin + num_frames, DepthOrigin::kSampled);
-        } else {
-          InterpolateDepthOverTime(num_frames, sampled.data(), z, origin);
-        }
+      }
+      DepthOrigin* origin_block = result.origin.data() + q0;
+      std::fill(origin_block, origin_block + (q1 - q0), DepthOrigin::kSampled);
+      std::vector<uint8_t> sampled;
+      c.sampled = static_cast<long>(q1 - q0);
+      for (int j = 0; j < count; ++j) {
+        if (missing[j] == 0) continue;
+        c.sampled -= missing[j];
+        float* z = z_block + static_cast<size_t>(j) * num_frames;
+        sampled.resize(num_frames);
+        for (int t = 0; t < num_frames; ++t) sampled[t] = !std::isnan(z[t]);
+        InterpolateDepthOverTime(
+            num_frames, sampled.data(), z, origin_block + static_cast<size_t>(j) * num_frames);
       }
       BackProjectRun(cameras,
                      0,
