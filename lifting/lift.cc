@@ -116,23 +116,24 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
     return std::make_pair(i0, std::min(num_tracks, i0 + kTracksPerBlock));
   };
 
-  // Frame-major copies of the 2D source (a blocked transpose: each block of tracks is read
-  // once), so that each frame's sampling reads and writes contiguous rows instead of one
-  // element per track row. The frame-major arrays are scratch whose every element is written
-  // before it is read, so they are not zeroed, and they live on huge pages
-  // (core/huge_pages.h): their page faults cost more than the sampling.
+  // A frame-major copy of the 2D source's pixels (a blocked transpose: each block of tracks is
+  // read once), so that each frame's sampling reads and writes contiguous rows instead of one
+  // element per track row. Only visible points are sampled (an occluded pixel shows the
+  // occluder's depth): an occluded point's u is NaN here, which every sampling mode answers
+  // with no depth, so that each block samples its row in place without packing. The
+  // frame-major arrays are scratch whose every element is written before it is read, so they
+  // are not zeroed, and they live on huge pages (core/huge_pages.h): their page faults cost
+  // more than the sampling.
   const size_t num_points = N * num_frames;
   const std::unique_ptr<float[]> uv_ft = UninitialisedOnHugePages<float>(2 * num_points);
-  const std::unique_ptr<uint8_t[]> visible_ft = UninitialisedOnHugePages<uint8_t>(num_points);
   ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
     const auto [i0, i1] = block_range(b);
     for (int i = i0; i < i1; ++i) {
       const size_t row = tracks_2d.Index(i, 0);
       for (int t = 0; t < num_frames; ++t) {
         const size_t ft = static_cast<size_t>(t) * N + i;
-        uv_ft[2 * ft] = tracks_2d.uv[2 * (row + t)];
+        uv_ft[2 * ft] = tracks_2d.occluded[row + t] ? kNaN : tracks_2d.uv[2 * (row + t)];
         uv_ft[2 * ft + 1] = tracks_2d.uv[2 * (row + t) + 1];
-        visible_ft[ft] = tracks_2d.occluded[row + t] == 0;
       }
     }
   });
@@ -171,64 +172,34 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       const DepthView view = DepthView::FromMat(depth);
       const Rigid3 world_from_cam = edge_aware ? cam.WorldFromCam() : Rigid3();
       const float* uv_row = &uv_ft[2 * N * t];
-      const uint8_t* visible_row = &visible_ft[N * t];
       float* z_row = &z_ft[N * t];
       ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
         const auto [i0, i1] = block_range(b);
-        const size_t num_visible = std::count(visible_row + i0, visible_row + i1, uint8_t{1});
-        if (!edge_aware && num_visible == static_cast<size_t>(i1 - i0)) {
-          // Every point visible: sample the row in place.
-          uint8_t has[kTracksPerBlock];
-          SampleDepths(view,
-                       &uv_row[2 * i0],
-                       num_visible,
-                       options.sampling,
-                       nullptr,
-                       &z_row[i0],
-                       has,
-                       nullptr);
+        const size_t count = i1 - i0;
+        uint8_t has[kTracksPerBlock];
+        if (!edge_aware) {
+          SampleDepths(
+              view, &uv_row[2 * i0], count, options.sampling, nullptr, &z_row[i0], has, nullptr);
           return;
         }
-        // Only visible points are sampled (an occluded pixel shows the occluder's depth): they
-        // are packed into the block's scratch; a slot's track is found again by walking the
-        // visible flags in the same order.
-        float uv_t[2 * kTracksPerBlock] = {}, z_t[kTracksPerBlock] = {};
-        float previous_z_t[kTracksPerBlock] = {};
-        uint8_t has_t[kTracksPerBlock] = {}, edge_t[kTracksPerBlock] = {};
-        size_t slot = 0;
-        for (int i = i0; i < i1; ++i) {
-          uv_t[2 * slot] = uv_row[2 * i];
-          uv_t[2 * slot + 1] = uv_row[2 * i + 1];
-          if (edge_aware) {
-            previous_z_t[slot] =
-                has_last[i] ? static_cast<float>((cam.cam_from_world * last_x_in_world[i]).z())
-                            : kNaN;
-          }
-          slot += visible_row[i];
+        float previous_z[kTracksPerBlock] = {};
+        uint8_t edge[kTracksPerBlock];
+        for (size_t j = 0; j < count; ++j) {
+          const size_t i = i0 + j;
+          previous_z[j] = has_last[i]
+                              ? static_cast<float>((cam.cam_from_world * last_x_in_world[i]).z())
+                              : kNaN;
         }
-        SampleDepths(view,
-                     uv_t,
-                     slot,
-                     options.sampling,
-                     edge_aware ? previous_z_t : nullptr,
-                     z_t,
-                     has_t,
-                     edge_aware ? edge_t : nullptr);
-        slot = 0;
-        for (int i = i0; i < i1; ++i) {
-          z_row[i] = kNaN;
-          if (!visible_row[i]) continue;
-          if (has_t[slot]) {
-            z_row[i] = z_t[slot];
-            if (edge_aware) {
-              last_x_in_world[i] =
-                  world_from_cam *
-                  cam.intrinsics.Unproject(uv_t[2 * slot], uv_t[2 * slot + 1], z_t[slot]);
-              has_last[i] = 1;
-              discontinuities[i] += edge_t[slot];
-            }
-          }
-          ++slot;
+        SampleDepths(
+            view, &uv_row[2 * i0], count, options.sampling, previous_z, &z_row[i0], has, edge);
+        for (size_t j = 0; j < count; ++j) {
+          if (!has[j]) continue;
+          const size_t i = i0 + j;
+          last_x_in_world[i] =
+              world_from_cam *
+              cam.intrinsics.Unproject(uv_row[2 * i], uv_row[2 * i + 1], z_row[i]);
+          has_last[i] = 1;
+          discontinuities[i] += edge[j];
         }
       });
     }
