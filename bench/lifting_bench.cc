@@ -1,5 +1,6 @@
 // Depth-sampling throughput on 960x540 depth maps at random sub-pixel positions, single core:
-// the lifting kernels (lifting/depth_sampling.h) next to a naive per-point reference written the
+// the lifting kernels (lifting/depth_sampling.h; bilinear on its run-time-chosen AVX2 path, and
+// on its scalar path) next to a naive per-point reference written the
 // way a direct port of the numpy gather reads (cv::Mat::at, std::floor, a corner list), which
 // also checks that both agree, and LiftTracks end to end (sampling, temporal fill and
 // back-projection). Exits 1 if the fast and naive kernels disagree.
@@ -128,6 +129,12 @@ int main(int argc, char** argv) {
     report(("lt3d " + lt3d::InterpName(interp)).c_str(), seconds);
   }
   DepthSampleOptions bilinear;
+  // The bilinear kernel's scalar path (the one CPUs without AVX2 run).
+  const double scalar_seconds = BestCpuSeconds([&] {
+    lt3d::SampleBilinear(
+        view, uv.data(), n, bilinear.max_depth_m, z.data(), lt3d::KernelPath::kScalar);
+  });
+  report("lt3d bilinear, scalar path", scalar_seconds);
   lt3d::SampleDepths(view, uv.data(), n, bilinear, nullptr, z.data(), has.data(), nullptr);
   const double naive_seconds = BestCpuSeconds([&] {
     for (size_t k = 0; k < n; ++k) {
