@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include <fmt/format.h>
 
@@ -126,6 +127,14 @@ __attribute__((target("avx2"))) inline void BlendCorner(
   *den = _mm256_add_ps(*den, w_used);
 }
 
+// (a[0], a[1], b[0], b[1]) from two unaligned pixel pairs.
+__attribute__((target("avx2"))) inline __m128 LoadPairs(const float* a, const float* b) {
+  int64_t lo, hi;
+  std::memcpy(&lo, a, sizeof(lo));
+  std::memcpy(&hi, b, sizeof(hi));
+  return _mm_castsi128_ps(_mm_set_epi64x(hi, lo));
+}
+
 // Bilinear 8 positions at a time, without branches inside the fast region (u, v >= 0 and a cell
 // inside the map): Bilinear's fast path and, for positions next to an invalid pixel,
 // BlendValid, lane by lane with the same IEEE operations in the same order (no FMA), so the bits
@@ -158,9 +167,7 @@ __attribute__((target("avx2"))) void BilinearAvx2(
     for (int r = 0; r < 2; ++r) {
       const float* row = r == 0 ? row0 : row1;
       for (int q = 0; q < 4; ++q) {
-        const __m128 lo = _mm_castpd_ps(
-            _mm_load_sd(reinterpret_cast<const double*>(row + offset[2 * q])));
-        pairs[r][q] = _mm_loadh_pi(lo, reinterpret_cast<const __m64*>(row + offset[2 * q + 1]));
+        pairs[r][q] = LoadPairs(row + offset[2 * q], row + offset[2 * q + 1]);
       }
     }
     // pairs[r][q] = (left, right of position 2q, left, right of position 2q + 1).
