@@ -185,6 +185,16 @@ int main(int argc, char** argv) {
   std::printf("LiftTracks: %s; result fingerprint %016llx\n",
               lifted.stats.Summary().c_str(),
               static_cast<unsigned long long>(hash));
+  // The same tracks with 30% of their points occluded (a seeded pattern): the temporal fill
+  // runs, and the sampling meets the positions that it skips.
+  lt3d::TrackSet occluded_2d = tracks_2d;
+  std::bernoulli_distribution occluded(0.3);
+  for (uint8_t& flag : occluded_2d.occluded) flag = occluded(rng);
+  lt3d::LiftResult lifted_occluded;
+  const double occluded_seconds = BestCpuSeconds(
+      [&] { lifted_occluded = lt3d::LiftTracks(seq, occluded_2d, lift_options); });
+  report("LiftTracks, 30% occluded", occluded_seconds);
+  std::printf("LiftTracks, 30%% occluded: %s\n", lifted_occluded.stats.Summary().c_str());
 
   double max_abs_diff = 0;
   size_t disagreements = 0, no_depth = 0;

@@ -138,12 +138,16 @@ __attribute__((target("avx2"))) inline __m128 LoadPairs(const float* a, const fl
 // Bilinear 8 positions at a time, without branches inside the fast region (u, v >= 0 and a cell
 // inside the map): Bilinear's fast path and, for positions next to an invalid pixel,
 // BlendValid, lane by lane with the same IEEE operations in the same order (no FMA), so the bits
-// are the scalar loop's; positions outside the fast region take BilinearGeneral as there.
+// are the scalar loop's; positions outside the map have no depth, and those near its border
+// take BilinearGeneral as there.
 __attribute__((target("avx2"))) void BilinearAvx2(
     const DepthView& d, const float* uv, size_t n, float max_depth_m, float* z_out) {
   const __m256i deinterleave = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
   const __m256 zero = _mm256_setzero_ps(), max_z = _mm256_set1_ps(max_depth_m);
   const __m256 x_end = _mm256_set1_ps(d.width - 1.0f), y_end = _mm256_set1_ps(d.height - 1.0f);
+  const __m256 minus_half = _mm256_set1_ps(-0.5f);
+  const __m256 x_map_end = _mm256_set1_ps(d.width - 0.5f);
+  const __m256 y_map_end = _mm256_set1_ps(d.height - 0.5f);
   const __m256i stride = _mm256_set1_epi32(static_cast<int>(d.stride));
   const float* row0 = d.data;
   const float* row1 = d.data + d.stride;
@@ -200,9 +204,17 @@ __attribute__((target("avx2"))) void BilinearAvx2(
     const __m256 blended = _mm256_blendv_ps(_mm256_set1_ps(kNaN),
                                             _mm256_div_ps(num, den),
                                             _mm256_cmp_ps(den, zero, _CMP_GT_OQ));
-    _mm256_storeu_ps(z_out + k, _mm256_blendv_ps(blended, interpolated, all_valid));
-    // Outside the fast region (near the border, outside the map, NaN): the scalar rules.
-    for (unsigned slow = ~_mm256_movemask_ps(in) & 0xffu; slow != 0; slow &= slow - 1) {
+    // Outside the map (or NaN, e.g. an occluded point's position in LiftTracks): no depth, as
+    // InMap says; near the border inside the map: the scalar rules.
+    const __m256 value = _mm256_blendv_ps(blended, interpolated, all_valid);
+    _mm256_storeu_ps(z_out + k, _mm256_blendv_ps(_mm256_set1_ps(kNaN), value, in));
+    const __m256 in_map = _mm256_and_ps(
+        _mm256_and_ps(_mm256_cmp_ps(u, minus_half, _CMP_GE_OQ),
+                      _mm256_cmp_ps(v, minus_half, _CMP_GE_OQ)),
+        _mm256_and_ps(_mm256_cmp_ps(u, x_map_end, _CMP_LT_OQ),
+                      _mm256_cmp_ps(v, y_map_end, _CMP_LT_OQ)));
+    const unsigned border = _mm256_movemask_ps(_mm256_andnot_ps(in, in_map));
+    for (unsigned slow = border; slow != 0; slow &= slow - 1) {
       const size_t j = k + __builtin_ctz(slow);
       z_out[j] = BilinearGeneral(d, uv[2 * j], uv[2 * j + 1], max_depth_m);
     }
