@@ -1,5 +1,6 @@
 // Depth-sampling throughput on 960x540 depth maps at random sub-pixel positions, single core:
-// the lifting kernels (lifting/depth_sampling.h) next to a naive per-point reference written the
+// the lifting kernels (lifting/depth_sampling.h; bilinear on its run-time-chosen AVX2 path, and
+// on its scalar path) next to a naive per-point reference written the
 // way a direct port of the numpy gather reads (cv::Mat::at, std::floor, a corner list), which
 // also checks that both agree, and LiftTracks end to end (sampling, temporal fill and
 // back-projection). Exits 1 if the fast and naive kernels disagree.
@@ -128,6 +129,12 @@ int main(int argc, char** argv) {
     report(("lt3d " + lt3d::InterpName(interp)).c_str(), seconds);
   }
   DepthSampleOptions bilinear;
+  // The bilinear kernel's scalar path (the one CPUs without AVX2 run).
+  const double scalar_seconds = BestCpuSeconds([&] {
+    lt3d::SampleBilinear(
+        view, uv.data(), n, bilinear.max_depth_m, z.data(), lt3d::KernelPath::kScalar);
+  });
+  report("lt3d bilinear, scalar path", scalar_seconds);
   lt3d::SampleDepths(view, uv.data(), n, bilinear, nullptr, z.data(), has.data(), nullptr);
   const double naive_seconds = BestCpuSeconds([&] {
     for (size_t k = 0; k < n; ++k) {
@@ -178,6 +185,16 @@ int main(int argc, char** argv) {
   std::printf("LiftTracks: %s; result fingerprint %016llx\n",
               lifted.stats.Summary().c_str(),
               static_cast<unsigned long long>(hash));
+  // The same tracks with 30% of their points occluded (a seeded pattern): the temporal fill
+  // runs, and the sampling meets the positions that it skips.
+  lt3d::TrackSet occluded_2d = tracks_2d;
+  std::bernoulli_distribution occluded(0.3);
+  for (uint8_t& flag : occluded_2d.occluded) flag = occluded(rng);
+  lt3d::LiftResult lifted_occluded;
+  const double occluded_seconds = BestCpuSeconds(
+      [&] { lifted_occluded = lt3d::LiftTracks(seq, occluded_2d, lift_options); });
+  report("LiftTracks, 30% occluded", occluded_seconds);
+  std::printf("LiftTracks, 30%% occluded: %s\n", lifted_occluded.stats.Summary().c_str());
 
   double max_abs_diff = 0;
   size_t disagreements = 0, no_depth = 0;

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/huge_pages.h"
 #include "core/parallel.h"
+#include "lifting/lift_kernels.h"
 
 namespace lt3d {
 
@@ -17,6 +19,9 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 // Tracks per parallel task: large enough to amortise scheduling, small enough to balance.
 constexpr int kTracksPerBlock = 512;
+// Blocks per thread between two growths of the result's arrays: their fill and values of that
+// many blocks (T=8: 110 KB a block) stay in the caches between being zeroed and written.
+constexpr int kBlocksPerThreadStep = 4;
 
 }  // namespace
 
@@ -111,35 +116,30 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
     return std::make_pair(i0, std::min(num_tracks, i0 + kTracksPerBlock));
   };
 
-  // Frame-major copies of the 2D source (a blocked transpose: each block of tracks is read
-  // once), so that each frame's sampling reads and writes contiguous rows instead of one
-  // element per track row.
-  // The arrays of N * T points are allocated on huge pages (core/huge_pages.h): their page
-  // faults cost more than the sampling.
-  std::vector<float> uv_ft;
-  std::vector<uint8_t> visible_ft;
-  AssignOnHugePages(uv_ft, 2 * N * num_frames, 0.0f);
-  AssignOnHugePages(visible_ft, N * num_frames, uint8_t{0});
+  // A frame-major copy of the 2D source's pixels (a blocked transpose: each block of tracks is
+  // read once), so that each frame's sampling reads and writes contiguous rows instead of one
+  // element per track row. Only visible points are sampled (an occluded pixel shows the
+  // occluder's depth): an occluded point's u is NaN here, which every sampling mode answers
+  // with no depth, so that each block samples its row in place without packing. The
+  // frame-major arrays are scratch whose every element is written before it is read, so they
+  // are not zeroed, and they live on huge pages (core/huge_pages.h): their page faults cost
+  // more than the sampling.
+  const size_t num_points = N * num_frames;
+  const std::unique_ptr<float[]> uv_ft = UninitialisedOnHugePages<float>(2 * num_points);
   ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
     const auto [i0, i1] = block_range(b);
     for (int i = i0; i < i1; ++i) {
       const size_t row = tracks_2d.Index(i, 0);
       for (int t = 0; t < num_frames; ++t) {
         const size_t ft = static_cast<size_t>(t) * N + i;
-        uv_ft[2 * ft] = tracks_2d.uv[2 * (row + t)];
+        uv_ft[2 * ft] = tracks_2d.occluded[row + t] ? kNaN : tracks_2d.uv[2 * (row + t)];
         uv_ft[2 * ft + 1] = tracks_2d.uv[2 * (row + t) + 1];
-        visible_ft[ft] = tracks_2d.occluded[row + t] == 0;
       }
     }
   });
-  // Per frame: the packed positions of the visible points, their depths, and whether they got
-  // one; then the frame-major depth and sampled flag of every point.
-  std::vector<float> uv_t(2 * N), z_t(N), previous_z_t(edge_aware ? N : 0);
-  std::vector<uint8_t> has_t(N), edge_t(edge_aware ? N : 0);
-  std::vector<float> z_ft;
-  std::vector<uint8_t> sampled_ft;
-  AssignOnHugePages(z_ft, N * num_frames, kNaN);
-  AssignOnHugePages(sampled_ft, N * num_frames, uint8_t{0});
+  // Per frame: the depth of every point, NaN where it was not sampled (occluded, or no valid
+  // depth at its pixel: SampleDepths gives NaN exactly where it finds none).
+  const std::unique_ptr<float[]> z_ft = UninitialisedOnHugePages<float>(num_points);
   // Edge-aware memory: the world point of the track's last sampled frame, re-expressed in each
   // new camera so that camera motion does not read as a depth change.
   std::vector<Eigen::Vector3d> last_x_in_world(edge_aware ? N : 0);
@@ -172,120 +172,129 @@ LiftResult LiftTracks(const Sequence& seq, const TrackSet& tracks_2d, const Lift
       const DepthView view = DepthView::FromMat(depth);
       const Rigid3 world_from_cam = edge_aware ? cam.WorldFromCam() : Rigid3();
       const float* uv_row = &uv_ft[2 * N * t];
-      const uint8_t* visible_row = &visible_ft[N * t];
       float* z_row = &z_ft[N * t];
-      uint8_t* sampled_row = &sampled_ft[N * t];
       ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
         const auto [i0, i1] = block_range(b);
-        // Only visible points are sampled (an occluded pixel shows the occluder's depth): they
-        // are packed into slots i0, i0 + 1, ... of the frame scratch; a slot's track is found
-        // again by walking the visible flags in the same order.
-        size_t slot = i0;
-        for (int i = i0; i < i1; ++i) {
-          uv_t[2 * slot] = uv_row[2 * i];
-          uv_t[2 * slot + 1] = uv_row[2 * i + 1];
-          if (edge_aware) {
-            previous_z_t[slot] =
-                has_last[i] ? static_cast<float>((cam.cam_from_world * last_x_in_world[i]).z())
-                            : kNaN;
-          }
-          slot += visible_row[i];
+        const size_t count = i1 - i0;
+        uint8_t has[kTracksPerBlock];
+        if (!edge_aware) {
+          SampleDepths(
+              view, &uv_row[2 * i0], count, options.sampling, nullptr, &z_row[i0], has, nullptr);
+          return;
         }
-        const size_t count = slot - i0;
-        SampleDepths(view,
-                     &uv_t[2 * i0],
-                     count,
-                     options.sampling,
-                     edge_aware ? &previous_z_t[i0] : nullptr,
-                     &z_t[i0],
-                     &has_t[i0],
-                     edge_aware ? &edge_t[i0] : nullptr);
-        slot = i0;
-        for (int i = i0; i < i1; ++i) {
-          if (!visible_row[i]) continue;
-          if (has_t[slot]) {
-            z_row[i] = z_t[slot];
-            sampled_row[i] = 1;
-            if (edge_aware) {
-              last_x_in_world[i] =
-                  world_from_cam *
-                  cam.intrinsics.Unproject(uv_t[2 * slot], uv_t[2 * slot + 1], z_t[slot]);
-              has_last[i] = 1;
-              discontinuities[i] += edge_t[slot];
-            }
-          }
-          ++slot;
+        float previous_z[kTracksPerBlock] = {};
+        uint8_t edge[kTracksPerBlock];
+        for (size_t j = 0; j < count; ++j) {
+          const size_t i = i0 + j;
+          previous_z[j] = has_last[i]
+                              ? static_cast<float>((cam.cam_from_world * last_x_in_world[i]).z())
+                              : kNaN;
+        }
+        SampleDepths(
+            view, &uv_row[2 * i0], count, options.sampling, previous_z, &z_row[i0], has, edge);
+        for (size_t j = 0; j < count; ++j) {
+          if (!has[j]) continue;
+          const size_t i = i0 + j;
+          last_x_in_world[i] =
+              world_from_cam *
+              cam.intrinsics.Unproject(uv_row[2 * i], uv_row[2 * i + 1], z_row[i]);
+          has_last[i] = 1;
+          discontinuities[i] += edge[j];
         }
       });
     }
   }
-  uv_ft = {};
-  visible_ft = {};
 
   // Back to track-major, block by block: the temporal fill, back-projection with each frame's
-  // K and world_from_cam, the depth origins and the counts (integers per block, added in block
-  // order).
+  // K and world_from_cam (lifting/lift_kernels.h), the depth origins and the counts (integers
+  // per block, added in block order). The result's arrays are reserved on huge pages and grown
+  // a few blocks at a time just before those blocks are written, so that their zero fill and
+  // their values meet in the cache instead of each crossing memory; the 2D source's arrays are
+  // appended as copies, without a fill.
   LiftResult result;
   TrackSet& out = result.tracks;
   out.num_tracks = num_tracks;
   out.num_frames = num_frames;
-  CopyOnHugePages(out.uv, tracks_2d.uv);
-  CopyOnHugePages(out.occluded, tracks_2d.occluded);
-  CopyOnHugePages(out.valid, tracks_2d.valid);
+  ReserveOnHugePages(out.uv, tracks_2d.uv.size());
+  ReserveOnHugePages(out.occluded, num_points);
+  ReserveOnHugePages(out.valid, num_points);
+  ReserveOnHugePages(out.xyz, 3 * num_points);
+  ReserveOnHugePages(result.z_in_cam, num_points);
+  ReserveOnHugePages(result.origin, num_points);
   out.query_frame = tracks_2d.query_frame;
   out.query_uv = tracks_2d.query_uv;
   out.query_xyz.resize(3 * N);
-  const size_t num_points = N * num_frames;
-  AssignOnHugePages(out.xyz, 3 * num_points, 0.0f);
-  AssignOnHugePages(result.z_in_cam, num_points, 0.0f);
-  AssignOnHugePages(result.origin, num_points, DepthOrigin::kNone);
-  std::vector<Rigid3> world_from_cams;
-  world_from_cams.reserve(seq.cameras.size());
-  for (const Camera& cam : seq.cameras) world_from_cams.push_back(cam.WorldFromCam());
+  const LiftCameras cameras(seq.cameras);
   struct BlockCounts {
     long visible = 0, sampled = 0, interpolated = 0, held = 0, none = 0;
   };
   std::vector<BlockCounts> block_counts(num_blocks);
-  ParallelFor(0, num_blocks, [&](std::ptrdiff_t b) {
-    const auto [i0, i1] = block_range(b);
-    BlockCounts& c = block_counts[b];
-    std::vector<uint8_t> sampled(num_frames);
-    for (int i = i0; i < i1; ++i) {
-      const size_t p0 = tracks_2d.Index(i, 0);
-      float* z = &result.z_in_cam[p0];
-      DepthOrigin* origin = &result.origin[p0];
+  const std::ptrdiff_t blocks_per_step = kBlocksPerThreadStep * NumThreads();
+  for (std::ptrdiff_t b0 = 0; b0 < num_blocks; b0 += blocks_per_step) {
+    const std::ptrdiff_t b1 = std::min(num_blocks, b0 + blocks_per_step);
+    const size_t p0 = tracks_2d.Index(block_range(b0).first, 0);
+    const size_t p1 = tracks_2d.Index(block_range(b1 - 1).second, 0);
+    const float* uv_2d = tracks_2d.uv.data();
+    const uint8_t *occluded_2d = tracks_2d.occluded.data(), *valid_2d = tracks_2d.valid.data();
+    out.uv.insert(out.uv.end(), uv_2d + 2 * p0, uv_2d + 2 * p1);
+    out.occluded.insert(out.occluded.end(), occluded_2d + p0, occluded_2d + p1);
+    out.valid.insert(out.valid.end(), valid_2d + p0, valid_2d + p1);
+    out.xyz.resize(3 * p1);
+    result.z_in_cam.resize(p1);
+    result.origin.resize(p1);
+    ParallelFor(b0, b1, [&](std::ptrdiff_t b) {
+      const auto [i0, i1] = block_range(b);
+      BlockCounts& c = block_counts[b];
+      const size_t q0 = tracks_2d.Index(i0, 0), q1 = tracks_2d.Index(i1, 0);
+      c.visible = std::count(
+          tracks_2d.occluded.data() + q0, tracks_2d.occluded.data() + q1, uint8_t{0});
+      // The block's depths, frame-major rows to track-major (a tile that stays in L1/L2),
+      // counting each track's frames without depth.
+      const int count = i1 - i0;
+      float* z_block = result.z_in_cam.data() + q0;
+      int missing[kTracksPerBlock] = {};
       for (int t = 0; t < num_frames; ++t) {
-        const size_t ft = static_cast<size_t>(t) * N + i;
-        z[t] = z_ft[ft];
-        sampled[t] = sampled_ft[ft];
-        c.sampled += sampled[t];
-        c.visible += tracks_2d.occluded[p0 + t] == 0;
-      }
-      InterpolateDepthOverTime(num_frames, sampled.data(), z, origin);
-      for (int t = 0; t < num_frames; ++t) {
-        const size_t p = p0 + t;
-        const double u = tracks_2d.uv[2 * p], v = tracks_2d.uv[2 * p + 1], depth = z[t];
-        float* xyz = &out.xyz[3 * p];
-        if (std::isfinite(u) && std::isfinite(v) && std::isfinite(depth)) {
-          const Eigen::Vector3d x_in_world =
-              world_from_cams[t] * seq.cameras[t].intrinsics.Unproject(u, v, depth);
-          for (int k = 0; k < 3; ++k) xyz[k] = static_cast<float>(x_in_world[k]);
-        } else {
-          // A point whose pixel is not finite cannot be back-projected whatever its depth.
-          xyz[0] = xyz[1] = xyz[2] = kNaN;
+        const float* z_row = &z_ft[static_cast<size_t>(t) * N + i0];
+        for (int j = 0; j < count; ++j) {
+          z_block[static_cast<size_t>(j) * num_frames + t] = z_row[j];
+          missing[j] += std::isnan(z_row[j]);
         }
-        if (std::isnan(xyz[0])) origin[t] = DepthOrigin::kNone;
-        c.interpolated += origin[t] == DepthOrigin::kInterpolated;
-        c.held += origin[t] == DepthOrigin::kHeld;
-        c.none += origin[t] == DepthOrigin::kNone;
       }
-      const int q = tracks_2d.query_frame[i];
-      const bool has_query = q >= 0 && q < num_frames;
-      for (int k = 0; k < 3; ++k) {
-        out.query_xyz[3 * i + k] = has_query ? out.xyz[3 * (p0 + q) + k] : kNaN;
+      DepthOrigin* origin_block = result.origin.data() + q0;
+      std::fill(origin_block, origin_block + (q1 - q0), DepthOrigin::kSampled);
+      std::vector<uint8_t> sampled;
+      c.sampled = static_cast<long>(q1 - q0);
+      for (int j = 0; j < count; ++j) {
+        if (missing[j] == 0) continue;
+        c.sampled -= missing[j];
+        float* z = z_block + static_cast<size_t>(j) * num_frames;
+        sampled.resize(num_frames);
+        for (int t = 0; t < num_frames; ++t) sampled[t] = !std::isnan(z[t]);
+        InterpolateDepthOverTime(
+            num_frames, sampled.data(), z, origin_block + static_cast<size_t>(j) * num_frames);
       }
-    }
-  });
+      BackProjectRun(cameras,
+                     0,
+                     tracks_2d.uv.data() + 2 * q0,
+                     result.z_in_cam.data() + q0,
+                     q1 - q0,
+                     out.xyz.data() + 3 * q0,
+                     result.origin.data() + q0);
+      for (size_t p = q0; p < q1; ++p) {
+        const DepthOrigin origin = result.origin[p];
+        c.interpolated += origin == DepthOrigin::kInterpolated;
+        c.held += origin == DepthOrigin::kHeld;
+        c.none += origin == DepthOrigin::kNone;
+      }
+      for (int i = i0; i < i1; ++i) {
+        const int q = tracks_2d.query_frame[i];
+        const bool has_query = q >= 0 && q < num_frames;
+        for (int k = 0; k < 3; ++k) {
+          out.query_xyz[3 * i + k] = has_query ? out.xyz[3 * (tracks_2d.Index(i, q)) + k] : kNaN;
+        }
+      }
+    });
+  }
   LiftStats& stats = result.stats;
   stats.num_points = static_cast<long>(num_points);
   for (const BlockCounts& c : block_counts) {
