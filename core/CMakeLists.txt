@@ -17,6 +17,7 @@ lt3d_add_library(NAME core
     prediction_file.cc
     progress.cc
     sequence.cc
+    simd.cc
     tracks.cc
   DEPS
     Eigen3::Eigen
@@ -48,6 +49,7 @@ lt3d_add_test(MODULE core
     image_io_test.cc
     npy_test.cc
     npz_test.cc
+    parallel_test.cc
     pfm_test.cc
     prediction_file_test.cc
   DEPS

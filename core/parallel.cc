@@ -2,6 +2,8 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
+#include <atomic>
 #include <exception>
 #include <memory>
 #include <vector>
@@ -50,14 +52,22 @@ void ParallelFor(std::ptrdiff_t begin, std::ptrdiff_t end, const std::function<v
 }
 
 void ParallelForRethrow(int n, const std::function<void(int)>& fn) {
+  if (n <= 0) return;
   std::vector<std::exception_ptr> errors(n);
-  ParallelFor(0, n, [&](std::ptrdiff_t i) {
-    try {
-      fn(static_cast<int>(i));
-    } catch (...) {
-      errors[i] = std::current_exception();
+  // Greedy list scheduling: each worker takes the next index when it is free, so one long item
+  // (a 600-frame video among 24-frame clips) holds up only its own worker. tbb::parallel_for
+  // would give each worker a block of indices that the other cannot take once it has started.
+  std::atomic<int> next{0};
+  const int workers = std::min(n, NumThreads());
+  tbb::parallel_for(0, workers, 1, [&](int) {
+    for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
+      try {
+        fn(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
     }
-  });
+  }, tbb::simple_partitioner());
   for (const auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }

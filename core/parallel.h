@@ -22,8 +22,10 @@ void SingleThreadedBlas();
 // Calls fn(i) for i in [begin, end) in parallel.
 void ParallelFor(std::ptrdiff_t begin, std::ptrdiff_t end, const std::function<void(std::ptrdiff_t)>& fn);
 
-// ParallelFor that lets every call finish, then rethrows the exception of the lowest index
-// (deterministic whichever thread failed first).
+// For coarse items (videos, jobs, frames): each free worker takes the next index in order, so
+// items put first start first and a long item holds up only its own worker. Lets every call
+// finish, then rethrows the exception of the lowest index (deterministic whichever thread failed
+// first).
 void ParallelForRethrow(int n, const std::function<void(int)>& fn);
 
 }  // namespace lt3d
