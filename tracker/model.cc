@@ -196,33 +196,42 @@ bool BuildGrid(const float* rd, int64_t n, int k, KnnGrid* grid) {
 // is at least r * cell from the query (the query lies in its cell, or outside the grid, which only
 // adds), so the search may stop after shell r once the k-th distance is below (r * cell)^2, with
 // a margin for the float rounding of the distances (each coordinate difference is off by at most
-// an ulp of the largest coordinate; 1e-6 of it is several ulps).
+// an ulp of the largest coordinate; 1e-6 of it is several ulps). The walk starts at the first
+// shell that reaches the grid and visits only the cells of each shell inside it, so a query far
+// outside the cloud (a point in the sky, thousands of cells away) costs at most one pass over the
+// grid's cells, not a walk over every empty shell between.
 void GridSearch(const KnnGrid& grid, const float* rd, float x, float y, float z, KBest* best) {
   const double q[3] = {x, y, z};
   const double slack = 1e-6 * (std::max({grid.max_abs, std::abs(q[0]), std::abs(q[1]), std::abs(q[2])}) + 1);
   int64_t qc[3];
+  int64_t first = 0;  // shells nearer than this one hold no cell of the grid
   int64_t reach = 0;  // shells needed to cover the whole grid from the query's cell
   for (int c = 0; c < 3; ++c) {
     const double f = std::floor((q[c] - grid.origin[c]) / grid.cell);
     qc[c] = static_cast<int64_t>(std::clamp(f, -4e6, 4e6));
+    first = std::max({first, -qc[c], qc[c] - (grid.dims[c] - 1)});
     reach = std::max({reach, std::abs(qc[c]), std::abs(grid.dims[c] - 1 - qc[c])});
   }
-  for (int64_t r = 0; r <= reach; ++r) {
-    for (int64_t cx = qc[0] - r; cx <= qc[0] + r; ++cx) {
-      if (cx < 0 || cx >= grid.dims[0]) continue;
+  auto visit = [&](int64_t cx, int64_t cy, int64_t cz) {
+    const int64_t id = grid.CellIndex(cx, cy, cz);
+    for (int64_t s = grid.start[id]; s < grid.start[id + 1]; ++s) {
+      const int64_t j = grid.order[s];
+      best->Offer(SquaredDistance(rd + 3 * j, x, y, z), j);
+    }
+  };
+  for (int64_t r = first; r <= reach; ++r) {
+    const int64_t x0 = std::max<int64_t>(qc[0] - r, 0), x1 = std::min(qc[0] + r, grid.dims[0] - 1);
+    const int64_t y0 = std::max<int64_t>(qc[1] - r, 0), y1 = std::min(qc[1] + r, grid.dims[1] - 1);
+    const int64_t z0 = std::max<int64_t>(qc[2] - r, 0), z1 = std::min(qc[2] + r, grid.dims[2] - 1);
+    for (int64_t cx = x0; cx <= x1; ++cx) {
       const bool x_face = cx == qc[0] - r || cx == qc[0] + r;
-      for (int64_t cy = qc[1] - r; cy <= qc[1] + r; ++cy) {
-        if (cy < 0 || cy >= grid.dims[1]) continue;
-        const bool y_face = cy == qc[1] - r || cy == qc[1] + r;
-        // Only the shell: inner cells were visited at smaller r.
-        const int64_t step = (x_face || y_face) ? 1 : std::max<int64_t>(2 * r, 1);
-        for (int64_t cz = qc[2] - r; cz <= qc[2] + r; cz += step) {
-          if (cz < 0 || cz >= grid.dims[2]) continue;
-          const int64_t id = grid.CellIndex(cx, cy, cz);
-          for (int64_t s = grid.start[id]; s < grid.start[id + 1]; ++s) {
-            const int64_t j = grid.order[s];
-            best->Offer(SquaredDistance(rd + 3 * j, x, y, z), j);
-          }
+      for (int64_t cy = y0; cy <= y1; ++cy) {
+        if (x_face || cy == qc[1] - r || cy == qc[1] + r) {
+          for (int64_t cz = z0; cz <= z1; ++cz) visit(cx, cy, cz);
+        } else {
+          // Only the shell: inner cells were visited at smaller r (or lie outside the grid).
+          if (qc[2] - r >= z0) visit(cx, cy, qc[2] - r);
+          if (r > 0 && qc[2] + r <= z1) visit(cx, cy, qc[2] + r);
         }
       }
     }

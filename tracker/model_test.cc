@@ -109,6 +109,28 @@ TEST_CASE("grid_knn_equals_brute_force_on_hard_clouds", "[tracker]") {
   CHECK(torch::equal(Knn(query, ref, 8), KnnBruteForce(query, ref, 8)));
 }
 
+// Queries thousands to millions of cells away from a 4 m cloud (a point in the sky beside a room;
+// the cell is about 0.1 m): the same neighbours as the brute force, each found after at most one
+// pass over the grid's cells. The shell walk that starts at the query's own cell instead visits
+// every empty shell between: about (distance / cell)^2 steps a query, 1e12 and more here, which
+// does not finish (`lt3d reproduce` spent 20 minutes in one long video this way).
+TEST_CASE("grid_knn_queries_far_outside_the_cloud", "[tracker]") {
+  torch::manual_seed(12);
+  torch::Tensor ref = torch::rand({3000, 3}) * 4 - 2;
+  ref.select(1, 2).mul_(0.25);
+  // Queries in and around the cloud too: enough of them (n * m > 2e5) that Knn takes the grid.
+  std::vector<torch::Tensor> far = {torch::rand({100, 3}) * 6 - 3};
+  for (double distance_m : {1e3, 3e4, 1e6}) {
+    far.push_back(torch::randn({6, 3}) * distance_m);
+    // Far along one axis only, near the cloud in the other two.
+    torch::Tensor axis = torch::rand({3, 3}) - 0.5;
+    for (int c = 0; c < 3; ++c) axis[c][c] = distance_m * (c == 1 ? -1 : 1);
+    far.push_back(axis);
+  }
+  const torch::Tensor query = torch::cat(far);
+  for (int k : {1, 8}) CHECK(torch::equal(Knn(query, ref, k), KnnBruteForce(query, ref, k)));
+}
+
 TEST_CASE("grid_subsample_is_sorted_barycentres", "[tracker]") {
   const torch::Tensor points = Cloud(400, 3);
   const double voxel = 0.3;
