@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/simd.h"
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -107,11 +108,6 @@ inline float Bilinear(const DepthView& d, float u, float v, float max_depth_m) {
 }
 
 #if defined(__x86_64__)
-bool HasAvx2() {
-  static const bool has_avx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
-  return has_avx2;
-}
-
 // ValidDepth lane by lane.
 __attribute__((target("avx2"))) inline __m256 ValidDepths(__m256 z, __m256 max_z) {
   return _mm256_and_ps(_mm256_cmp_ps(z, _mm256_setzero_ps(), _CMP_GT_OQ),
@@ -362,12 +358,12 @@ DepthSample SampleDepth(const DepthView& depth,
 }
 
 bool KernelPathAvailable(KernelPath path) {
-  if (path != KernelPath::kAvx2) return true;
-#if defined(__x86_64__)
-  return HasAvx2();
-#else
-  return false;
-#endif
+  return path != KernelPath::kAvx2 || simd::Avx2Available();
+}
+
+bool RunsAvx2(KernelPath path) {
+  return path == KernelPath::kAvx2 ||
+         (path == KernelPath::kAuto && simd::ActiveLevel() == simd::Level::kAvx2);
 }
 
 void SampleBilinear(const DepthView& depth,
@@ -382,7 +378,7 @@ void SampleBilinear(const DepthView& depth,
   const bool fits = static_cast<size_t>(depth.height) * depth.stride <
                         static_cast<size_t>(std::numeric_limits<int32_t>::max()) &&
                     depth.width >= 2 && depth.height >= 2;
-  if (fits && (path == KernelPath::kAvx2 || (path == KernelPath::kAuto && HasAvx2()))) {
+  if (fits && RunsAvx2(path)) {
     BilinearAvx2(depth, uv, n, max_depth_m, z_out);
     return;
   }

@@ -91,13 +91,16 @@ void SampleDepths(const DepthView& depth,
                   uint8_t* has_depth_out,
                   uint8_t* at_discontinuity_out);
 
-// Which implementation a kernel with a SIMD path runs: kAuto picks AVX2 where the CPU has it
-// (checked at run time; the shipped build targets baseline x86-64); kScalar and kAvx2 force one,
-// for tests that compare them.
+// Which implementation a kernel with a SIMD path runs: kAuto picks AVX2 where core/simd.h's
+// ActiveLevel() says so (the CPU has it, checked at run time, and LT3D_SIMD is not sse2; the
+// shipped build targets baseline x86-64); kScalar and kAvx2 force one, for tests that compare them.
 enum class KernelPath { kAuto, kScalar, kAvx2 };
 
 // Whether `path` can run on this CPU (kAuto and kScalar always can).
 bool KernelPathAvailable(KernelPath path);
+
+// Whether `path` runs the AVX2 kernel (kAvx2, or kAuto at the AVX2 level).
+bool RunsAvx2(KernelPath path);
 
 // The bilinear mode of SampleDepths: z_out[k] for uv[2k], uv[2k+1], NaN where there is no
 // depth. The AVX2 path samples 8 positions at a time and gives the scalar path's bits.

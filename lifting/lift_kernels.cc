@@ -161,8 +161,7 @@ void BackProjectRun(const LiftCameras& cams,
   LT3D_ASSERT_MSG(t0 >= 0 && t0 < cams.num_frames, "frame {} of {}", t0, cams.num_frames);
   LT3D_ASSERT_MSG(KernelPathAvailable(path), "the AVX2 lifting kernel needs an AVX2 CPU");
 #if defined(__x86_64__)
-  if (path == KernelPath::kAvx2 ||
-      (path == KernelPath::kAuto && KernelPathAvailable(KernelPath::kAvx2))) {
+  if (RunsAvx2(path)) {
     BackProjectAvx2(cams, t0, uv, z, n, xyz, origin);
     return;
   }

@@ -3,7 +3,8 @@
 // x_in_world = world_from_cam * (z * K^-1 [u, v, 1]^T), in double, with exactly the operations of
 // Intrinsics::Unproject and Rigid3::operator* (Eigen's quaternion rotation, two cross products),
 // so that both paths give the same bits as the library's other back-projections. The AVX2 path is
-// chosen at run time (`__builtin_cpu_supports`); it has no FMA, so nothing is contracted.
+// chosen at run time (core/simd.h: the CPU has it and LT3D_SIMD is not sse2); it has no FMA, so
+// nothing is contracted.
 #pragma once
 
 #include <cstddef>

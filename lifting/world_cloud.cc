@@ -18,6 +18,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/simd.h"
 
 namespace lt3d {
 
@@ -105,17 +106,13 @@ __attribute__((target("avx2"))) void RowPointsAvx2(
   }
 }
 
-bool HasAvx2() {
-  static const bool has_avx2 = (__builtin_cpu_init(), __builtin_cpu_supports("avx2"));
-  return has_avx2;
-}
 #endif
 
-// The points of a row without holes into xyz, four pixels at a time where the CPU has AVX2.
+// The points of a row without holes into xyz, four pixels at a time at the AVX2 level (core/simd.h).
 void DenseRowPoints(const RowGeometry& g, const float* z, int width, float* xyz) {
   int x = 0;
 #if defined(__x86_64__)
-  if (HasAvx2()) {
+  if (simd::ActiveLevel() == simd::Level::kAvx2) {
     // One pixel at a time up to a 16-byte boundary of the output, then four at a time.
     for (; x < width && reinterpret_cast<uintptr_t>(xyz + 3 * x) % 16 != 0; ++x) {
       g.Point(x, z[x], xyz + 3 * x);

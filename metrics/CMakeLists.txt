@@ -13,7 +13,6 @@ lt3d_add_library(NAME metrics
     seed3d.cc
     tapvid.cc
     tapvid3d.cc
-    tapvid3d_simd.cc
   DEPS
     lt3d_core
     nlohmann_json::nlohmann_json)

@@ -4,26 +4,21 @@
 // popcnt). Each lane does the SSE2 and scalar code's operations in their order, without FMA, so
 // every result is the same bit for bit on either path; metrics_test.cc compares them.
 //
-// The level is read once: AVX2 where the CPU supports it, unless the environment variable
-// LT3D_SIMD=sse2 forces the SSE2 path (for comparing the two, or for a CPU whose AVX2 is slow).
+// The level is core/simd.h's: AVX2 where the CPU has it, unless LT3D_SIMD=sse2 forces the SSE2
+// path (for comparing the two, or for a CPU whose AVX2 is slow).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
+#include "core/simd.h"
+
 namespace lt3d::metrics::simd {
 
-enum class Level { kSse2, kAvx2 };
-
-// Whether this build has the AVX2 kernels and this CPU can run them.
-bool Avx2Available();
-
-// The level the kernels use now: the environment's choice at the first call, or SetLevel's.
-Level ActiveLevel();
-
-// For tests: switches the level (kAvx2 only where Avx2Available()); returns the previous one.
-// Not to be called while another thread computes metrics.
-Level SetLevel(Level level);
+using lt3d::simd::ActiveLevel;
+using lt3d::simd::Avx2Available;
+using lt3d::simd::Level;
+using lt3d::simd::SetLevel;
 
 // AVX2 window pass over xyz[0..n): per point f = max(1e-12, |x|^2) into norm2[k]; adds the kept
 // (valid where valid is not null, visible in GT and prediction) points whose f is not NaN to
