@@ -111,9 +111,10 @@ TEST_CASE("grid_knn_equals_brute_force_on_hard_clouds", "[tracker]") {
 
 // Queries thousands to millions of cells away from a 4 m cloud (a point in the sky beside a room;
 // the cell is about 0.1 m): the same neighbours as the brute force, each found after at most one
-// pass over the grid's cells. The shell walk that starts at the query's own cell instead visits
-// every empty shell between: about (distance / cell)^2 steps a query, 1e12 and more here, which
-// does not finish (`lt3d reproduce` spent 20 minutes in one long video this way).
+// pass over the grid's cells. (The shell walk that started at the query's own cell visited every
+// empty shell between: this case took 60 s with it against 0.5 s, and `lt3d reproduce` spent
+// over 20 minutes in one long video's kNN. That is a speed difference, which the tracker bench
+// measures; here only the neighbours are checked.)
 TEST_CASE("grid_knn_queries_far_outside_the_cloud", "[tracker]") {
   torch::manual_seed(12);
   torch::Tensor ref = torch::rand({3000, 3}) * 4 - 2;
