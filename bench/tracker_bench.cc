@@ -13,6 +13,10 @@
 //        decoding (one mode per process).
 //   lt3d_bench_tracker cloud [SCENES] [POINTS]   median nearest-neighbour spacing of the clouds
 //        against the median per-frame motion of moving GT points, on training scenes.
+//   lt3d_bench_tracker knn [POINTS] [QUERIES] [REPEATS]   the grid kNN (tracker/model.h Knn, k = 16)
+//        against the brute force (KnnBruteForce, the in-process reference) on a 4 x 4 x 1 m cloud:
+//        queries near the cloud, and queries 1e3-1e5 m away (the case whose old shell walk visited
+//        every empty shell in between); microseconds a query, best of REPEATS, neighbours equal.
 //   lt3d_bench_tracker translation global|object [STEPS] [SCENES] [RADIUS]   the stage-1 network
 //        fitted to clouds moved by a known vector (tracker::RunTranslationProbe): level-0 error over
 //        the error of predicting no motion, per 20 steps.
@@ -35,6 +39,7 @@
 #include "reports/suite.h"
 #include "synth/options.h"
 #include "synth/synth.h"
+#include "tracker/model.h"
 #include "tracker/tracker.h"
 
 namespace {
@@ -319,6 +324,36 @@ int Speed(int videos, const std::filesystem::path& dir, int repeats) {
   return 0;
 }
 
+// The grid kNN against the brute force on one cloud, near and far queries (see the header).
+int KnnBench(int points, int queries, int repeats) {
+  torch::manual_seed(5);
+  torch::Tensor ref = torch::rand({points, 3}) * 4 - 2;
+  ref.select(1, 2).mul_(0.25);
+  const torch::Tensor near = torch::rand({queries, 3}) * 5 - 2.5;
+  const torch::Tensor direction = torch::randn({queries, 3});
+  const torch::Tensor far =
+      direction / direction.norm(2, 1, true) * torch::pow(10.0, torch::rand({queries, 1}) * 2 + 3);
+  std::printf("grid kNN against brute force, %d points, %d queries, k 16, 1 thread, best of %d\n", points,
+              queries, repeats);
+  std::printf("  %-16s %14s %15s %11s %s\n", "queries", "grid us/query", "brute us/query", "brute/grid", "same");
+  const std::pair<const char*, torch::Tensor> sets[] = {{"near the cloud", near}, {"1e3-1e5 m away", far}};
+  for (const auto& [name, query] : sets) {
+    double best_grid = 1e300, best_brute = 1e300;
+    torch::Tensor grid, brute;
+    for (int r = 0; r < repeats; ++r) {
+      double t0 = ProcessCpuSeconds();
+      grid = lt3d::tracker::Knn(query, ref, 16);
+      best_grid = std::min(best_grid, ProcessCpuSeconds() - t0);
+      t0 = ProcessCpuSeconds();
+      brute = lt3d::tracker::KnnBruteForce(query, ref, 16);
+      best_brute = std::min(best_brute, ProcessCpuSeconds() - t0);
+    }
+    std::printf("  %-16s %14.2f %15.2f %11.2f %s\n", name, 1e6 * best_grid / queries, 1e6 * best_brute / queries,
+                best_brute / best_grid, torch::equal(grid, brute) ? "yes" : "NO");
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
   try {
     lt3d::SetQuiet(true);
@@ -337,6 +372,11 @@ int main(int argc, char** argv) {
                    argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
                    argc > 4 ? std::stoi(argv[4]) : 2);
     }
+    if (mode == "knn") {
+      torch::set_num_threads(1);
+      return KnnBench(argc > 2 ? std::stoi(argv[2]) : 8192, argc > 3 ? std::stoi(argv[3]) : 2048,
+                      argc > 4 ? std::stoi(argv[4]) : 5);
+    }
     if (mode == "cloud") return Cloud(argc > 2 ? std::stoi(argv[2]) : 4, argc > 3 ? std::stoi(argv[3]) : 0);
     if (mode == "translation" && argc > 2) {
       return Translation(std::string(argv[2]) == "object", argc > 3 ? std::stoi(argv[3]) : 400,
@@ -347,7 +387,7 @@ int main(int argc, char** argv) {
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0,
                     argc > 6 ? std::stoi(argv[6]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

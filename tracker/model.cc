@@ -199,8 +199,11 @@ bool BuildGrid(const float* rd, int64_t n, int k, KnnGrid* grid) {
 // an ulp of the largest coordinate; 1e-6 of it is several ulps). The walk starts at the first
 // shell that reaches the grid and visits only the cells of each shell inside it, so a query far
 // outside the cloud (a point in the sky, thousands of cells away) costs at most one pass over the
-// grid's cells, not a walk over every empty shell between.
-void GridSearch(const KnnGrid& grid, const float* rd, float x, float y, float z, KBest* best) {
+// grid's cells, not a walk over every empty shell between. A query farther from the grid than
+// the grid's own size would visit every cell all the same (its k-th distance exceeds the walk's
+// bound until the last shell): false, searched by brute force instead, which is cheaper and
+// gives the same neighbours.
+bool GridSearch(const KnnGrid& grid, const float* rd, float x, float y, float z, KBest* best) {
   const double q[3] = {x, y, z};
   const double slack = 1e-6 * (std::max({grid.max_abs, std::abs(q[0]), std::abs(q[1]), std::abs(q[2])}) + 1);
   int64_t qc[3];
@@ -212,6 +215,7 @@ void GridSearch(const KnnGrid& grid, const float* rd, float x, float y, float z,
     first = std::max({first, -qc[c], qc[c] - (grid.dims[c] - 1)});
     reach = std::max({reach, std::abs(qc[c]), std::abs(grid.dims[c] - 1 - qc[c])});
   }
+  if (first > std::max({grid.dims[0], grid.dims[1], grid.dims[2]})) return false;
   auto visit = [&](int64_t cx, int64_t cy, int64_t cz) {
     const int64_t id = grid.CellIndex(cx, cy, cz);
     for (int64_t s = grid.start[id]; s < grid.start[id + 1]; ++s) {
@@ -237,9 +241,10 @@ void GridSearch(const KnnGrid& grid, const float* rd, float x, float y, float z,
     }
     if (best->count == best->k) {
       const double bound = static_cast<double>(r) * grid.cell - slack;
-      if (bound > 0 && static_cast<double>(best->dist[best->k - 1]) < bound * bound) return;
+      if (bound > 0 && static_cast<double>(best->dist[best->k - 1]) < bound * bound) return true;
     }
   }
+  return true;
 }
 
 // Both searches: `grid` false visits every point for every query (the reference).
@@ -263,9 +268,9 @@ torch::Tensor KnnSearch(const torch::Tensor& query, const torch::Tensor& ref, in
     for (int64_t i = begin; i < end; ++i) {
       const float x = qd[3 * i], y = qd[3 * i + 1], z = qd[3 * i + 2];
       KBest best(k);
-      if (use_grid && std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) {
-        GridSearch(grid, rd, x, y, z, &best);
-      } else {
+      const bool searched = use_grid && std::isfinite(x) && std::isfinite(y) && std::isfinite(z) &&
+                            GridSearch(grid, rd, x, y, z, &best);
+      if (!searched) {
         for (int64_t j = 0; j < n; ++j) best.Offer(SquaredDistance(rd + 3 * j, x, y, z), j);
       }
       best.Write(od + i * k);

@@ -109,19 +109,20 @@ TEST_CASE("grid_knn_equals_brute_force_on_hard_clouds", "[tracker]") {
   CHECK(torch::equal(Knn(query, ref, 8), KnnBruteForce(query, ref, 8)));
 }
 
-// Queries thousands to millions of cells away from a 4 m cloud (a point in the sky beside a room;
-// the cell is about 0.1 m): the same neighbours as the brute force, each found after at most one
-// pass over the grid's cells. (The shell walk that started at the query's own cell visited every
-// empty shell between: this case took 60 s with it against 0.5 s, and `lt3d reproduce` spent
-// over 20 minutes in one long video's kNN. That is a speed difference, which the tracker bench
-// measures; here only the neighbours are checked.)
+// Queries from half the cloud's size to millions of cells away from a 4 m cloud (a point in the
+// sky beside a room; the cell is about 0.35 m): the same neighbours as the brute force. Those
+// within the grid's size of it walk the shells from the first one that reaches the grid; those
+// farther are searched by brute force. (The shell walk that started at the query's own cell
+// visited every empty shell between: this case took 60 s with it against 0.5 s, and `lt3d
+// reproduce` spent over 20 minutes in one long video's kNN. That is a speed difference, which
+// `lt3d_bench_tracker knn` measures; here only the neighbours are checked.)
 TEST_CASE("grid_knn_queries_far_outside_the_cloud", "[tracker]") {
   torch::manual_seed(12);
   torch::Tensor ref = torch::rand({3000, 3}) * 4 - 2;
   ref.select(1, 2).mul_(0.25);
   // Queries in and around the cloud too: enough of them (n * m > 2e5) that Knn takes the grid.
   std::vector<torch::Tensor> far = {torch::rand({100, 3}) * 6 - 3};
-  for (double distance_m : {1e3, 3e4, 1e6}) {
+  for (double distance_m : {2.0, 3.0, 4.0, 1e3, 3e4, 1e6}) {
     far.push_back(torch::randn({6, 3}) * distance_m);
     // Far along one axis only, near the cloud in the other two.
     torch::Tensor axis = torch::rand({3, 3}) - 0.5;
