@@ -51,6 +51,7 @@ lt3d_add_test(MODULE core
     npz_test.cc
     parallel_test.cc
     pfm_test.cc
+    simd_test.cc
     prediction_file_test.cc
   DEPS
     lt3d_core)
