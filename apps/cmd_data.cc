@@ -35,12 +35,9 @@ void SetupData(CLI::App& app) {
     const auto root = DataRoot(args->root);
     std::printf("data root: %s\n", root.string().c_str());
     nlohmann::json all = nlohmann::json::array();
-    for (const auto& m : data_manifest::BuiltinManifests()) {
-      data_manifest::VerifyOptions options;
-      options.check_entries = false;
-      const auto status = data_manifest::CheckDataset(m, root, options);
-      std::printf("  %-20s %-10s %s\n", m.name.c_str(), status.present ? "present" : "absent",
-                  status.present ? status.Completeness().c_str() : (root / m.root).string().c_str());
+    for (const auto& status : data_manifest::ListDatasets(root)) {
+      std::printf("  %-20s %-10s %s\n", status.name.c_str(), status.present ? "present" : "absent",
+                  status.present ? status.Completeness().c_str() : status.root.string().c_str());
       all.push_back(status.ToJson());
     }
     if (!args->json.empty()) WriteFileAtomic(args->json, all.dump(2) + "\n");

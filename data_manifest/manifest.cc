@@ -239,6 +239,14 @@ std::string DatasetStatus::Report() const {
   return out;
 }
 
+std::vector<DatasetStatus> ListDatasets(const fs::path& data_root) {
+  VerifyOptions options;
+  options.check_entries = false;
+  std::vector<DatasetStatus> out;
+  for (const auto& m : BuiltinManifests()) out.push_back(CheckDataset(m, data_root, options));
+  return out;
+}
+
 DatasetStatus CheckDataset(const Manifest& manifest, const fs::path& data_root, const VerifyOptions& options) {
   DatasetStatus status;
   status.name = manifest.name;

@@ -103,6 +103,10 @@ DatasetStatus CheckDataset(const Manifest& manifest,
                            const std::filesystem::path& data_root,
                            const VerifyOptions& options = {});
 
+// `lt3d data list`: every built-in manifest's status under data_root, in BuiltinManifests()'s
+// order, counted by folders (check_entries off: no video is opened).
+std::vector<DatasetStatus> ListDatasets(const std::filesystem::path& data_root);
+
 struct ConvertOptions {
   std::filesystem::path out_dir;  // default: DATA_ROOT/lt3d_hdf5/<name>
   bool overwrite = false;

@@ -455,14 +455,10 @@ py::object Info(const std::string& input,
 // without looking inside each video).
 py::list DataList(const std::string& root) {
   const std::filesystem::path data_root = DataRoot(root);
+  std::vector<data_manifest::DatasetStatus> statuses;
+  RunReleased(0, [&] { statuses = data_manifest::ListDatasets(data_root); });
   py::list out;
-  for (const auto& manifest : data_manifest::BuiltinManifests()) {
-    data_manifest::VerifyOptions options;
-    options.check_entries = false;
-    nlohmann::json json;
-    RunReleased(0, [&] { json = data_manifest::CheckDataset(manifest, data_root, options).ToJson(); });
-    out.append(JsonToPython(json));
-  }
+  for (const auto& status : statuses) out.append(JsonToPython(status.ToJson()));
   return out;
 }
 
