@@ -922,7 +922,7 @@ void WriteSequenceHdf5(const fs::path& path, const Sequence& seq, const Hdf5Writ
   out.Commit();
 }
 
-Sequence ReadSequenceHdf5(const fs::path& path) {
+Sequence ReadSequenceHdf5(const fs::path& path, const SequenceReadOptions& options) {
   Hdf5Lock lock;
   Reader r(path);
   const Hdf5Header h = r.ExpectKind("sequence");
@@ -983,6 +983,8 @@ Sequence ReadSequenceHdf5(const fs::path& path) {
       std::move(mask), "/frames/mask", CV_32SC1, H5T_NATIVE_INT32, 1, seq.height, seq.width));
   datasets.push_back(InspectFrameDataset(
       std::move(normals), "/frames/normals", CV_32FC3, H5T_NATIVE_FLOAT, 3, seq.height, seq.width));
+  if (!options.mask) datasets[2].ds.Reset();
+  if (!options.normals) datasets[3].ds.Reset();
   seq.frames = std::make_shared<Hdf5Frames>(
       r.File(), r.SharedRoot(), seq.NumFrames(), seq.height, seq.width, std::move(datasets));
   return seq;

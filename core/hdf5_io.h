@@ -75,9 +75,17 @@ void WriteSequenceHdf5(const std::filesystem::path& path,
                        const Sequence& seq,
                        const Hdf5WriteOptions& options = {});
 
+// Which optional frame images a sequence read decodes. A skipped image is still checked when the
+// file is opened (shape and type) but its frames come back empty: for callers that never read it
+// (of a 480x270 PointOdyssey-like frame, the normals are 60% of the bytes to inflate).
+struct SequenceReadOptions {
+  bool mask = true;
+  bool normals = true;
+};
+
 // Reads cameras and GT tracks; seq.frames reads frame t from the file on demand (one hyperslab
 // per dataset). The returned FrameSource keeps the file open and is safe to call from threads.
-Sequence ReadSequenceHdf5(const std::filesystem::path& path);
+Sequence ReadSequenceHdf5(const std::filesystem::path& path, const SequenceReadOptions& options = {});
 
 void WritePredictionHdf5(const std::filesystem::path& path,
                          const Prediction& prediction,

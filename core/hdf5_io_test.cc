@@ -167,6 +167,46 @@ TEST_CASE("hdf5_sequence_round_trip_is_bit_exact", "[hdf5]") {
   CHECK(IsLt3dHdf5(path));
 }
 
+TEST_CASE("hdf5_sequence_read_can_skip_masks_and_normals", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_skip_images");
+  const fs::path path = dir / "seq.h5";
+  const Sequence seq = RandomSequence(8, 3, 6, 5, true, 4);
+  WriteSequenceHdf5(path, seq);
+  SequenceReadOptions options;
+  options.normals = false;
+  const Sequence no_normals = ReadSequenceHdf5(path, options);
+  options.mask = false;
+  const Sequence neither = ReadSequenceHdf5(path, options);
+  for (int t = 0; t < 3; ++t) {
+    const FrameData a = seq.Frame(t), b = no_normals.Frame(t), c = neither.Frame(t);
+    REQUIRE_FALSE(a.mask.empty());
+    REQUIRE_FALSE(a.normals.empty());
+    CHECK(SameBytes(a.rgb, b.rgb));
+    CHECK(SameBytes(a.depth, b.depth));
+    CHECK(SameBytes(a.mask, b.mask));
+    CHECK(b.normals.empty());
+    CHECK(SameBytes(a.rgb, c.rgb));
+    CHECK(SameBytes(a.depth, c.depth));
+    CHECK(c.mask.empty());
+    CHECK(c.normals.empty());
+  }
+  RequireSameTracks(*seq.gt, *neither.gt);
+  // A skipped image is still checked: a misshapen normals dataset fails the read either way.
+  const fs::path bad = dir / "bad.h5";
+  WriteSequenceHdf5(bad, seq);
+  EditFile(bad, [](hid_t file) {
+    REQUIRE(H5Ldelete(file, "/frames/normals", H5P_DEFAULT) >= 0);
+    const hsize_t dims[3] = {3, 6, 5};
+    const hid_t space = H5Screate_simple(3, dims, nullptr);
+    const hid_t ds = H5Dcreate2(file, "/frames/normals", H5T_IEEE_F32LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    REQUIRE(ds >= 0);
+    H5Dclose(ds);
+    H5Sclose(space);
+  });
+  CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(bad, options); }),
+             Catch::Contains("bad.h5") && Catch::Contains("/frames/normals"));
+}
+
 TEST_CASE("hdf5_sequence_without_optional_images_or_tracks", "[hdf5]") {
   const fs::path path = test::ScratchDir("hdf5_minimal") / "seq.h5";
   const Sequence seq = RandomSequence(3, 2, 4, 6, false, 0);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <optional>
 #include <set>
 
 #include <fmt/format.h>
@@ -230,6 +231,16 @@ fs::path PredictionPath(const fs::path& out, const std::string& method, const Da
   return out / "predictions" / method / d.role / (d.name + ".h5");
 }
 
+// A test video as the main job's methods and the tracker read it: their rgb and depth (and the
+// cameras and GT), without decoding the masks and normals that none of them reads (of a
+// PointOdyssey-like frame, 60% of the bytes to inflate).
+Sequence ReadVideo(const fs::path& path) {
+  SequenceReadOptions ro;
+  ro.mask = false;
+  ro.normals = false;
+  return ReadSequenceHdf5(path, ro);
+}
+
 // Runs one 2D tracker on one video and lifts it with every interpolation (one 2D run, several
 // liftings). Returns the number of prediction files written.
 int Run2dTracker(const std::string& tracker, const DataEntry& d, const ReproduceOptions& o,
@@ -239,7 +250,7 @@ int Run2dTracker(const std::string& tracker, const DataEntry& d, const Reproduce
     if (o.force || !fs::exists(PredictionPath(o.out_dir, tracker + "+" + in, d))) todo.push_back(in);
   }
   if (todo.empty()) return 0;
-  const Sequence seq = ReadSequenceHdf5(d.path);
+  const Sequence seq = ReadVideo(d.path);
   BaselineOptions bo = base;
   bo.lift.sampling.interp = ParseInterp(todo.front());
   const BaselineResult first = RunBaseline(baseline.empty() ? tracker : baseline, seq, bo);
@@ -264,7 +275,7 @@ int Run2dTracker(const std::string& tracker, const DataEntry& d, const Reproduce
 int Run3dMethod(const std::string& method, const DataEntry& d, const ReproduceOptions& o) {
   const fs::path path = PredictionPath(o.out_dir, method, d);
   if (!o.force && fs::exists(path)) return 0;
-  const Sequence seq = ReadSequenceHdf5(d.path);
+  const Sequence seq = ReadVideo(d.path);
   BaselineResult r = RunBaseline(method, seq, BaselineOptions{});
   r.prediction.method = method;
   Hdf5WriteOptions wo;
@@ -282,7 +293,7 @@ struct External3dRead {
   long nan_where_visible = 0;
 };
 External3dRead ReadExternal3d(const fs::path& file, const DataEntry& d, PointFrame frame) {
-  const Sequence seq = ReadSequenceHdf5(d.path);
+  const Sequence seq = ReadVideo(d.path);
   PredictionReadOptions ro;
   ro.width = seq.width;
   ro.height = seq.height;
@@ -454,9 +465,10 @@ fs::path StatsPath(const fs::path& out, const std::string& method, const DataEnt
 }
 
 // One (method, video) of the tracker with its own Tracker and LibTorch on the calling thread only,
-// so jobs run side by side with the bits of a 1-thread run. The stats file is written first and
-// the prediction last: a prediction that exists marks a complete job.
-int RunTrackerJob(const TrackerJob& job, const ReproduceOptions& o) {
+// so jobs run side by side with the bits of a 1-thread run; `seq` is the video, `cache` the
+// encodings of its frames shared by the video's methods. The stats file is written first and the
+// prediction last: a prediction that exists marks a complete job.
+int RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCache& cache, const ReproduceOptions& o) {
   const fs::path path = PredictionPath(o.out_dir, job.method, job.data);
   const fs::path stats_path = StatsPath(o.out_dir, job.method, job.data);
   if (!o.force && fs::exists(path) && fs::exists(stats_path)) return 0;
@@ -465,19 +477,38 @@ int RunTrackerJob(const TrackerJob& job, const ReproduceOptions& o) {
   to.chain = job.chain;
   to.threads = 1;
   tracker::Tracker tr(to);
-  const Sequence seq = ReadSequenceHdf5(job.data.path);
   tracker::TrackStats stats;
-  Prediction pred = tr.Track(seq, &stats);
+  Prediction pred = tr.Track(seq, &stats, &cache);
   pred.method = job.method;
   const nlohmann::json j = {{"checkpoint", job.checkpoint.string()},
                             {"frames", stats.frames},
                             {"seconds", stats.seconds},
+                            {"frames_encoded", stats.frames_encoded},
+                            {"frames_reused", stats.frames_reused},
                             {"compression_ratio_per_level", stats.compression_ratio}};
   WriteFileAtomic(stats_path, j.dump(2) + "\n");
   Hdf5WriteOptions wo;
   wo.query_mode = seq.query_mode;
   WritePredictionHdf5(path, pred, job.data.name, wo);
   return 1;
+}
+
+// The tracker's methods on one video in turn (`jobs` share its data entry), reading the video once
+// and encoding each frame once per backbone: the shipped model, its ablations and its stage-1
+// chaining share stage 1's frozen backbone (tracker::FrameCache; the same bits as encoding anew).
+int RunTrackerVideo(const std::vector<TrackerJob>& jobs, const ReproduceOptions& o) {
+  int written = 0;
+  std::optional<Sequence> seq;
+  tracker::FrameCache cache;
+  for (const auto& job : jobs) {
+    if (!o.force && fs::exists(PredictionPath(o.out_dir, job.method, job.data)) &&
+        fs::exists(StatsPath(o.out_dir, job.method, job.data))) {
+      continue;
+    }
+    if (!seq) seq = ReadVideo(job.data.path);
+    written += RunTrackerJob(job, *seq, cache, o);
+  }
+  return written;
 }
 
 // The stage-1 network's flow for every pair of one flyingthings file (method "tracker-stage1").
@@ -576,7 +607,7 @@ std::map<std::string, SummaryValue> Occluded2d(const std::string& method, const 
                                                const ReproduceOptions& o) {
   std::vector<metrics::MetricMap> per_video;
   for (const auto& d : videos) {
-    const Sequence seq = ReadSequenceHdf5(d.path);
+    const Sequence seq = ReadVideo(d.path);
     const Prediction pred = ReadPredictionHdf5(PredictionPath(o.out_dir, method, d));
     TrackSet pred_uv = pred.tracks;
     // 3D methods may carry no uv: project their xyz into the original cameras.
@@ -1046,10 +1077,27 @@ std::vector<JobRun> PlanJobs(const Plan& plan, const ReproduceOptions& o) {
   }
   auto flyingthings = plan.by_role.find("flyingthings");
 #ifdef LT3D_HAVE_TRACKER
+  // One job per video (in the order of the videos' first jobs: the long ones first), running the
+  // video's tracker methods; named "tracker" like a 2D tracker's job that writes every lifting.
+  std::vector<std::vector<TrackerJob>> by_video;
   for (const auto& job : plan.tracker_jobs) {
-    const fs::path stats = fs::path("stats") / job.method / job.data.role / (job.data.name + ".json");
-    add(2, job.method, job.data, FramePoints(job.data) * 50, {stats, prediction(job.method, job.data)},
-        [job, &o] { return RunTrackerJob(job, o); });
+    auto same = std::find_if(by_video.begin(), by_video.end(), [&](const std::vector<TrackerJob>& v) {
+      return v.front().data.role == job.data.role && v.front().data.name == job.data.name;
+    });
+    if (same == by_video.end()) {
+      by_video.push_back({job});
+    } else {
+      same->push_back(job);
+    }
+  }
+  for (const auto& video : by_video) {
+    std::vector<fs::path> outputs;
+    for (const auto& job : video) {
+      outputs.push_back(fs::path("stats") / job.method / job.data.role / (job.data.name + ".json"));
+      outputs.push_back(prediction(job.method, job.data));
+    }
+    add(2, "tracker", video.front().data, FramePoints(video.front().data) * 50 * static_cast<double>(video.size()),
+        std::move(outputs), [video, &o] { return RunTrackerVideo(video, o); });
   }
   if (!plan.tracker_methods.empty() && flyingthings != plan.by_role.end()) {
     for (const auto& d : flyingthings->second) {
@@ -1184,8 +1232,9 @@ void Score(Plan& plan, const ReproduceOptions& options, const std::vector<JobRun
     }
     result.stages.push_back(
         {"3D tracker", true,
-         fmt::format("{} on kubric{}: {} jobs ({} computed, the rest cached), one per core; "
-                     "{:.2f} frames/s per job (forward + backward passes, as recorded when computed); checkpoint {}",
+         fmt::format("{} on kubric{}: {} runs ({} computed, the rest cached), a job per video, one per core (the "
+                     "video's frames encoded once per backbone); "
+                     "{:.2f} frames/s per run (forward + backward passes, as recorded when computed); checkpoint {}",
                      fmt::join(tracker_methods, ", "), fmt::format("{}{}", by_role["odyssey"].empty() ? "" : ", tracker and chain-model on odyssey", by_role["lsfodyssey"].empty() ? "" : ", tracker and chain-model on lsfodyssey"), tracker_jobs.size(), tally.tracker_written,
                      seconds > 0 ? frames / seconds : 0.0, tracker_checkpoint)});
   }
@@ -1386,7 +1435,7 @@ void Score(Plan& plan, const ReproduceOptions& options, const std::vector<JobRun
   // 5. Trajectory renders of the first kubric video, one per method family.
   if (!by_role["kubric"].empty()) {
     const DataEntry& d = by_role["kubric"].front();
-    const Sequence seq = ReadSequenceHdf5(d.path);
+    const Sequence seq = ReadVideo(d.path);
     std::vector<std::string> render_methods;
     for (const auto& t : options.trackers_2d) render_methods.push_back(t + "+" + options.interps.front());
     for (const auto& m : options.methods_3d) render_methods.push_back(m);

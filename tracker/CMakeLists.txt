@@ -12,7 +12,7 @@ set_source_files_properties(distributed.cc PROPERTIES COMPILE_DEFINITIONS USE_C1
 # apps/cmd_train.cc and apps/cmd_track.cc compile their commands only where this is defined.
 target_compile_definitions(lt3d_tracker PUBLIC LT3D_HAVE_TRACKER=1)
 target_compile_definitions(lt3d_tracker PRIVATE LT3D_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
-lt3d_add_test(MODULE tracker SRCS model_test.cc gate_test.cc train_test.cc distributed_test.cc DEPS lt3d_tracker)
+lt3d_add_test(MODULE tracker SRCS model_test.cc gate_test.cc train_test.cc frame_cache_test.cc distributed_test.cc DEPS lt3d_tracker)
 if(TARGET lt3d_tracker_test)
   # distributed_test.cc runs ranks as real `lt3d train` processes.
   add_dependencies(lt3d_tracker_test lt3d)

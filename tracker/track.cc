@@ -2,10 +2,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <random>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -130,11 +132,71 @@ FrameCloud MakeFrameCloud(const FrameData& frame, const Camera& camera, int num_
 
 std::filesystem::path DefaultCheckpoint() { return std::filesystem::path(LT3D_MODELS_DIR) / "cpu" / "track.pt"; }
 
+namespace {
+
+// FNV-1a over bytes, continued from `hash`.
+uint64_t Fnv1a(const void* data, size_t size, uint64_t hash) {
+  const auto* bytes = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) hash = (hash ^ bytes[i]) * 0x100000001b3ULL;
+  return hash;
+}
+
+uint64_t FnvString(const std::string& text, uint64_t hash) { return Fnv1a(text.data(), text.size() + 1, hash); }
+
+// What an encoding depends on besides the frame: the backbone's tensors (names, shapes, bytes),
+// the settings Encode reads and the cloud's size, and the device.
+uint64_t BackboneKey(TrackerNet& net, const torch::Device& device) {
+  const TrackerConfig& c = net->config;
+  uint64_t hash = 0xcbf29ce484222325ULL;
+  hash = FnvString(fmt::format("{} k{} voxel{} heads{} mid{} points{} selective{} {}", fmt::join(c.channels, ","), c.k,
+                               c.voxel_base, c.pcf_heads, c.weight_mid, c.num_points, c.selective_decoding ? 1 : 0,
+                               device.str()),
+                   hash);
+  auto add = [&](const std::string& name, const torch::Tensor& value) {
+    const torch::Tensor t = value.detach().to(torch::kCPU).contiguous();
+    hash = FnvString(name, hash);
+    const std::vector<int64_t> sizes(t.sizes().begin(), t.sizes().end());
+    hash = Fnv1a(sizes.data(), sizes.size() * sizeof(int64_t), hash);
+    hash = FnvString(std::string(t.dtype().name()), hash);
+    hash = Fnv1a(t.data_ptr(), t.numel() * t.element_size(), hash);
+  };
+  for (const auto& item : net->backbone->named_parameters()) add(item.key(), item.value());
+  for (const auto& item : net->backbone->named_buffers()) add(item.key(), item.value());
+  return hash;
+}
+
+size_t TensorBytes(const torch::Tensor& t) { return t.defined() ? static_cast<size_t>(t.numel() * t.element_size()) : 0; }
+
+size_t PyramidBytes(const FramePyramid& p) {
+  size_t bytes = 0;
+  for (const auto* list : {&p.points, &p.enc, &p.dec, &p.knn_up}) {
+    for (const auto& t : *list) bytes += TensorBytes(t);
+  }
+  for (const auto& touched : p.touched) bytes += touched.size();
+  return bytes;
+}
+
+}  // namespace
+
+struct FrameCache::Impl {
+  size_t max_bytes = 0, bytes = 0;
+  std::string video;  // the video of the first call ("" before it)
+  int num_frames = -1;
+  // (backbone key, frame) -> the encoding as Encode returned it (its `touched` marks included).
+  std::map<std::pair<uint64_t, int>, FramePyramid> frames;
+};
+
+FrameCache::FrameCache(size_t max_bytes) : impl_(std::make_unique<Impl>()) { impl_->max_bytes = max_bytes; }
+FrameCache::~FrameCache() = default;
+size_t FrameCache::Bytes() const { return impl_->bytes; }
+int FrameCache::Frames() const { return static_cast<int>(impl_->frames.size()); }
+
 struct Tracker::Impl {
   TrackOptions options;
   TrackerConfig config;
   TrackerNet net{nullptr};
   torch::Device device{torch::kCPU};
+  uint64_t backbone_key = 0;
 };
 
 Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -149,6 +211,7 @@ Tracker::Tracker(const TrackOptions& options) : impl_(std::make_unique<Impl>()) 
   LoadModule(impl_->net, checkpoint, /*allow_missing_gate=*/options.chain);
   impl_->net->to(impl_->device);
   impl_->net->eval();
+  impl_->backbone_key = BackboneKey(impl_->net, impl_->device);
 }
 
 Tracker::~Tracker() = default;
@@ -185,8 +248,19 @@ PointMatrix Tracker::SceneFlow(const SceneFlowPair& pair) {
   return result;
 }
 
-Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
+Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCache* shared_cache) {
   LT3D_CHECK_INPUT(sequence.gt.has_value(), InvalidArgument, "track {}: the sequence has no queries (GT tracks)", sequence.name);
+  std::unique_ptr<FrameCache> own_cache;
+  if (!shared_cache) own_cache = std::make_unique<FrameCache>();
+  FrameCache::Impl& cache = *(shared_cache ? shared_cache : own_cache.get())->impl_;
+  if (cache.num_frames < 0) {
+    cache.video = sequence.name;
+    cache.num_frames = sequence.NumFrames();
+  }
+  LT3D_CHECK_INPUT(cache.video == sequence.name && cache.num_frames == sequence.NumFrames(), InvalidArgument,
+                   "track {} ({} frames): the frame cache holds the video {} ({} frames); use one cache per video",
+                   sequence.name, sequence.NumFrames(), cache.video, cache.num_frames);
+  int frames_encoded = 0, frames_reused = 0;
   SetUpCpuThread(impl_->options.threads);  // this call's thread may not be the constructor's
   torch::NoGradGuard no_grad;
   const auto start = std::chrono::steady_clock::now();
@@ -223,10 +297,25 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
     }
     torch::Tensor query = ToTensor(PointMatrix(Eigen::Map<const PointMatrix>(gt.query_xyz.data(), n, 3))).to(impl_->device);
     QueryState state = net->NewState(query);
+    // Frame t encoded, from the cache when it holds it (a copy: the tensors are shared, the
+    // `touched` marks of this use are its own).
     auto load = [&](int step) {
       const int t = time_of[step];
+      const std::pair<uint64_t, int> key{impl_->backbone_key, t};
+      auto hit = cache.frames.find(key);
+      if (hit != cache.frames.end()) {
+        ++frames_reused;
+        return hit->second;
+      }
       const FrameCloud cloud = MakeFrameCloud(sequence.Frame(t), sequence.cameras[t], impl_->config.num_points, synth::DeriveSeed(t, 0x636c6f7564));
-      return net->Encode(ToTensor(cloud.xyz).to(impl_->device), ToTensor(cloud.rgb).to(impl_->device));
+      FramePyramid pyramid = net->Encode(ToTensor(cloud.xyz).to(impl_->device), ToTensor(cloud.rgb).to(impl_->device));
+      ++frames_encoded;
+      const size_t bytes = PyramidBytes(pyramid);
+      if (cache.bytes + bytes <= cache.max_bytes) {
+        cache.frames.emplace(key, pyramid);
+        cache.bytes += bytes;
+      }
+      return pyramid;
     };
     if (first_step >= num_frames - 1) continue;
     FramePyramid current = load(first_step);
@@ -279,6 +368,8 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats) {
   if (!fusion) prediction.occlusion_score.clear();
   if (stats) {
     stats->frames = processed;
+    stats->frames_encoded = frames_encoded;
+    stats->frames_reused = frames_reused;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats->compression_ratio.assign(ratio_sum.size(), 0.0);
     for (size_t l = 0; l < ratio_sum.size(); ++l) stats->compression_ratio[l] = ratio_frames ? ratio_sum[l] / ratio_frames : 0.0;

@@ -147,10 +147,39 @@ struct TrackStats {
   int frames = 0;          // frames processed (forward + backward passes)
   double seconds = 0;
   std::vector<double> compression_ratio;  // per level, mean over frames
+  // Frames this call encoded with the backbone, and frames it took encoded from a FrameCache
+  // (its own, for the second direction, or the caller's).
+  int frames_encoded = 0, frames_reused = 0;
 };
 
-// Online tracker: streams the frames (two point clouds and the queries' small memory live at a
-// time), runs forward from each query's frame and time-reversed for frames before it.
+// Frames of one video as the backbone encoded them, kept for reuse: by the time-reversed pass of a
+// Track call (which walks the frames the forward pass encoded), and by the Track calls of several
+// trackers on the same video whose backbones agree, i.e. the same weights bit for bit and the
+// same points per frame and device (a stage-2 checkpoint and the ablations trained from the same
+// stage 1 freeze its backbone). An encoding depends only on the frame's cloud and the backbone,
+// so a reused frame gives the same bits as encoding it again. Frames are kept until `max_bytes`
+// of tensors is held; later frames are encoded on every use. One video per cache (a second
+// video throws InvalidArgument); not safe for concurrent calls.
+class FrameCache {
+ public:
+  explicit FrameCache(size_t max_bytes = kDefaultMaxBytes);
+  ~FrameCache();
+  FrameCache(const FrameCache&) = delete;
+  FrameCache& operator=(const FrameCache&) = delete;
+
+  static constexpr size_t kDefaultMaxBytes = size_t{1} << 30;
+  size_t Bytes() const;  // tensors held
+  int Frames() const;    // encodings held (a frame counts once per backbone)
+
+ private:
+  friend class Tracker;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Online tracker: streams the frames (the queries' small memory and, besides the frames' encodings
+// a FrameCache keeps, two encoded frames live at a time), runs forward from each query's frame and
+// time-reversed for frames before it.
 class Tracker {
  public:
   explicit Tracker(const TrackOptions& options);
@@ -160,7 +189,9 @@ class Tracker {
 
   // Queries from sequence.gt (query_frame, query_xyz). Output in the world frame; occluded =
   // occlusion probability > 0.5 (occlusion_score holds the probability).
-  Prediction Track(const Sequence& sequence, TrackStats* stats = nullptr);
+  // `cache`: encodings shared with other calls on the same video (nullptr: a cache of this call's
+  // own, for its two directions).
+  Prediction Track(const Sequence& sequence, TrackStats* stats = nullptr, FrameCache* cache = nullptr);
   // One step of the network without memory or motion prior (the stage-1 scene-flow estimate):
   // the flow of every pc1 point, in pc1's frame and units. Both clouds need their colours (rgb1,
   // rgb2); each is subsampled to the config's num_points (deterministically) for the backbone,
