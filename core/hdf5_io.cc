@@ -176,7 +176,12 @@ class Writer {
     Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
     // The oldest format that has everything we use, so older h5py/HDF5 builds read our files.
     if (fapl.Valid()) H5Pset_libver_bounds(fapl.Id(), H5F_LIBVER_EARLIEST, H5F_LIBVER_V18);
-    root_ = Handle(H5Fcreate(temp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.Id()), H5Fclose);
+    // No modification times in object headers (here the root group's; CreateGroup and
+    // CreateDataset do the same): the same content gives the same bytes on every run.
+    Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+    if (fcpl.Valid()) H5Pset_obj_track_times(fcpl.Id(), 0);
+    root_ = Handle(H5Fcreate(temp.c_str(), H5F_ACC_TRUNC, fcpl.Valid() ? fcpl.Id() : H5P_DEFAULT, fapl.Id()),
+                   H5Fclose);
     if (!root_.Valid()) throw IoError(fmt::format("{}: cannot create the HDF5 file", file_));
   }
 
@@ -191,8 +196,10 @@ class Writer {
   }
 
   Handle CreateGroup(hid_t parent, const std::string& name) const {
+    Handle gcpl = Checked(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, name);
+    Check(H5Pset_obj_track_times(gcpl.Id(), 0), name);
     return Checked(
-        H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, name);
+        H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, gcpl.Id(), H5P_DEFAULT), H5Gclose, name);
   }
 
   void StringAttr(hid_t loc, const std::string& name, const std::string& value) const {
@@ -232,6 +239,7 @@ class Writer {
     Handle space = Checked(
         H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose, name);
     Handle dcpl = Checked(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, name);
+    Check(H5Pset_obj_track_times(dcpl.Id(), 0), name);
     if (!chunk.empty()) {
       Check(H5Pset_chunk(dcpl.Id(), static_cast<int>(chunk.size()), chunk.data()), name);
       if (gzip_level > 0) {

@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -205,6 +206,33 @@ TEST_CASE("hdf5_sequence_read_can_skip_masks_and_normals", "[hdf5]") {
   });
   CHECK_THAT(ErrorMessage<FormatError>([&] { ReadSequenceHdf5(bad, options); }),
              Catch::Contains("bad.h5") && Catch::Contains("/frames/normals"));
+}
+
+TEST_CASE("hdf5_files_hold_no_modification_times_so_the_same_content_gives_the_same_bytes", "[hdf5]") {
+  const fs::path dir = test::ScratchDir("hdf5_same_bytes");
+  const Sequence seq = RandomSequence(5, 3, 6, 5, true, 2);
+  WriteSequenceHdf5(dir / "a.h5", seq);
+  Prediction pred;
+  pred.method = "m";
+  pred.tracks = *seq.gt;
+  WritePredictionHdf5(dir / "pa.h5", pred, seq.name);
+  // HDF5 stamps object headers in whole seconds: a second later, a stamped file would differ.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  WriteSequenceHdf5(dir / "b.h5", seq);
+  WritePredictionHdf5(dir / "pb.h5", pred, seq.name);
+  CHECK(ReadFileBytes(dir / "a.h5") == ReadFileBytes(dir / "b.h5"));
+  CHECK(ReadFileBytes(dir / "pa.h5") == ReadFileBytes(dir / "pb.h5"));
+  // And no object of the file carries a time (the root group, groups, datasets).
+  const hid_t file = H5Fopen((dir / "a.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  REQUIRE(file >= 0);
+  for (const char* object : {"/", "/camera", "/frames", "/frames/rgb", "/tracks/xyz"}) {
+    INFO(object);
+    H5O_info_t info;  // HDF5 1.10's (Debian 12)
+    REQUIRE(H5Oget_info_by_name2(file, object, &info, H5O_INFO_TIME, H5P_DEFAULT) >= 0);
+    CHECK(info.mtime == 0);
+    CHECK(info.ctime == 0);
+  }
+  H5Fclose(file);
 }
 
 TEST_CASE("hdf5_sequence_without_optional_images_or_tracks", "[hdf5]") {

@@ -150,9 +150,14 @@ TEST_CASE("reproduce shard: three shards with faults merge to the whole run's nu
   CHECK(compared.exit_code == 0);
   CHECK(Deterministic(nlohmann::json::parse(Slurp(shared / "results.json"))) ==
         Deterministic(nlohmann::json::parse(Slurp(whole / "results.json"))));
-  // The same prediction files; their bytes differ between any two runs (HDF5 stores each
-  // object's modification time), their numbers are the metrics above.
-  CHECK(FilesUnder(shared, "predictions") == FilesUnder(whole, "predictions"));
+  // The same prediction files, byte for byte (lt3d's HDF5 files hold no modification times).
+  const auto predictions = FilesUnder(whole, "predictions");
+  CHECK(FilesUnder(shared, "predictions") == predictions);
+  REQUIRE_FALSE(predictions.empty());
+  for (const auto& f : predictions) {
+    INFO(f.string());
+    CHECK(Slurp(shared / f) == Slurp(whole / f));
+  }
   // The deterministic files byte for byte: per-video CSV, tables, metric bundles (these name
   // their input files, so each run's folder is replaced by OUT first).
   std::vector<fs::path> files = {"results_per_video.csv", "tables.md"};
