@@ -467,11 +467,10 @@ fs::path StatsPath(const fs::path& out, const std::string& method, const DataEnt
 // One (method, video) of the tracker with its own Tracker and LibTorch on the calling thread only,
 // so jobs run side by side with the bits of a 1-thread run; `seq` is the video, `cache` the
 // encodings of its frames shared by the video's methods. The stats file is written first and the
-// prediction last: a prediction that exists marks a complete job.
-int RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCache& cache, const ReproduceOptions& o) {
+// prediction last: a prediction that exists marks a complete job (RunTrackerVideo skips those).
+void RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCache& cache, const ReproduceOptions& o) {
   const fs::path path = PredictionPath(o.out_dir, job.method, job.data);
   const fs::path stats_path = StatsPath(o.out_dir, job.method, job.data);
-  if (!o.force && fs::exists(path) && fs::exists(stats_path)) return 0;
   tracker::TrackOptions to;
   to.checkpoint = job.checkpoint;
   to.chain = job.chain;
@@ -490,7 +489,6 @@ int RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCach
   Hdf5WriteOptions wo;
   wo.query_mode = seq.query_mode;
   WritePredictionHdf5(path, pred, job.data.name, wo);
-  return 1;
 }
 
 // The tracker's methods on one video in turn (`jobs` share its data entry), reading the video once
@@ -506,7 +504,8 @@ int RunTrackerVideo(const std::vector<TrackerJob>& jobs, const ReproduceOptions&
       continue;
     }
     if (!seq) seq = ReadVideo(job.data.path);
-    written += RunTrackerJob(job, *seq, cache, o);
+    RunTrackerJob(job, *seq, cache, o);
+    ++written;
   }
   return written;
 }
