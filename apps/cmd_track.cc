@@ -21,12 +21,14 @@ struct TrackArgs {
   std::string out;
   tracker::TrackOptions options;
   bool no_static_gate = false;
+  bool no_flow_cue = false;
 };
 
 void RunTrack(TrackArgs& args) {
   const Sequence sequence = OpenSequence(ParseDataSpec(args.data), args.sequence);
   args.options.progress = true;
   args.options.static_gate = !args.no_static_gate;
+  args.options.flow_cue = !args.no_flow_cue;
   tracker::Tracker model(args.options);
   tracker::TrackStats stats;
   const Prediction prediction = model.Track(sequence, &stats);
@@ -45,7 +47,10 @@ void SetupTrack(CLI::App& app) {
   app.add_option("--out", args->out, "Prediction HDF5")->required();
   app.add_flag("--chain", args->options.chain, "Chain the network frame to frame without memory (stage-1 baseline)");
   app.add_flag("--no-static-gate", args->no_static_gate,
-               "Apply every motion the network predicts (the static gate's ablation on the same weights)");
+               "Apply every motion the network predicts (the static gate's ablation on the same weights; no flow cue then)");
+  app.add_flag("--no-flow-cue", args->no_flow_cue,
+               "Move the queries the gate judges moving by the network's motion only, not by the 2D-flow cue "
+               "(tracker/flow_cue.h; the cue's ablation on the same weights)");
   app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
       ->check(CLI::IsMember({"cpu", "cuda"}))
       ->capture_default_str();

@@ -1,12 +1,14 @@
 // The 3D tracker's measurements (closing-note numbers):
 //   lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS]   3D delta_avg / delta_avg_occluded
 //        (metrics/seed3d.h, strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase +
-//        FIRST + i), the tracker (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt), both with
-//        POINTS points a frame and ITERATIONS query-pipeline passes (0: the config's); inference
-//        frames/s with the videos' 256 queries; compression ratio per level.
-//   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker
-//        and of its stage-1 chaining (the in-process reference) at 2048 and 8192 points a frame, on 1
-//        and 2 LibTorch threads, 256 queries, best of REPEATS.
+//        FIRST + i; FIRST = -1000000 gives the validation seeds, kValSeedBase + i), the tracker
+//        (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt), both with POINTS points a frame
+//        and ITERATIONS query-pipeline passes (0: the config's), and the tracker without its gate and
+//        without its 2D-flow cue; inference frames/s with the videos' 256 queries; compression ratio
+//        per level.
+//   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker,
+//        of the tracker without its 2D-flow cue, and of its stage-1 chaining (the in-process reference)
+//        at 2048 and 8192 points a frame, on 1 and 2 LibTorch threads, 256 queries, best of REPEATS.
 //   lt3d_bench_tracker memory selective|full [STEPS] [DIR] [POINTS] [SIDE]   peak RSS (VmHWM) of
 //        STEPS stage-1 training steps of the cpu config (POINTS points a frame, default the
 //        config's; training frames SIDE x SIDE, default the config's 256) with or without selective
@@ -84,7 +86,9 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
   chain_options.chain = true;
   tracker::TrackOptions ungated_options = track_options;
   ungated_options.static_gate = false;
-  tracker::Tracker model(track_options), chain(chain_options), ungated(ungated_options);
+  tracker::TrackOptions cueless_options = track_options;
+  cueless_options.flow_cue = false;
+  tracker::Tracker model(track_options), chain(chain_options), ungated(ungated_options), cueless(cueless_options);
   const bool has_gate = model.Config().static_gate;
   // Per method: seed3d counts (with their moving/static split) and the frames-since-query buckets
   // (metrics/horizon.h), pooled over the videos.
@@ -124,6 +128,9 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
     add_split("chain", pred_chain.tracks);
     add_split("static", held);
     if (has_gate) add_split("tracker_no_gate", ungated.Track(sequence).tracks);
+    if (has_gate) add_split("tracker_no_flow_cue", cueless.Track(sequence).tracks);
+    std::printf("  %s: flow cue moved %ld of %ld query steps judged moving\n", sequence.name.c_str(),
+                static_cast<long>(stats.steps_flow_cue), static_cast<long>(stats.steps_moving));
     counts_model += r.counts;
     counts_chain += rc.counts;
     std::printf("  %s: tracker delta_avg %.4f occ %.4f | chain delta_avg %.4f occ %.4f\n", sequence.name.c_str(),
@@ -286,16 +293,19 @@ int Speed(int videos, const std::filesystem::path& dir, int repeats) {
   }
   std::printf("tracker speed: %d kubric test videos (%d frames, 256 queries), best of %d runs\n", videos,
               sequences.front().NumFrames(), repeats);
-  std::printf("  %-7s %-8s %14s %14s %14s %12s\n", "points", "threads", "tracker fr/s", "chain fr/s", "tracker/chain",
-              "cpu s/frame");
+  std::printf("  %-7s %-8s %14s %14s %14s %14s %12s\n", "points", "threads", "tracker fr/s", "no-cue fr/s", "chain fr/s",
+              "tracker/chain", "cpu s/frame");
   for (const int points : {2048, 8192}) {
     for (const int threads : {1, 2}) {
       SetNumThreads(threads);
-      double best[2] = {0, 0}, cpu_per_frame = 0;
-      for (int chain = 0; chain < 2; ++chain) {
+      // 0: the tracker, 1: its stage-1 chaining, 2: the tracker without the 2D-flow cue.
+      double best[3] = {0, 0, 0}, cpu_per_frame = 0;
+      for (int variant = 0; variant < 3; ++variant) {
+        const bool chain = variant == 1;
         tracker::TrackOptions options;
         options.checkpoint = dir / (chain ? "sceneflow.pt" : "track.pt");
-        options.chain = chain != 0;
+        options.chain = chain;
+        options.flow_cue = variant != 2;
         options.num_points = points;
         options.threads = threads;
         tracker::Tracker model(options);
@@ -310,14 +320,14 @@ int Speed(int videos, const std::filesystem::path& dir, int repeats) {
             frames += stats.frames;
           }
           const double rate = frames / seconds;
-          if (rate > best[chain]) {
-            best[chain] = rate;
-            if (!chain) cpu_per_frame = (ProcessCpuSeconds() - cpu0) / frames;
+          if (rate > best[variant]) {
+            best[variant] = rate;
+            if (variant == 0) cpu_per_frame = (ProcessCpuSeconds() - cpu0) / frames;
           }
         }
       }
-      std::printf("  %-7d %-8d %14.2f %14.2f %14.2f %12.3f\n", points, threads, best[0], best[1], best[0] / best[1],
-                  cpu_per_frame);
+      std::printf("  %-7d %-8d %14.2f %14.2f %14.2f %14.2f %12.3f\n", points, threads, best[0], best[2], best[1],
+                  best[0] / best[1], cpu_per_frame);
       std::fflush(stdout);
     }
   }

@@ -98,7 +98,7 @@ std::string MethodLabel(const std::string& id) {
       {"chain-gt", "Chaining GT flow + noise (oracle)"},
       {"chain-model", "Scene-flow chaining (stage-1 model)"},
       {"static", "queries held still"},
-      {"tracker", "lt3d tracker (the paper's method + static gate)"}};
+      {"tracker", "lt3d tracker (the paper's method + static gate + 2D-flow cue)"}};
   static const std::map<std::string, std::string> peers_3d = {
       {"spatialtracker", "SpatialTracker"}, {"delta", "DELTA"}, {"tapip3d", "TAPIP3D"},
       {"scenetracker", "SceneTracker"},     {"cotracker3", "CoTracker3"}};
@@ -275,6 +275,7 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                                                            "");
     Table t = MakeTable("lsfodyssey3d", "3D LSFOdyssey (seed paper's 3D metrics)", "lsfodyssey", cols, ctx);
     t.rows.push_back(MakeRow(MethodLabel("tracker"), "", {}, "tracker", "lsfodyssey", cols, s, ctx));
+    t.rows.push_back(MakeRow("lt3d tracker without the 2D-flow cue", "", {}, "tracker-no-flow-cue", "lsfodyssey", cols, s, ctx));
     t.rows.push_back(MakeRow(MethodLabel("chain-model"), "", {}, "chain-model", "lsfodyssey", cols, s, ctx));
     for (const auto& tr : ctx.trackers_2d) {
       const std::string id = tr + "+" + first_interp;
@@ -416,8 +417,10 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
         {"with rigidity + isometry losses", "tracker", {93.4, 86.8, 60.9, 73.1, 44.4}}};
     for (const auto& [label, id, values] : rows) t.rows.push_back(MakeRow(label, label, values, id, "kubric", cols, s, ctx));
     // lt3d's own addition (models/cpu/README.md): the paper has no such row.
-    t.rows.push_back(MakeRow("without the static gate (lt3d's addition; the paper's design)", "", {}, "tracker-no-static-gate",
+    t.rows.push_back(MakeRow("without the 2D-flow cue (lt3d's addition; same weights)", "", {}, "tracker-no-flow-cue",
                              "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow("without the static gate or the flow cue (lt3d's additions; the paper's design)", "", {},
+                             "tracker-no-static-gate", "kubric", cols, s, ctx));
     for (const auto& m : ctx.methods_3d) {
       if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));
     }

@@ -195,6 +195,8 @@ const std::vector<TrackerAblation>& TrackerAblations() {
 
 namespace {
 
+constexpr const char* kTrackerNoFlowCue = "tracker-no-flow-cue";
+
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 // Generates (or finds cached) one synthetic test file.
@@ -458,6 +460,7 @@ struct TrackerJob {
   fs::path checkpoint;
   bool chain = false;
   DataEntry data;
+  bool flow_cue = true;  // tracker::TrackOptions::flow_cue
 };
 
 fs::path StatsPath(const fs::path& out, const std::string& method, const DataEntry& d) {
@@ -474,6 +477,7 @@ void RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCac
   tracker::TrackOptions to;
   to.checkpoint = job.checkpoint;
   to.chain = job.chain;
+  to.flow_cue = job.flow_cue;
   to.threads = 1;
   tracker::Tracker tr(to);
   tracker::TrackStats stats;
@@ -484,6 +488,9 @@ void RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCac
                             {"seconds", stats.seconds},
                             {"frames_encoded", stats.frames_encoded},
                             {"frames_reused", stats.frames_reused},
+                            {"flow_cue", job.flow_cue},
+                            {"query_steps_gate_moving", stats.steps_moving},
+                            {"query_steps_flow_cue", stats.steps_flow_cue},
                             {"compression_ratio_per_level", stats.compression_ratio}};
   WriteFileAtomic(stats_path, j.dump(2) + "\n");
   Hdf5WriteOptions wo;
@@ -733,7 +740,8 @@ struct Plan {
     }
     auto restricted = restricted_roles.find(method);
     if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
-    return !IsTracker(method) || role == "kubric" || method == "tracker" || method == "chain-model";
+    return !IsTracker(method) || role == "kubric" || method == "tracker" || method == "chain-model" ||
+           (method == kTrackerNoFlowCue && role == "lsfodyssey");
   }
 };
 
@@ -959,8 +967,11 @@ Plan MakePlan(const ReproduceOptions& options, const Sharing& sharing) {
                                    checkpoint.string());
     } else {
       tracker_checkpoint = checkpoint.string();
-      tracker_methods = {"chain-model", "tracker"};
-      std::map<std::string, fs::path> checkpoints = {{"chain-model", stage1_checkpoint}, {"tracker", checkpoint}};
+      // tracker-no-flow-cue: the shipped weights without the 2D-flow cue (an inference switch;
+      // tracker/flow_cue.h), the ablation of lt3d's addition.
+      tracker_methods = {"chain-model", "tracker", kTrackerNoFlowCue};
+      std::map<std::string, fs::path> checkpoints = {
+          {"chain-model", stage1_checkpoint}, {"tracker", checkpoint}, {kTrackerNoFlowCue, checkpoint}};
       const fs::path ablations = options.ablations_dir.empty() ? checkpoint.parent_path() / "ablations" : options.ablations_dir;
       for (const auto& a : TrackerAblations()) {
         const fs::path ck = ablations / a.folder / "track.pt";
@@ -979,10 +990,13 @@ Plan MakePlan(const ReproduceOptions& options, const Sharing& sharing) {
         for (const auto& d : by_role[role]) {
           tracker_jobs.push_back({"tracker", checkpoint, false, d});
           tracker_jobs.push_back({"chain-model", stage1_checkpoint, true, d});
+          if (role == "lsfodyssey") tracker_jobs.push_back({kTrackerNoFlowCue, checkpoint, false, d, false});
         }
       }
       for (const auto& d : by_role["kubric"]) {
-        for (const auto& m : tracker_methods) tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d});
+        for (const auto& m : tracker_methods) {
+          tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d, m != kTrackerNoFlowCue});
+        }
       }
     }
   }

@@ -132,6 +132,12 @@ TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of 
   INFO("tracker 3D delta_avg " << delta << ", held still " << still << ", half motion " << half);
   CHECK(delta - still > 2 * delta_tolerance);
   CHECK(delta - half > 2 * delta_tolerance);
+  // The 2D-flow cue (tracker/flow_cue.h) is what moves the moving points: the same weights without
+  // it are the nearest wrong answer on them (measured 0.2811 against 0.0747).
+  const double moving = m["tracker"]["kubric"]["seed3d"]["delta_avg_moving"]["mean"].get<double>();
+  const double moving_no_cue = m["tracker-no-flow-cue"]["kubric"]["seed3d"]["delta_avg_moving"]["mean"].get<double>();
+  INFO("tracker 3D delta_avg_moving " << moving << ", without the flow cue " << moving_no_cue);
+  CHECK(moving - moving_no_cue > 2 * delta_tolerance);
 
   const fs::path flyingthings = dir / "one" / "data" / "flyingthings";
   const double epe = m["tracker-stage1"]["flyingthings"]["sceneflow"]["EPE3D"]["mean"].get<double>();

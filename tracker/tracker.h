@@ -24,6 +24,7 @@
 #include "core/tracks.h"
 #include "tracker/config.h"
 #include "tracker/distributed.h"
+#include "tracker/flow_cue.h"
 
 namespace lt3d::tracker {
 
@@ -134,6 +135,11 @@ struct TrackOptions {
   // Apply the checkpoint's static gate (TrackerConfig::static_gate) in fusion mode; false runs the
   // same weights with every query's motion applied (the gate's ablation without retraining).
   bool static_gate = true;
+  // Move the queries the static gate judges moving by the 2D-flow cue (tracker/flow_cue.h) where it
+  // proposes a position, by the network's motion elsewhere; false: the network's motion everywhere.
+  // Needs the gate (fusion mode with static_gate on).
+  bool flow_cue = true;
+  FlowCueOptions flow_cue_options;
   // LibTorch intra-op threads of this tracker's calls, set in the calling thread (0: NumThreads()).
   // 1 lets several trackers run side by side in a parallel loop, each with the bits of a 1-thread run.
   int threads = 0;
@@ -150,6 +156,8 @@ struct TrackStats {
   // Frames this call encoded with the backbone, and frames it took encoded from a FrameCache
   // (its own, for the second direction, or the caller's).
   int frames_encoded = 0, frames_reused = 0;
+  // Query steps the gate judged moving, and those of them the flow cue moved.
+  int64_t steps_moving = 0, steps_flow_cue = 0;
 };
 
 // Frames of one video as the backbone encoded them, kept for reuse: by the time-reversed pass of a
