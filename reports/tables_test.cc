@@ -106,8 +106,8 @@ TEST_CASE("tables: Markdown cells are the bundle's mean and interval, or missing
   CHECK(LineStarting(md, "| Chaining GT flow + noise (oracle) |") ==
         "| Chaining GT flow + noise (oracle) | — | — | — | — | — | — | 93.1 [91.0, 95.2] | 90.1 [88.1, 92.2] | "
         "70.1 [66.1, 74.3] | 85.1 [82.0, 88.3] | 94.1 [92.0, 96.3] | 65.2 [61.0, 69.4] |  |");
-  CHECK(LineStarting(md, "| lt3d tracker (the paper's method + static gate) |") ==
-        "| lt3d tracker (the paper's method + static gate) | 93.4 | 73.8 | 44.4 | — | — | — | — | — | — | — | — | — | "
+  CHECK(LineStarting(md, "| lt3d tracker (the paper's method + static gate + 2D-flow cue) |") ==
+        "| lt3d tracker (the paper's method + static gate + 2D-flow cue) | 93.4 | 73.8 | 44.4 | — | — | — | — | — | — | — | — | — | "
         "built without LibTorch |");
   CHECK(LineStarting(md, "| TAPIR, lifted (bilinear) |") ==
         "| TAPIR, lifted (bilinear) | 96.5 | 46.9 | 3.8 | — | — | — | — | — | — | — | — | — | tapir+bilinear was not run |");
@@ -143,8 +143,8 @@ TEST_CASE("tables: LaTeX and the tables' JSON carry the same cells") {
         " KLT + bilinear depth & — & — & — & — & — & — & 81.2 [77.0, 85.1] & 61.3 [55.0, 67.4] & -- & "
         "21.1 [17.0, 25.1] & 89.2 [85.1, 93.3] & -- & "
         "delta\\_avg\\_occluded undefined on this data; delta\\_avg\\_occluded\\_moving undefined on this data \\\\");
-  CHECK(LineStarting(tex, " lt3d tracker (the paper's method + static gate) &") ==
-        " lt3d tracker (the paper's method + static gate) & 93.4 & 73.8 & 44.4 & — & — & — & -- & -- & -- & -- & -- & -- & "
+  CHECK(LineStarting(tex, " lt3d tracker (the paper's method + static gate + 2D-flow cue) &") ==
+        " lt3d tracker (the paper's method + static gate + 2D-flow cue) & 93.4 & 73.8 & 44.4 & — & — & — & -- & -- & -- & -- & -- & -- & "
         "built without LibTorch \\\\");
   CHECK(LineStarting(Find(tables, "sceneflow").ToLatex(), " Neural Scene Flow Prior (lt3d) &")
             .find(" & 0.0512 [0.0433, 0.0601] & 41.1 [35.2, 47.3] & -- & ") != std::string::npos);
@@ -185,8 +185,8 @@ TEST_CASE("report.html: each table's cells, in the table they belong to") {
         "<td class=\"lt3d\">—</td><td class=\"lt3d\">21.1 [17.0, 25.1]</td><td class=\"lt3d\">89.2 [85.1, 93.3]</td>"
         "<td class=\"lt3d\">—</td><td class=\"note\">delta_avg_occluded undefined on this data; "
         "delta_avg_occluded_moving undefined on this data</td></tr>");
-  CHECK(LineStarting(kubric3d, "<tr><td>lt3d tracker (the paper's method + static gate)</td>") ==
-        "<tr><td>lt3d tracker (the paper's method + static gate)</td><td class=\"paper\">93.4</td><td class=\"paper\">73.8</td>"
+  CHECK(LineStarting(kubric3d, "<tr><td>lt3d tracker (the paper's method + static gate + 2D-flow cue)</td>") ==
+        "<tr><td>lt3d tracker (the paper's method + static gate + 2D-flow cue)</td><td class=\"paper\">93.4</td><td class=\"paper\">73.8</td>"
         "<td class=\"paper\">44.4</td><td class=\"paper\">—</td><td class=\"paper\">—</td><td class=\"paper\">—</td>"
         "<td class=\"lt3d\">—</td><td class=\"lt3d\">—</td><td class=\"lt3d\">—</td>"
         "<td class=\"lt3d\">—</td><td class=\"lt3d\">—</td><td class=\"lt3d\">—</td>"

@@ -62,7 +62,8 @@ TEST_CASE("lt3d reproduce --suite lsfodyssey fills the 3D LSFOdyssey table from 
   CHECK(table.find("| queries held still |") != std::string::npos);
   CHECK(table.find("| Oracle 2D + noise + bilinear depth |") != std::string::npos);
   CHECK(table.find("| SpatialTracker (external 3D) |") != std::string::npos);
-  CHECK(table.find("| lt3d tracker (the paper's method + static gate) |") != std::string::npos);
+  CHECK(table.find("| lt3d tracker (the paper's method + static gate + 2D-flow cue) |") != std::string::npos);
+  CHECK(table.find("| lt3d tracker without the 2D-flow cue |") != std::string::npos);
 
   // An incomplete video fails before any work, naming the folder and the file it lacks.
   fs::remove(dir / "root" / "lsfodyssey" / "test" / "000001" / "deps.npz");
