@@ -740,8 +740,7 @@ struct Plan {
     }
     auto restricted = restricted_roles.find(method);
     if (restricted != restricted_roles.end()) return restricted->second.count(role) > 0;
-    return !IsTracker(method) || role == "kubric" || method == "tracker" || method == "chain-model" ||
-           (method == kTrackerNoFlowCue && role == "lsfodyssey");
+    return !IsTracker(method) || role == "kubric" || method == "tracker" || method == "chain-model";
   }
 };
 
@@ -970,6 +969,7 @@ Plan MakePlan(const ReproduceOptions& options, const Sharing& sharing) {
       // tracker-no-flow-cue: the shipped weights without the 2D-flow cue (an inference switch;
       // tracker/flow_cue.h), the ablation of lt3d's addition.
       tracker_methods = {"chain-model", "tracker", kTrackerNoFlowCue};
+      plan.restricted_roles[kTrackerNoFlowCue] = {"kubric", "lsfodyssey"};
       std::map<std::string, fs::path> checkpoints = {
           {"chain-model", stage1_checkpoint}, {"tracker", checkpoint}, {kTrackerNoFlowCue, checkpoint}};
       const fs::path ablations = options.ablations_dir.empty() ? checkpoint.parent_path() / "ablations" : options.ablations_dir;
