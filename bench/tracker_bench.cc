@@ -1,11 +1,12 @@
 // The 3D tracker's measurements (closing-note numbers):
-//   lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS]   3D delta_avg / delta_avg_occluded
+//   lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [CUE]   3D delta_avg / delta_avg_occluded
 //        (metrics/seed3d.h, strided queries) on held-out synthetic kubric test videos (seeds kTestSeedBase +
 //        FIRST + i; FIRST = -1000000 gives the validation seeds, kValSeedBase + i), the tracker
 //        (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt), both with POINTS points a frame
 //        and ITERATIONS query-pipeline passes (0: the config's), and the tracker without its gate and
 //        without its 2D-flow cue; inference frames/s with the videos' 256 queries; compression ratio
-//        per level.
+//        per level. CUE = SNAP_PX,RADIUS_M,HOLD sets the cue's parts (tracker::FlowCueOptions
+//        static_snap_px, neighbour_radius_m, hold_unseen; 0,0,0 is the eleventh session's cue).
 //   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker,
 //        of the tracker without its 2D-flow cue, and of its stage-1 chaining (the in-process reference)
 //        at 2048 and 8192 points a frame, on 1 and 2 LibTorch threads, 256 queries, best of REPEATS.
@@ -34,6 +35,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/error.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "metrics/horizon.h"
@@ -75,12 +77,21 @@ std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
   return j.dump();
 }
 
-int Eval(int videos, const std::filesystem::path& dir, int first, int points, int iterations) {
+int Eval(int videos, const std::filesystem::path& dir, int first, int points, int iterations, const std::string& cue) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
   track_options.checkpoint = dir / "track.pt";
   track_options.num_points = points;
   track_options.refine_iterations = iterations;
+  if (!cue.empty()) {
+    // SNAP_PX,RADIUS_M,HOLD: the flow cue's parts (tracker::FlowCueOptions), as chosen on validation videos.
+    tracker::FlowCueOptions& o = track_options.flow_cue_options;
+    int hold = 1;
+    if (std::sscanf(cue.c_str(), "%lf,%lf,%d", &o.static_snap_px, &o.neighbour_radius_m, &hold) != 3) {
+      throw lt3d::InvalidArgument("CUE: expected SNAP_PX,RADIUS_M,HOLD (e.g. 0.5,0.2,1), got " + cue);
+    }
+    o.hold_unseen = hold != 0;
+  }
   tracker::TrackOptions chain_options = track_options;
   chain_options.checkpoint = dir / "sceneflow.pt";
   chain_options.chain = true;
@@ -129,8 +140,11 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
     add_split("static", held);
     if (has_gate) add_split("tracker_no_gate", ungated.Track(sequence).tracks);
     if (has_gate) add_split("tracker_no_flow_cue", cueless.Track(sequence).tracks);
-    std::printf("  %s: flow cue moved %ld of %ld query steps judged moving\n", sequence.name.c_str(),
-                static_cast<long>(stats.steps_flow_cue), static_cast<long>(stats.steps_moving));
+    std::printf("  %s: of %ld query steps judged moving, the flow cue moved %ld by their flow, %ld by the surface "
+                "around, held %ld still and %ld unseen\n",
+                sequence.name.c_str(), static_cast<long>(stats.steps_moving), static_cast<long>(stats.steps_flow_cue),
+                static_cast<long>(stats.steps_cue_neighbours), static_cast<long>(stats.steps_cue_still),
+                static_cast<long>(stats.steps_cue_held));
     counts_model += r.counts;
     counts_chain += rc.counts;
     std::printf("  %s: tracker delta_avg %.4f occ %.4f | chain delta_avg %.4f occ %.4f\n", sequence.name.c_str(),
@@ -375,7 +389,7 @@ int main(int argc, char** argv) {
       return Eval(argc > 2 ? std::stoi(argv[2]) : 20,
                   argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
                   argc > 4 ? std::stoi(argv[4]) : 0, argc > 5 ? std::stoi(argv[5]) : 0,
-                  argc > 6 ? std::stoi(argv[6]) : 0);
+                  argc > 6 ? std::stoi(argv[6]) : 0, argc > 7 ? argv[7] : "");
     }
     if (mode == "speed") {
       return Speed(argc > 2 ? std::stoi(argv[2]) : 2,
@@ -397,7 +411,7 @@ int main(int argc, char** argv) {
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0,
                     argc > 6 ? std::stoi(argv[6]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

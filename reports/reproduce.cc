@@ -491,6 +491,9 @@ void RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCac
                             {"flow_cue", job.flow_cue},
                             {"query_steps_gate_moving", stats.steps_moving},
                             {"query_steps_flow_cue", stats.steps_flow_cue},
+                            {"query_steps_cue_neighbours", stats.steps_cue_neighbours},
+                            {"query_steps_cue_still", stats.steps_cue_still},
+                            {"query_steps_cue_unseen_held", stats.steps_cue_held},
                             {"compression_ratio_per_level", stats.compression_ratio}};
   WriteFileAtomic(stats_path, j.dump(2) + "\n");
   Hdf5WriteOptions wo;

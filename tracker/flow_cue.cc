@@ -18,6 +18,11 @@ FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* st
                    InvalidArgument,
                    "flow cue: max_fb_error_px, visible_tolerance and max_disagreement_m must be > 0 (got {}, {} and {})",
                    options_.max_fb_error_px, options_.visible_tolerance, options_.max_disagreement_m);
+  LT3D_CHECK_INPUT(options_.static_snap_px >= 0 && options_.neighbour_radius_m >= 0 && options_.neighbour_min_samples >= 1,
+                   InvalidArgument,
+                   "flow cue: static_snap_px and neighbour_radius_m must be >= 0 and neighbour_min_samples >= 1 (got {}, {} "
+                   "and {})",
+                   options_.static_snap_px, options_.neighbour_radius_m, options_.neighbour_min_samples);
 }
 
 const FlowCue::FrameImages& FlowCue::Images(int t) {
@@ -83,7 +88,7 @@ const cv::Mat& FlowCue::Flow(int from, int to) {
   return flows_.back().second;
 }
 
-void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_xyz, uint8_t* valid) {
+void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_xyz, CueKind* kind) {
   const Camera& cam_from = sequence_.cameras.at(from);
   const Camera& cam_to = sequence_.cameras.at(to);
   const cv::Mat forward = Flow(from, to);    // shared pixels: later calls may evict the entries
@@ -94,8 +99,29 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
   DepthSampleOptions edge;
   edge.interp = Interp::kEdgeAware;
   const Rigid3 world_from_to = cam_to.cam_from_world.Inverse();
+  const Rigid3 world_from_from = cam_from.cam_from_world.Inverse();
+  // Pixel (u, v) of `from`, at camera depth z there, moved by flow f to `to` (steps 3.-4.): false
+  // where the flow leaves the image, fails the check back or finds no depth.
+  auto move_pixel = [&](float u, float v, cv::Point2f f, double z, Eigen::Vector3d* moved) {
+    const float u1 = u + f.x, v1 = v + f.y;
+    if (!cam_to.intrinsics.InImage(u1, v1)) return false;
+    const cv::Point2f b = SampleFlowBilinear(backward, u1, v1);
+    if (std::hypot(f.x + b.x, f.y + b.y) > options_.max_fb_error_px) return false;
+    const DepthSample z1 = SampleDepth(view_to, u1, v1, edge, static_cast<float>(z));
+    if (!z1.z) return false;
+    *moved = world_from_to * cam_to.intrinsics.Unproject(u1, v1, *z1.z);
+    return true;
+  };
+  const double radius = options_.neighbour_radius_m;
+  const double focal = std::sqrt(cam_from.intrinsics.fx * cam_from.intrinsics.fy);
+  std::vector<double> mx, my, mz;
+  auto median = [](std::vector<double>& values) {
+    const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+    std::nth_element(values.begin(), mid, values.end());
+    return *mid;
+  };
   for (int64_t k = 0; k < n; ++k) {
-    valid[k] = 0;
+    kind[k] = CueKind::kUnseen;
     const Eigen::Vector3d x = Eigen::Vector3d(xyz[3 * k], xyz[3 * k + 1], xyz[3 * k + 2]);
     const Eigen::Vector3d x_in_cam = cam_from.cam_from_world * x;
     if (!(x_in_cam.z() > 0)) continue;
@@ -104,20 +130,51 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
     const int px = std::clamp(static_cast<int>(std::lround(p.x())), 0, depth_from.cols - 1);
     const int py = std::clamp(static_cast<int>(std::lround(p.y())), 0, depth_from.rows - 1);
     const float seen = depth_from.at<float>(py, px);
-    if (!(std::isfinite(seen) && seen > 0) ||
-        std::abs(seen - x_in_cam.z()) > options_.visible_tolerance * x_in_cam.z()) {
+    const bool seen_valid = std::isfinite(seen) && seen > 0;
+    if (seen_valid && seen < x_in_cam.z() - options_.visible_tolerance * x_in_cam.z()) continue;  // behind a surface
+    kind[k] = CueKind::kNone;
+    Eigen::Vector3d moved;
+    const auto u = static_cast<float>(p.x()), v = static_cast<float>(p.y());
+    const cv::Point2f f = SampleFlowBilinear(forward, u, v);
+    if (seen_valid && std::abs(seen - x_in_cam.z()) <= options_.visible_tolerance * x_in_cam.z() &&
+        move_pixel(u, v, f, x_in_cam.z(), &moved)) {
+      const Eigen::Vector3d x_in_to = cam_to.cam_from_world * x;
+      if (options_.static_snap_px > 0 && x_in_to.z() > 0) {
+        const Eigen::Vector2d still = cam_to.intrinsics.Project(x_in_to);
+        if (std::hypot(still.x() - (u + f.x), still.y() - (v + f.y)) < options_.static_snap_px) {
+          for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = xyz[3 * k + c];
+          kind[k] = CueKind::kStill;
+          continue;
+        }
+      }
+      for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = static_cast<float>(moved[c]);
+      kind[k] = CueKind::kFlow;
       continue;
     }
-    const cv::Point2f f = SampleFlowBilinear(forward, static_cast<float>(p.x()), static_cast<float>(p.y()));
-    const float u1 = static_cast<float>(p.x()) + f.x, v1 = static_cast<float>(p.y()) + f.y;
-    if (!cam_to.intrinsics.InImage(u1, v1)) continue;
-    const cv::Point2f b = SampleFlowBilinear(backward, u1, v1);
-    if (std::hypot(f.x + b.x, f.y + b.y) > options_.max_fb_error_px) continue;
-    const DepthSample z1 = SampleDepth(view_to, u1, v1, edge, static_cast<float>(x_in_cam.z()));
-    if (!z1.z) continue;
-    const Eigen::Vector3d moved = world_from_to * cam_to.intrinsics.Unproject(u1, v1, *z1.z);
-    for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = static_cast<float>(moved[c]);
-    valid[k] = 1;
+    if (!(radius > 0)) continue;
+    // The visible surface within `radius` of x: a window of the projected radius, about 13 x 13 samples.
+    const int half = std::clamp(static_cast<int>(std::ceil(focal * radius / x_in_cam.z())), 1, 48);
+    const int stride = std::max(1, half / 6);
+    mx.clear();
+    my.clear();
+    mz.clear();
+    for (int qy = std::max(0, py - half); qy <= std::min(depth_from.rows - 1, py + half); qy += stride) {
+      for (int qx = std::max(0, px - half); qx <= std::min(depth_from.cols - 1, px + half); qx += stride) {
+        const float d = depth_from.at<float>(qy, qx);
+        if (!(std::isfinite(d) && d > 0)) continue;
+        const Eigen::Vector3d q_in_cam = cam_from.intrinsics.Unproject(qx, qy, d);
+        if ((q_in_cam - x_in_cam).squaredNorm() > radius * radius) continue;
+        if (!move_pixel(static_cast<float>(qx), static_cast<float>(qy), forward.at<cv::Point2f>(qy, qx), d, &moved)) continue;
+        const Eigen::Vector3d motion = moved - world_from_from * q_in_cam;
+        mx.push_back(motion.x());
+        my.push_back(motion.y());
+        mz.push_back(motion.z());
+      }
+    }
+    if (static_cast<int>(mx.size()) < options_.neighbour_min_samples) continue;
+    const Eigen::Vector3d motion(median(mx), median(my), median(mz));
+    for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = static_cast<float>(x[c] + motion[c]);
+    kind[k] = CueKind::kNeighbours;
   }
 }
 

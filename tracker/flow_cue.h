@@ -10,8 +10,17 @@
 //   3. dense DIS optical flow from `from` to `to` at p (bilinear) gives p'; the flow back from `to`
 //      at p' must return within `max_fb_error_px` of p and p' must lie in the image, else no proposal;
 //   4. the depth of `to` at p' (edge-aware, the side nearest z) back-projected by the camera of
-//      `to` is the proposal.
-// The tracker applies it to the queries its static gate judges moving (TrackOptions::flow_cue).
+//      `to` is the proposal (CueKind::kFlow);
+//   5. where p' lies within `static_snap_px` of x projected by the camera of `to` (where x would be
+//      were it still), the images say x did not move: CueKind::kStill, the proposal x itself;
+//   6. where 2. or 3. fails on a query the depth map sees (a hole in it, or the flow's check), the
+//      median motion of the visible surface within `neighbour_radius_m` of x, each of its pixels
+//      moved as in 3.-4. (CueKind::kNeighbours);
+//   7. a query behind the surface its pixel shows (the depth map nearer than z by more than the
+//      tolerance), outside the image or behind the camera is CueKind::kUnseen: no proposal.
+// The tracker applies it to the queries its static gate judges moving (TrackOptions::flow_cue),
+// and holds those kStill and, with `hold_unseen`, kUnseen (models/cpu/README.md: what each part
+// measured on validation videos).
 // Flows are computed once per ordered frame pair; the cue keeps the last few frames and flows it
 // used (the tracker walks the video in order), so its memory does not grow with the video, plus
 // what a FlowStore it is given holds.
@@ -35,7 +44,16 @@ struct FlowCueOptions {
   // network's position (a flow that jumped to another surface); chosen on validation videos
   // (models/cpu/README.md).
   double max_disagreement_m = 0.4;
+  // 5.-7. above, each chosen on validation videos; 0 / false turns a part off (all three off is
+  // the cue of the eleventh session).
+  double static_snap_px = 0.5;
+  double neighbour_radius_m = 0.2;
+  int neighbour_min_samples = 5;
+  bool hold_unseen = true;
 };
+
+// What the cue found for a query (out_xyz is set for kFlow, kNeighbours and kStill).
+enum class CueKind : uint8_t { kNone = 0, kFlow, kNeighbours, kStill, kUnseen };
 
 // Flow fields of one video kept across cues (tracker::FrameCache holds one, so the tracker's methods
 // on a video and its two directions compute each flow once), up to a byte budget; past it flows
@@ -54,9 +72,9 @@ class FlowCue {
   explicit FlowCue(const Sequence& sequence, FlowCueOptions options = {}, FlowStore* store = nullptr);
 
   // Proposals for n world positions xyz[3k..3k+2] at frame `from`, for frame `to` (any two
-  // frames; the tracker asks for neighbours): out_xyz[3k..] and valid[k] (1 where proposed; the
-  // output is left untouched where not).
-  void Propose(int from, int to, const float* xyz, int64_t n, float* out_xyz, uint8_t* valid);
+  // frames; the tracker asks for neighbours): kind[k], and out_xyz[3k..] where kind[k] is kFlow,
+  // kNeighbours or kStill (left untouched elsewhere).
+  void Propose(int from, int to, const float* xyz, int64_t n, float* out_xyz, CueKind* kind);
 
   const FlowCueOptions& Options() const { return options_; }
   // Flow fields this cue computed (not those it took from the store).

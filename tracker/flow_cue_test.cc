@@ -1,8 +1,12 @@
 // Tests of tracker::FlowCue (tracker/flow_cue.h): from GT positions at frame t, its proposals for
-// frame t + 1 follow the moving points, leave the static ones where they are, and it proposes
-// nothing for points occluded at t.
+// frame t + 1 follow the moving points, leave the static ones where they are (most of them found
+// still), it proposes nothing for points occluded at t, and the surface around a point moves it
+// where its own pixel has no depth.
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <map>
+#include <memory>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -30,9 +34,13 @@ Sequence Video(uint64_t seed, int frames, int tracks) {
   return synth::GenerateSequence(options);
 }
 
+bool Proposed(CueKind kind) { return kind == CueKind::kFlow || kind == CueKind::kNeighbours || kind == CueKind::kStill; }
+
 struct CueCounts {
   std::vector<double> moving_error, moving_shift, static_error;
-  long moving = 0, moving_proposed = 0, occluded = 0, occluded_proposed = 0;
+  long moving = 0, moving_proposed = 0, occluded = 0, occluded_own = 0, occluded_unseen = 0;
+  long moving_still = 0, static_points = 0, static_still = 0;
+  std::map<CueKind, long> moving_kinds;
 };
 
 // Every GT point of every frame pair of `seq`, proposed from its GT position at t.
@@ -48,13 +56,15 @@ CueCounts Measure(const Sequence& seq, FlowCue& cue) {
       for (int k = 0; k < 3; ++k) xyz.push_back(gt.Xyz(i, t)[k]);
     }
     out.assign(xyz.size(), 0.f);
-    std::vector<uint8_t> valid(track.size());
-    cue.Propose(t, t + 1, xyz.data(), static_cast<int64_t>(track.size()), out.data(), valid.data());
+    std::vector<CueKind> kind(track.size());
+    cue.Propose(t, t + 1, xyz.data(), static_cast<int64_t>(track.size()), out.data(), kind.data());
     for (size_t r = 0; r < track.size(); ++r) {
       const int i = track[r];
+      const bool is_proposed = Proposed(kind[r]);
       if (gt.Occluded(i, t)) {
         ++c.occluded;
-        c.occluded_proposed += valid[r];
+        c.occluded_own += kind[r] == CueKind::kFlow || kind[r] == CueKind::kStill;
+        c.occluded_unseen += kind[r] == CueKind::kUnseen;
         continue;
       }
       if (gt.Occluded(i, t + 1)) continue;
@@ -62,9 +72,14 @@ CueCounts Measure(const Sequence& seq, FlowCue& cue) {
       const bool moving = shift > 0.02;
       if (moving) {
         ++c.moving;
-        c.moving_proposed += valid[r];
+        c.moving_proposed += is_proposed;
+        c.moving_still += kind[r] == CueKind::kStill;
+        ++c.moving_kinds[kind[r]];
+      } else if (shift < 0.001) {
+        ++c.static_points;
+        c.static_still += kind[r] == CueKind::kStill;
       }
-      if (!valid[r]) continue;
+      if (!is_proposed) continue;
       const Eigen::Vector3f proposed(out[3 * r], out[3 * r + 1], out[3 * r + 2]);
       const double error = (proposed - gt.Xyz(i, t + 1)).cast<double>().norm();
       if (moving) {
@@ -86,22 +101,99 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   const CueCounts c = Measure(seq, cue);
   const double moving_error = Median(c.moving_error), moving_shift = Median(c.moving_shift);
   const double static_error = Median(c.static_error);
-  INFO("moving: " << c.moving_proposed << " of " << c.moving << " proposed, median error " << moving_error
-                  << " m against a median shift of " << moving_shift << " m; static median error " << static_error
-                  << " m; occluded: " << c.occluded_proposed << " of " << c.occluded << " proposed");
+  INFO("moving: " << c.moving_proposed << " of " << c.moving << " proposed (" << c.moving_still
+                  << " found still), median error " << moving_error << " m against a median shift of " << moving_shift
+                  << " m; static: " << c.static_still << " of " << c.static_points << " found still, median error "
+                  << static_error << " m; occluded: " << c.occluded_own << " of " << c.occluded << " by their own flow, "
+                  << c.occluded_unseen << " unseen");
   CHECK(c.moving > 200);
   CHECK(c.occluded > 100);
   // Held still, a moving point's error is its shift, and moved half-way half of it: the cue must
-  // recover most of it (measured: 0.026 m against a median shift of 0.128 m).
+  // recover most of it (measured: 0.032 m against a median shift of 0.149 m; 0.026 against 0.128
+  // without the surface around the points that fail their own check).
   CHECK(moving_error < 0.4 * moving_shift);
   CHECK(c.moving_proposed > 0.5 * c.moving);
-  // A static point stays within millimetres (measured 2.7 mm: depth and flow are exact up to
-  // interpolation); a flow that slid onto a neighbouring surface would put it centimetres off.
+  // A static point stays within millimetres (measured: a median of 0, most being found still, and
+  // 2.7 mm with that part off); a flow that slid onto a neighbouring surface would put it
+  // centimetres off.
   CHECK(static_error < 0.008);
-  // A point occluded at t is not the surface its pixel shows: no proposal, up to occluders
-  // within the 3% depth tolerance (measured 16 of 339; without the depth check, every one).
-  CHECK(c.occluded_proposed < 0.1 * c.occluded);
+  // The images find most static points still (their flow lands within half a pixel of where the
+  // camera of t + 1 sees them: measured 1415 of 1475), and almost no moving one (measured 26 of
+  // 1621); a cue that called every point still, or none, fails one of the two.
+  CHECK(c.static_still > 0.5 * c.static_points);
+  CHECK(c.moving_still < 0.05 * c.moving);
+  // A point occluded at t is not the surface its pixel shows: no proposal from its own flow, up to
+  // occluders within the 3% depth tolerance (measured 16 of 339; without the depth check, every
+  // one). Most are unseen, the surface nearer than the point (measured 252; the tracker holds
+  // them); the rest, where the depth map has nothing or lies behind the point, may take the
+  // surface around them (37).
+  CHECK(c.occluded_own < 0.1 * c.occluded);
+  CHECK(c.occluded_unseen > 0.6 * c.occluded);
   CHECK(cue.FlowsComputed() == 2 * (seq.NumFrames() - 1));
+  // With its parts off (FlowCueOptions), nothing is found still or moved by its neighbours.
+  FlowCueOptions bare;
+  bare.static_snap_px = 0;
+  bare.neighbour_radius_m = 0;
+  FlowCue plain(seq, bare);
+  const CueCounts b = Measure(seq, plain);
+  CHECK(b.static_still == 0);
+  CHECK(b.moving_kinds.count(CueKind::kNeighbours) == 0);
+  CHECK(Median(b.static_error) < 0.008);
+}
+
+TEST_CASE("flow_cue_moves_a_point_without_depth_by_the_surface_around_it", "[tracker]") {
+  const Sequence seq = Video(4245, 4, 512);
+  const TrackSet& gt = *seq.gt;
+  // The same video with a 3 x 3 hole in frame t's depth map at every moving point visible at t
+  // and t + 1: their own pixel now has no depth, the surface around them has.
+  std::vector<FrameData> frames;
+  for (int t = 0; t < seq.NumFrames(); ++t) frames.push_back(seq.Frame(t));
+  std::vector<std::pair<int, int>> holes;  // (frame, track)
+  for (int t = 0; t + 1 < seq.NumFrames(); ++t) {
+    frames[t].depth = frames[t].depth.clone();
+    for (int i = 0; i < gt.num_tracks; ++i) {
+      if (!gt.valid[gt.Index(i, t)] || !gt.valid[gt.Index(i, t + 1)] || gt.Occluded(i, t) || gt.Occluded(i, t + 1)) continue;
+      if ((gt.Xyz(i, t + 1) - gt.Xyz(i, t)).norm() < 0.02) continue;
+      const Eigen::Vector2d uv = seq.cameras[t].intrinsics.Project(seq.cameras[t].cam_from_world * gt.Xyz(i, t).cast<double>());
+      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+      if (u < 1 || v < 1 || u + 1 >= seq.width || v + 1 >= seq.height) continue;
+      frames[t].depth(cv::Rect(u - 1, v - 1, 3, 3)).setTo(std::numeric_limits<float>::quiet_NaN());
+      holes.emplace_back(t, i);
+    }
+  }
+  Sequence holed = seq;
+  holed.frames = std::make_shared<InMemoryFrames>(std::move(frames));
+  auto measure = [&](FlowCueOptions options, long* neighbours) {
+    FlowCue cue(holed, options);
+    std::vector<double> error, shift;
+    *neighbours = 0;
+    for (const auto& [t, i] : holes) {
+      const Eigen::Vector3f x = gt.Xyz(i, t);
+      float out[3] = {0, 0, 0};
+      CueKind kind = CueKind::kNone;
+      cue.Propose(t, t + 1, x.data(), 1, out, &kind);
+      if (kind != CueKind::kNeighbours) continue;
+      ++*neighbours;
+      error.push_back((Eigen::Vector3f(out[0], out[1], out[2]) - gt.Xyz(i, t + 1)).cast<double>().norm());
+      shift.push_back((gt.Xyz(i, t + 1) - x).cast<double>().norm());
+    }
+    return std::make_pair(error, shift);
+  };
+  long neighbours = 0;
+  const auto [error, shift] = measure({}, &neighbours);
+  INFO(neighbours << " of " << holes.size() << " holed moving points moved by their neighbours");
+  REQUIRE(holes.size() > 100);
+  CHECK(neighbours > 0.5 * static_cast<double>(holes.size()));
+  // Held still the error would be the shift; the surface around a point moves with it (one
+  // object), so its motion recovers most of the shift, as the point's own flow does (measured: a
+  // median error of 0.027 m against a median shift of 0.096 m, 728 of the 733 points moved).
+  CHECK(Median(error) < 0.4 * Median(shift));
+  // Without the neighbours the holed points get no proposal.
+  FlowCueOptions bare;
+  bare.neighbour_radius_m = 0;
+  long none = 0;
+  measure(bare, &none);
+  CHECK(none == 0);
 }
 
 TEST_CASE("flow_cue_store_shares_flows_with_the_bits_of_computing_them_again", "[tracker]") {
@@ -112,9 +204,9 @@ TEST_CASE("flow_cue_store_shares_flows_with_the_bits_of_computing_them_again", "
     for (int i = 0; i < gt.num_tracks; ++i) {
       for (int k = 0; k < 3; ++k) xyz.push_back(gt.Xyz(i, from)[k]);
     }
-    std::vector<uint8_t> valid(gt.num_tracks);
-    cue.Propose(from, to, xyz.data(), gt.num_tracks, out.data(), valid.data());
-    return std::make_pair(out, valid);
+    std::vector<CueKind> kind(gt.num_tracks);
+    cue.Propose(from, to, xyz.data(), gt.num_tracks, out.data(), kind.data());
+    return std::make_pair(out, kind);
   };
   FlowStore store;
   FlowCue first(seq, {}, &store), again(seq, {}, &store), alone(seq);
@@ -128,7 +220,7 @@ TEST_CASE("flow_cue_store_shares_flows_with_the_bits_of_computing_them_again", "
   CHECK(propose(alone, 0, 1) == a);
   CHECK(propose(alone, 2, 1) == b);
   CHECK(alone.FlowsComputed() == 4);
-  CHECK(std::count(a.second.begin(), a.second.end(), 1) > 0);
+  CHECK(std::count_if(a.second.begin(), a.second.end(), Proposed) > 0);
   // Past the budget nothing more is kept, and flows are computed anew.
   FlowStore small;
   small.max_bytes = 1;
@@ -148,13 +240,16 @@ TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[
   std::vector<float> xyz = {static_cast<float>(outside.x()), static_cast<float>(outside.y()), static_cast<float>(outside.z()),
                             static_cast<float>(behind.x()),  static_cast<float>(behind.y()),  static_cast<float>(behind.z())};
   std::vector<float> out(6, -7.f);
-  std::vector<uint8_t> valid(2, 1);
-  cue.Propose(0, 1, xyz.data(), 2, out.data(), valid.data());
-  CHECK(valid == std::vector<uint8_t>{0, 0});
+  std::vector<CueKind> kind(2, CueKind::kFlow);
+  cue.Propose(0, 1, xyz.data(), 2, out.data(), kind.data());
+  CHECK(kind == std::vector<CueKind>{CueKind::kUnseen, CueKind::kUnseen});
   CHECK(out == std::vector<float>(6, -7.f));  // left untouched
   FlowCueOptions bad;
   bad.max_disagreement_m = 0;
   CHECK_THROWS_AS(FlowCue(seq, bad), InvalidArgument);
+  FlowCueOptions negative;
+  negative.neighbour_radius_m = -1;
+  CHECK_THROWS_AS(FlowCue(seq, negative), InvalidArgument);
 }
 
 }  // namespace lt3d::tracker

@@ -135,9 +135,10 @@ namespace {
 
 // The queries of `moving` (gate logits > 0) that the cue proposes a position for move there from
 // `before` (frame `from`), in place of the network's motion (`moved`'s position and last motion),
-// unless the proposal is farther than FlowCueOptions::max_disagreement_m from the network's.
+// unless the proposal is farther than FlowCueOptions::max_disagreement_m from the network's; those
+// the cue finds still, and (FlowCueOptions::hold_unseen) those it cannot see, stay at `before`.
 void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, const torch::Tensor& moving,
-                  QueryState* moved, int64_t* steps_moving, int64_t* steps_cue) {
+                  QueryState* moved, TrackStats* counts) {
   const torch::Tensor is_moving = (moving > 0).to(torch::kCPU).contiguous();
   const bool* m = is_moving.data_ptr<bool>();
   const int64_t count = is_moving.size(0);
@@ -145,26 +146,37 @@ void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, c
   for (int64_t a = 0; a < count; ++a) {
     if (m[a]) rows.push_back(a);
   }
-  *steps_moving += static_cast<int64_t>(rows.size());
+  counts->steps_moving += static_cast<int64_t>(rows.size());
   if (rows.empty()) return;
   const torch::Tensor start = before.to(torch::kCPU).contiguous();
   const float* x0 = start.data_ptr<float>();
   std::vector<float> xyz(3 * rows.size()), proposed(3 * rows.size());
   for (size_t r = 0; r < rows.size(); ++r) std::copy(x0 + 3 * rows[r], x0 + 3 * rows[r] + 3, xyz.begin() + 3 * r);
-  std::vector<uint8_t> valid(rows.size(), 0);
-  cue.Propose(from, to, xyz.data(), static_cast<int64_t>(rows.size()), proposed.data(), valid.data());
+  std::vector<CueKind> kind(rows.size(), CueKind::kNone);
+  cue.Propose(from, to, xyz.data(), static_cast<int64_t>(rows.size()), proposed.data(), kind.data());
   torch::Tensor position = moved->position.to(torch::kCPU).clone();
   torch::Tensor motions = moved->motions.to(torch::kCPU).clone();  // [M,H,3], the applied motion last
   float* p = position.data_ptr<float>();
   float* v = motions.data_ptr<float>();
   const int64_t h = motions.size(1);
-  const double max_diff = cue.Options().max_disagreement_m;
+  const FlowCueOptions& options = cue.Options();
+  const double max_diff = options.max_disagreement_m;
   for (size_t r = 0; r < rows.size(); ++r) {
     const int64_t a = rows[r];
+    const bool hold = kind[r] == CueKind::kStill || (kind[r] == CueKind::kUnseen && options.hold_unseen);
+    if (hold) {
+      ++(kind[r] == CueKind::kStill ? counts->steps_cue_still : counts->steps_cue_held);
+      for (int c = 0; c < 3; ++c) {
+        p[3 * a + c] = x0[3 * a + c];
+        v[(a * h + h - 1) * 3 + c] = 0.f;
+      }
+      continue;
+    }
+    if (kind[r] != CueKind::kFlow && kind[r] != CueKind::kNeighbours) continue;
     double diff2 = 0;
     for (int c = 0; c < 3; ++c) diff2 += std::pow(proposed[3 * r + c] - p[3 * a + c], 2);
-    if (!valid[r] || diff2 > max_diff * max_diff) continue;
-    ++*steps_cue;
+    if (diff2 > max_diff * max_diff) continue;
+    ++(kind[r] == CueKind::kFlow ? counts->steps_flow_cue : counts->steps_cue_neighbours);
     for (int c = 0; c < 3; ++c) {
       p[3 * a + c] = proposed[3 * r + c];
       v[(a * h + h - 1) * 3 + c] = proposed[3 * r + c] - x0[3 * a + c];
@@ -308,7 +320,7 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
                    "track {} ({} frames): the frame cache holds the video {} ({} frames); use one cache per video",
                    sequence.name, sequence.NumFrames(), cache.video, cache.num_frames);
   int frames_encoded = 0, frames_reused = 0;
-  int64_t steps_moving = 0, steps_cue = 0;
+  TrackStats cue_counts;
   FlowCue cue(sequence, impl_->options.flow_cue_options, &cache.flows);
   SetUpCpuThread(impl_->options.threads);  // this call's thread may not be the constructor's
   torch::NoGradGuard no_grad;
@@ -385,7 +397,7 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
         const bool gated = fusion && impl_->options.static_gate;
         const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved, gated);
         if (gated && impl_->options.flow_cue && out.moving.defined()) {
-          ApplyFlowCue(cue, time_of[s], time_of[s + 1], sub.position, out.moving, &moved, &steps_moving, &steps_cue);
+          ApplyFlowCue(cue, time_of[s], time_of[s + 1], sub.position, out.moving, &moved, &cue_counts);
         }
         state.position.index_copy_(0, idx, moved.position);
         state.motions.index_copy_(0, idx, moved.motions);
@@ -423,8 +435,11 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
     stats->frames = processed;
     stats->frames_encoded = frames_encoded;
     stats->frames_reused = frames_reused;
-    stats->steps_moving = steps_moving;
-    stats->steps_flow_cue = steps_cue;
+    stats->steps_moving = cue_counts.steps_moving;
+    stats->steps_flow_cue = cue_counts.steps_flow_cue;
+    stats->steps_cue_neighbours = cue_counts.steps_cue_neighbours;
+    stats->steps_cue_still = cue_counts.steps_cue_still;
+    stats->steps_cue_held = cue_counts.steps_cue_held;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats->compression_ratio.assign(ratio_sum.size(), 0.0);
     for (size_t l = 0; l < ratio_sum.size(); ++l) stats->compression_ratio[l] = ratio_frames ? ratio_sum[l] / ratio_frames : 0.0;

@@ -156,8 +156,10 @@ struct TrackStats {
   // Frames this call encoded with the backbone, and frames it took encoded from a FrameCache
   // (its own, for the second direction, or the caller's).
   int frames_encoded = 0, frames_reused = 0;
-  // Query steps the gate judged moving, and those of them the flow cue moved.
-  int64_t steps_moving = 0, steps_flow_cue = 0;
+  // Query steps the gate judged moving, and what the flow cue did with them: moved by the query's
+  // own flow, moved by the surface around it, held as still, held as unseen (the rest took the
+  // network's motion).
+  int64_t steps_moving = 0, steps_flow_cue = 0, steps_cue_neighbours = 0, steps_cue_still = 0, steps_cue_held = 0;
 };
 
 // Frames of one video as the backbone encoded them, kept for reuse: by the time-reversed pass of a
