@@ -5,8 +5,9 @@
 //        (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt), both with POINTS points a frame
 //        and ITERATIONS query-pipeline passes (0: the config's), and the tracker without its gate and
 //        without its 2D-flow cue; inference frames/s with the videos' 256 queries; compression ratio
-//        per level. CUE = SNAP_PX,RADIUS_M,HOLD sets the cue's parts (tracker::FlowCueOptions
-//        static_snap_px, neighbour_radius_m, hold_unseen; 0,0,0 is the eleventh session's cue).
+//        per level. CUE = SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX] sets the cue's parts
+//        (tracker::FlowCueOptions static_snap_px, neighbour_radius_m, hold_unseen, seen_still_px,
+//        seen_still_tolerance, hidden_still_px; 0,0,0,0,0,0 is the eleventh session's cue).
 //   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker,
 //        of the tracker without its 2D-flow cue, and of its stage-1 chaining (the in-process reference)
 //        at 2048 and 8192 points a frame, on 1 and 2 LibTorch threads, 256 queries, best of REPEATS.
@@ -84,11 +85,15 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
   track_options.num_points = points;
   track_options.refine_iterations = iterations;
   if (!cue.empty()) {
-    // SNAP_PX,RADIUS_M,HOLD: the flow cue's parts (tracker::FlowCueOptions), as chosen on validation videos.
+    // SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX]: the flow cue's parts (tracker::FlowCueOptions),
+    // as chosen on validation videos; the last three keep their defaults when left out.
     tracker::FlowCueOptions& o = track_options.flow_cue_options;
     int hold = 1;
-    if (std::sscanf(cue.c_str(), "%lf,%lf,%d", &o.static_snap_px, &o.neighbour_radius_m, &hold) != 3) {
-      throw lt3d::InvalidArgument("CUE: expected SNAP_PX,RADIUS_M,HOLD (e.g. 0.5,0.2,1), got " + cue);
+    const int read = std::sscanf(cue.c_str(), "%lf,%lf,%d,%lf,%lf,%lf", &o.static_snap_px, &o.neighbour_radius_m, &hold,
+                                 &o.seen_still_px, &o.seen_still_tolerance, &o.hidden_still_px);
+    if (read != 3 && read != 6) {
+      throw lt3d::InvalidArgument("CUE: expected SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX] (e.g. 0.5,0.2,1 or "
+                                  "0.5,0.2,1,1.5,0.004,4), got " + cue);
     }
     o.hold_unseen = hold != 0;
   }

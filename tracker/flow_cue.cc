@@ -23,6 +23,9 @@ FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* st
                    "flow cue: static_snap_px and neighbour_radius_m must be >= 0 and neighbour_min_samples >= 1 (got {}, {} "
                    "and {})",
                    options_.static_snap_px, options_.neighbour_radius_m, options_.neighbour_min_samples);
+  LT3D_CHECK_INPUT(options_.seen_still_px >= 0 && options_.seen_still_tolerance >= 0 && options_.hidden_still_px >= 0,
+                   InvalidArgument, "flow cue: seen_still_px, seen_still_tolerance and hidden_still_px must be >= 0 (got {}, {} and {})",
+                   options_.seen_still_px, options_.seen_still_tolerance, options_.hidden_still_px);
 }
 
 const FlowCue::FrameImages& FlowCue::Images(int t) {
@@ -139,9 +142,29 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
     if (seen_valid && std::abs(seen - x_in_cam.z()) <= options_.visible_tolerance * x_in_cam.z() &&
         move_pixel(u, v, f, x_in_cam.z(), &moved)) {
       const Eigen::Vector3d x_in_to = cam_to.cam_from_world * x;
-      if (options_.static_snap_px > 0 && x_in_to.z() > 0) {
+      if (x_in_to.z() > 0) {
+        // Where x would be at `to` were it still (steps 5., 8. and 9.), and the depth map there.
         const Eigen::Vector2d still = cam_to.intrinsics.Project(x_in_to);
-        if (std::hypot(still.x() - (u + f.x), still.y() - (v + f.y)) < options_.static_snap_px) {
+        const double residual = std::hypot(u + f.x - still.x(), v + f.y - still.y());
+        float there = 0;
+        if (cam_to.intrinsics.InImage(still.x(), still.y())) {
+          const int sx = std::clamp(static_cast<int>(std::lround(still.x())), 0, depth_to.cols - 1);
+          const int sy = std::clamp(static_cast<int>(std::lround(still.y())), 0, depth_to.rows - 1);
+          there = depth_to.at<float>(sy, sx);
+        }
+        const bool there_valid = std::isfinite(there) && there > 0;
+        const double z_to = x_in_to.z();
+        if (residual < options_.hidden_still_px && there_valid && there < z_to - options_.visible_tolerance * z_to) {
+          const double landing_z = (cam_to.cam_from_world * moved).z();
+          if (std::abs(landing_z - there) > options_.visible_tolerance * there) {
+            kind[k] = CueKind::kUnseen;  // 9.: the flow was dragged by what hides x
+            continue;
+          }
+        }
+        const bool is_still = residual < options_.static_snap_px ||
+                              (residual < options_.seen_still_px && there_valid &&
+                               std::abs(there - z_to) <= options_.seen_still_tolerance * z_to);  // 5. and 8.
+        if (is_still) {
           for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = xyz[3 * k + c];
           kind[k] = CueKind::kStill;
           continue;

@@ -18,6 +18,14 @@
 //      moved as in 3.-4. (CueKind::kNeighbours);
 //   7. a query behind the surface its pixel shows (the depth map nearer than z by more than the
 //      tolerance), outside the image or behind the camera is CueKind::kUnseen: no proposal.
+//   8. where p' lies within `seen_still_px` of the still position s (5.) and the depth map of `to`
+//      at s is within `seen_still_tolerance` (relative) of x's camera depth at `to`, the surface x
+//      lies on is where x would be were it still: CueKind::kStill. (DIS errs by 0.5-1.5 px on a
+//      static surface; on a slanted one that moved 4. by several cm a frame.)
+//   9. where p' lies within `hidden_still_px` of s, the depth map of `to` at s is nearer than x by
+//      more than the tolerance (x would be hidden at `to` were it still) and p' does not land on
+//      that nearer surface, the flow at p was dragged by what comes to hide x: CueKind::kUnseen.
+//      (A query on the surface that comes nearer lands on it and keeps its flow.)
 // The tracker applies it to the queries its static gate judges moving (TrackOptions::flow_cue),
 // and holds those kStill and, with `hold_unseen`, kUnseen (models/cpu/README.md: what each part
 // measured on validation videos).
@@ -44,12 +52,16 @@ struct FlowCueOptions {
   // network's position (a flow that jumped to another surface); chosen on validation videos
   // (models/cpu/README.md).
   double max_disagreement_m = 0.4;
-  // 5.-7. above, each chosen on validation videos; 0 / false turns a part off (all three off is
-  // the cue of the eleventh session).
+  // 5.-7. above, each chosen on validation videos; 0 / false turns a part off (these three and the
+  // two below off is the cue of the eleventh session).
   double static_snap_px = 0.5;
   double neighbour_radius_m = 0.2;
   int neighbour_min_samples = 5;
   bool hold_unseen = true;
+  // 8. and 9. (the thirteenth session's), chosen on the same validation videos; 0 turns each off.
+  double seen_still_px = 1.5;
+  double seen_still_tolerance = 0.004;
+  double hidden_still_px = 4.0;
 };
 
 // What the cue found for a query (out_xyz is set for kFlow, kNeighbours and kStill).

@@ -39,7 +39,8 @@ bool Proposed(CueKind kind) { return kind == CueKind::kFlow || kind == CueKind::
 struct CueCounts {
   std::vector<double> moving_error, moving_shift, static_error;
   long moving = 0, moving_proposed = 0, occluded = 0, occluded_own = 0, occluded_unseen = 0;
-  long moving_still = 0, static_points = 0, static_still = 0;
+  long moving_still = 0, moving_unseen = 0, static_points = 0, static_still = 0;
+  long hiding = 0, hiding_unseen = 0, hiding_flow = 0;  // static points visible at t, occluded at t + 1
   std::map<CueKind, long> moving_kinds;
 };
 
@@ -67,13 +68,21 @@ CueCounts Measure(const Sequence& seq, FlowCue& cue) {
         c.occluded_unseen += kind[r] == CueKind::kUnseen;
         continue;
       }
-      if (gt.Occluded(i, t + 1)) continue;
       const double shift = (gt.Xyz(i, t + 1) - gt.Xyz(i, t)).cast<double>().norm();
+      if (gt.Occluded(i, t + 1)) {
+        if (shift < 0.001) {
+          ++c.hiding;
+          c.hiding_unseen += kind[r] == CueKind::kUnseen;
+          c.hiding_flow += kind[r] == CueKind::kFlow;
+        }
+        continue;
+      }
       const bool moving = shift > 0.02;
       if (moving) {
         ++c.moving;
         c.moving_proposed += is_proposed;
         c.moving_still += kind[r] == CueKind::kStill;
+        c.moving_unseen += kind[r] == CueKind::kUnseen;
         ++c.moving_kinds[kind[r]];
       } else if (shift < 0.001) {
         ++c.static_points;
@@ -109,7 +118,7 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   CHECK(c.moving > 200);
   CHECK(c.occluded > 100);
   // Held still, a moving point's error is its shift, and moved half-way half of it: the cue must
-  // recover most of it (measured: 0.032 m against a median shift of 0.149 m; 0.026 against 0.128
+  // recover most of it (measured: 0.033 m against a median shift of 0.149 m; 0.026 against 0.128
   // without the surface around the points that fail their own check).
   CHECK(moving_error < 0.4 * moving_shift);
   CHECK(c.moving_proposed > 0.5 * c.moving);
@@ -118,10 +127,12 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   // centimetres off.
   CHECK(static_error < 0.008);
   // The images find most static points still (their flow lands within half a pixel of where the
-  // camera of t + 1 sees them: measured 1415 of 1475), and almost no moving one (measured 26 of
-  // 1621); a cue that called every point still, or none, fails one of the two.
+  // camera of t + 1 sees them, or within 1.5 px where the depth map there still shows their
+  // surface: measured 1449 of 1475; 1415 with the half pixel alone), and few moving ones
+  // (measured 95 of 1621, 26 with the half pixel alone: the cost of 8.); a cue that called every
+  // point still, or none, fails one of the two.
   CHECK(c.static_still > 0.5 * c.static_points);
-  CHECK(c.moving_still < 0.05 * c.moving);
+  CHECK(c.moving_still < 0.1 * c.moving);
   // A point occluded at t is not the surface its pixel shows: no proposal from its own flow, up to
   // occluders within the 3% depth tolerance (measured 16 of 339; without the depth check, every
   // one). Most are unseen, the surface nearer than the point (measured 252; the tracker holds
@@ -134,11 +145,45 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   FlowCueOptions bare;
   bare.static_snap_px = 0;
   bare.neighbour_radius_m = 0;
+  bare.seen_still_px = 0;
+  bare.hidden_still_px = 0;
   FlowCue plain(seq, bare);
   const CueCounts b = Measure(seq, plain);
   CHECK(b.static_still == 0);
   CHECK(b.moving_kinds.count(CueKind::kNeighbours) == 0);
   CHECK(Median(b.static_error) < 0.008);
+}
+
+TEST_CASE("flow_cue_holds_static_points_its_flow_errs_on_and_those_about_to_be_hidden", "[tracker]") {
+  const Sequence seq = Video(4246, 12, 1024);
+  FlowCue with_parts(seq);
+  FlowCueOptions off;  // 8. and 9. off: the twelfth session's cue
+  off.seen_still_px = 0;
+  off.hidden_still_px = 0;
+  FlowCue without(seq, off);
+  const CueCounts c = Measure(seq, with_parts);
+  const CueCounts b = Measure(seq, without);
+  INFO("static found still: " << c.static_still << " of " << c.static_points << " (without 8. and 9.: " << b.static_still
+                              << "); moving found still " << c.moving_still << " (" << b.moving_still << "), unseen "
+                              << c.moving_unseen << " (" << b.moving_unseen << ") of " << c.moving
+                              << "; static points hidden at t + 1: " << c.hiding << ", unseen " << c.hiding_unseen << " ("
+                              << b.hiding_unseen << "), moved by their flow " << c.hiding_flow << " (" << b.hiding_flow << ")");
+  REQUIRE(b.hiding_flow > 10);
+  // 8.: a static point whose flow misses the half-pixel test by under 1.5 px, where the depth map
+  // still shows its surface, is found still (measured 4010 of 4113 static points, 3895 without
+  // 8.); a moving point rarely (100 of 4725, 24 without).
+  CHECK(c.static_still > b.static_still);
+  CHECK(c.moving_still < 0.05 * c.moving);
+  // 9.: a static point that a nearer surface hides at t + 1 is unseen, not moved by the flow that
+  // surface dragged (measured: of 47 such points, 4 moved by their flow and 19 unseen, against 23
+  // and 0 without 9.; the others are found still or get no proposal).
+  CHECK(b.hiding_unseen == 0);
+  CHECK(c.hiding_flow < 0.5 * b.hiding_flow);
+  CHECK(c.hiding_unseen > c.hiding_flow);
+  // A moving point rarely (measured 6 of 4725): those on the surface that comes nearer land on it
+  // and keep their flow.
+  CHECK(c.moving_unseen < 0.05 * c.moving);
+  CHECK(Median(c.static_error) <= Median(b.static_error));
 }
 
 TEST_CASE("flow_cue_moves_a_point_without_depth_by_the_surface_around_it", "[tracker]") {
@@ -250,6 +295,9 @@ TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[
   FlowCueOptions negative;
   negative.neighbour_radius_m = -1;
   CHECK_THROWS_AS(FlowCue(seq, negative), InvalidArgument);
+  FlowCueOptions negative_hidden;
+  negative_hidden.hidden_still_px = -1;
+  CHECK_THROWS_AS(FlowCue(seq, negative_hidden), InvalidArgument);
 }
 
 }  // namespace lt3d::tracker
