@@ -115,6 +115,12 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
     *moved = world_from_to * cam_to.intrinsics.Unproject(u1, v1, *z1.z);
     return true;
   };
+  // The pixel of a depth map nearest to p (clamped to the image) and its depth.
+  auto nearest = [](const cv::Mat& depth, const Eigen::Vector2d& p) {
+    const cv::Point q(std::clamp(static_cast<int>(std::lround(p.x())), 0, depth.cols - 1),
+                      std::clamp(static_cast<int>(std::lround(p.y())), 0, depth.rows - 1));
+    return std::make_pair(q, depth.at<float>(q));
+  };
   const double radius = options_.neighbour_radius_m;
   const double focal = std::sqrt(cam_from.intrinsics.fx * cam_from.intrinsics.fy);
   std::vector<double> mx, my, mz;
@@ -130,9 +136,8 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
     if (!(x_in_cam.z() > 0)) continue;
     const Eigen::Vector2d p = cam_from.intrinsics.Project(x_in_cam);
     if (!cam_from.intrinsics.InImage(p.x(), p.y())) continue;
-    const int px = std::clamp(static_cast<int>(std::lround(p.x())), 0, depth_from.cols - 1);
-    const int py = std::clamp(static_cast<int>(std::lround(p.y())), 0, depth_from.rows - 1);
-    const float seen = depth_from.at<float>(py, px);
+    const auto [pixel, seen] = nearest(depth_from, p);
+    const int px = pixel.x, py = pixel.y;
     const bool seen_valid = std::isfinite(seen) && seen > 0;
     if (seen_valid && seen < x_in_cam.z() - options_.visible_tolerance * x_in_cam.z()) continue;  // behind a surface
     kind[k] = CueKind::kNone;
@@ -146,12 +151,7 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
         // Where x would be at `to` were it still (steps 5., 8. and 9.), and the depth map there.
         const Eigen::Vector2d still = cam_to.intrinsics.Project(x_in_to);
         const double residual = std::hypot(u + f.x - still.x(), v + f.y - still.y());
-        float there = 0;
-        if (cam_to.intrinsics.InImage(still.x(), still.y())) {
-          const int sx = std::clamp(static_cast<int>(std::lround(still.x())), 0, depth_to.cols - 1);
-          const int sy = std::clamp(static_cast<int>(std::lround(still.y())), 0, depth_to.rows - 1);
-          there = depth_to.at<float>(sy, sx);
-        }
+        const float there = cam_to.intrinsics.InImage(still.x(), still.y()) ? nearest(depth_to, still).second : 0.f;
         const bool there_valid = std::isfinite(there) && there > 0;
         const double z_to = x_in_to.z();
         if (residual < options_.hidden_still_px && there_valid && there < z_to - options_.visible_tolerance * z_to) {
