@@ -30,7 +30,7 @@ struct BaselineArgs {
   float max_depth_m = 0;
   std::string pred2d;
   std::string coords = "pixel";
-  std::string dis_preset = "medium";
+  std::string dis_preset = "auto";
   float sigma_px = Oracle2DOptions{}.sigma_px;
   float slip_probability = Oracle2DOptions{}.slip_probability;
   float flow_sigma_m = OracleFlowOptions{}.sigma_m;
@@ -124,7 +124,7 @@ void SetupBaseline(CLI::App& app) {
   app.add_option(
          "--coords", args->coords, "external: .npz coordinates: pixel, raster or normalized")
       ->capture_default_str();
-  app.add_option("--dis-preset", args->dis_preset, "dis: ultrafast, fast or medium")
+  app.add_option("--dis-preset", args->dis_preset, "dis: auto (fine on frames of at most 100,000 pixels, medium above), fine (OpenCV's medium at full resolution with 4 x 4 patches), medium, fast or ultrafast (baselines/dense_flow.h)")
       ->capture_default_str();
   app.add_option("--sigma", args->sigma_px, "oracle2d: Gaussian jitter in pixels")
       ->capture_default_str();

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "apps/commands.h"
+#include "baselines/dense_flow.h"
 #include "core/hdf5_io.h"
 #include "loaders/data_spec.h"
 #include "loaders/registry.h"
@@ -22,6 +23,7 @@ struct TrackArgs {
   tracker::TrackOptions options;
   bool no_static_gate = false;
   bool no_flow_cue = false;
+  std::string flow_preset = "auto";
 };
 
 void RunTrack(TrackArgs& args) {
@@ -29,6 +31,7 @@ void RunTrack(TrackArgs& args) {
   args.options.progress = true;
   args.options.static_gate = !args.no_static_gate;
   args.options.flow_cue = !args.no_flow_cue;
+  args.options.flow_cue_options.dis_preset = ParseDisPreset(args.flow_preset);
   tracker::Tracker model(args.options);
   tracker::TrackStats stats;
   const Prediction prediction = model.Track(sequence, &stats);
@@ -51,6 +54,10 @@ void SetupTrack(CLI::App& app) {
   app.add_flag("--no-flow-cue", args->no_flow_cue,
                "Move the queries the gate judges moving by the network's motion only, not by the 2D-flow cue "
                "(tracker/flow_cue.h; the cue's ablation on the same weights)");
+  app.add_option("--flow-preset", args->flow_preset,
+                 "The flow cue's DIS parameters: auto (fine on frames of at most 100,000 pixels, medium above), fine, "
+                 "medium, fast or ultrafast (baselines/dense_flow.h; medium is the cue before the fourteenth session)")
+      ->capture_default_str();
   app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
       ->check(CLI::IsMember({"cpu", "cuda"}))
       ->capture_default_str();

@@ -121,7 +121,7 @@ TEST_CASE("KLT and DIS lifted with depth stay within their 2D error of the GT 3D
        std::vector<std::pair<std::string, float>>{{"klt", 0.5f}, {"dis", 1.0f}}) {
     const BaselineResult result = RunBaseline(name, seq, options);
     CAPTURE(name);
-    CHECK(result.prediction.method == (name == "klt" ? "klt+bilinear" : "dis-medium+bilinear"));
+    CHECK(result.prediction.method == (name == "klt" ? "klt+bilinear" : "dis-fine+bilinear"));
     const auto [visible, all] = XyzError(result.prediction.tracks, *seq.gt);
     CHECK(visible < bound_px * metres_per_px);
     CHECK(result.tracks_2d.num_tracks == 30);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <utility>
 
 #include <fmt/format.h>
@@ -16,8 +17,10 @@ DisPreset ParseDisPreset(const std::string& name) {
   if (name == "ultrafast") return DisPreset::kUltrafast;
   if (name == "fast") return DisPreset::kFast;
   if (name == "medium") return DisPreset::kMedium;
+  if (name == "fine") return DisPreset::kFine;
+  if (name == "auto") return DisPreset::kAuto;
   throw InvalidArgument(
-      fmt::format("unknown DIS preset '{}' (expected ultrafast, fast or medium)", name));
+      fmt::format("unknown DIS preset '{}' (expected ultrafast, fast, medium, fine or auto)", name));
 }
 
 std::string DisPresetName(DisPreset preset) {
@@ -28,8 +31,37 @@ std::string DisPresetName(DisPreset preset) {
       return "fast";
     case DisPreset::kMedium:
       return "medium";
+    case DisPreset::kFine:
+      return "fine";
+    case DisPreset::kAuto:
+      return "auto";
   }
-  return "medium";
+  return "auto";
+}
+
+DisPreset ResolveDisPreset(DisPreset preset, int width, int height) {
+  if (preset != DisPreset::kAuto) return preset;
+  return int64_t{width} * height <= kDisFineMaxPixels ? DisPreset::kFine : DisPreset::kMedium;
+}
+
+cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset) {
+  switch (preset) {
+    case DisPreset::kUltrafast:
+      return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_ULTRAFAST);
+    case DisPreset::kFast:
+      return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_FAST);
+    case DisPreset::kMedium:
+      return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+    case DisPreset::kFine:
+      break;
+    case DisPreset::kAuto:
+      LT3D_ASSERT(!"MakeDisFlow: resolve kAuto first (ResolveDisPreset)");
+  }
+  cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+  dis->setFinestScale(0);
+  dis->setPatchSize(4);
+  dis->setPatchStride(1);
+  return dis;
 }
 
 std::string DisOptions::Validate() const {
@@ -59,10 +91,7 @@ DisFlowTracker::DisFlowTracker(DisOptions options) : options_(std::move(options)
 }
 
 TrackSet DisFlowTracker::Track(const Sequence& seq, const TrackSet& queries) const {
-  int preset = cv::DISOpticalFlow::PRESET_MEDIUM;
-  if (options_.preset == DisPreset::kUltrafast) preset = cv::DISOpticalFlow::PRESET_ULTRAFAST;
-  if (options_.preset == DisPreset::kFast) preset = cv::DISOpticalFlow::PRESET_FAST;
-  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(preset);
+  const cv::Ptr<cv::DISOpticalFlow> dis = MakeDisFlow(ResolveDisPreset(options_.preset, seq.width, seq.height));
   const float max_fb = options_.max_fb_error_px;
   auto step = [&](const cv::Mat& grey_from,
                   const cv::Mat& grey_to,

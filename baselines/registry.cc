@@ -208,7 +208,7 @@ BaselineResult RunBaseline(const std::string& name,
     DisOptions dis = options.dis;
     dis.progress_label = label;
     tracker = std::make_unique<DisFlowTracker>(dis);
-    method = "dis-" + DisPresetName(dis.preset);
+    method = "dis-" + DisPresetName(ResolveDisPreset(dis.preset, seq.width, seq.height));
   } else if (name == "oracle2d") {
     tracker = std::make_unique<Oracle2DTracker>(queries, options.oracle2d);
   } else {

@@ -58,13 +58,13 @@ TEST_CASE("KLT follows a translating texture within 0.5 px, forward and backward
   }
 }
 
-TEST_CASE("DIS flow chaining follows a translating texture within 1 px (medium preset)") {
+TEST_CASE("DIS flow chaining follows a translating texture within 1 px (medium and fine presets)") {
   const int num_frames = 8;
   const float dx = 1.3f, dy = -0.7f;
   const Sequence seq = MakeSequence(TranslatingFrames(num_frames, dx, dy));
   const TrackSet queries = RandomQueries(40, num_frames, 6);
   for (const auto& [preset, bound] : std::vector<std::pair<DisPreset, float>>{
-           {DisPreset::kMedium, 1.0f}, {DisPreset::kFast, 1.5f}}) {
+           {DisPreset::kFine, 1.0f}, {DisPreset::kMedium, 1.0f}, {DisPreset::kFast, 1.5f}}) {
     DisOptions options;
     options.preset = preset;
     const TrackSet tracks = DisFlowTracker(options).Track(seq, queries);
@@ -138,11 +138,28 @@ TEST_CASE("KLT loses a query whose patch gets covered and keeps its last positio
   }
 }
 
+TEST_CASE("DIS presets: names, and auto picks fine on small frames and medium on large ones") {
+  for (const DisPreset preset : {DisPreset::kUltrafast, DisPreset::kFast, DisPreset::kMedium, DisPreset::kFine, DisPreset::kAuto})
+    CHECK(ParseDisPreset(DisPresetName(preset)) == preset);
+  CHECK_THROWS_WITH(ParseDisPreset("slow"), Catch::Contains("expected ultrafast, fast, medium, fine or auto"));
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 256, 256) == DisPreset::kFine);  // kubric
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 316, 316) == DisPreset::kFine);  // 99,856 pixels
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 317, 316) == DisPreset::kMedium);
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 480, 270) == DisPreset::kMedium);  // pointodyssey-like
+  CHECK(ResolveDisPreset(DisPreset::kMedium, 64, 64) == DisPreset::kMedium);
+  const cv::Ptr<cv::DISOpticalFlow> fine = MakeDisFlow(DisPreset::kFine);
+  CHECK(fine->getFinestScale() == 0);
+  CHECK(fine->getPatchSize() == 4);
+  CHECK(fine->getPatchStride() == 1);
+  CHECK(MakeDisFlow(DisPreset::kMedium)->getFinestScale() == 1);
+}
+
 TEST_CASE("DIS flow chaining marks points covered by a moving occluder occluded") {
   const int num_frames = 8;
   std::vector<FrameData> frames = TranslatingFrames(num_frames, 0.f, 0.f);
-  // A second texture slides in from the left over a static background, 25 px per frame, and
-  // covers (60, 80) from frame 3 on: forward and backward flow disagree there.
+  // A second texture slides in from the left over a static background, 25 px per frame (its
+  // right edge at 25 t), and covers (60, 80) from frame 3 on and (150, 80) from frame 7 on (the
+  // edge lies on it at frame 6): forward and backward flow disagree there.
   const cv::Mat occluder = SmoothTexture(80, 80, 99);
   for (int t = 0; t < num_frames; ++t) {
     const int left = -80 + 25 * t;
@@ -150,14 +167,21 @@ TEST_CASE("DIS flow chaining marks points covered by a moving occluder occluded"
     if (dst.area() == 0) continue;
     occluder(cv::Rect(dst.x - left, 0, dst.width, 80)).copyTo(frames[t].rgb(dst));
   }
+  const Sequence seq = MakeSequence(std::move(frames));
   TrackSet queries(2, num_frames);
   queries.query_frame = {0, 0};
   queries.query_uv = {60, 80, 150, 80};
-  const TrackSet tracks = DisFlowTracker().Track(MakeSequence(std::move(frames)), queries);
-  // Visible until the occluder's edge passes over it (between frames 2 and 3), occluded then.
-  for (int t = 0; t < 3; ++t) CHECK_FALSE(tracks.Occluded(0, t));
-  CHECK(tracks.Occluded(0, 3));
-  for (int t = 0; t < num_frames; ++t) CHECK_FALSE(tracks.Occluded(1, t));
+  for (const DisPreset preset : {DisPreset::kFine, DisPreset::kMedium}) {
+    CAPTURE(DisPresetName(preset));
+    DisOptions options;
+    options.preset = preset;
+    const TrackSet tracks = DisFlowTracker(options).Track(seq, queries);
+    // Visible until the occluder's edge passes over it, occluded then.
+    for (int t = 0; t < 3; ++t) CHECK_FALSE(tracks.Occluded(0, t));
+    CHECK(tracks.Occluded(0, 3));
+    for (int t = 0; t < 6; ++t) CHECK_FALSE(tracks.Occluded(1, t));
+    if (preset == DisPreset::kFine) CHECK(tracks.Occluded(1, 7));
+  }
 }
 
 TrackSet RandomGt(int n, int num_frames, uint64_t seed) {

@@ -5,9 +5,10 @@
 //        (DIR/track.pt) vs chaining its own stage 1 (DIR/sceneflow.pt), both with POINTS points a frame
 //        and ITERATIONS query-pipeline passes (0: the config's), and the tracker without its gate and
 //        without its 2D-flow cue; inference frames/s with the videos' 256 queries; compression ratio
-//        per level. CUE = SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX] sets the cue's parts
-//        (tracker::FlowCueOptions static_snap_px, neighbour_radius_m, hold_unseen, seen_still_px,
-//        seen_still_tolerance, hidden_still_px; 0,0,0,0,0,0 is the eleventh session's cue).
+//        per level. CUE = SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX[,DIS_PRESET]] sets the cue's
+//        parts (tracker::FlowCueOptions static_snap_px, neighbour_radius_m, hold_unseen, seen_still_px,
+//        seen_still_tolerance, hidden_still_px, dis_preset; 0,0,0,0,0,0,medium is the eleventh
+//        session's cue, 0.5,0.2,1,1.5,0.004,4,medium the thirteenth's).
 //   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker,
 //        of the tracker without its 2D-flow cue, and of its stage-1 chaining (the in-process reference)
 //        at 2048 and 8192 points a frame, on 1 and 2 LibTorch threads, 256 queries, best of REPEATS.
@@ -36,6 +37,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "baselines/dense_flow.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -89,12 +91,14 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
     // as chosen on validation videos; the last three keep their defaults when left out.
     tracker::FlowCueOptions& o = track_options.flow_cue_options;
     int hold = 1;
-    const int read = std::sscanf(cue.c_str(), "%lf,%lf,%d,%lf,%lf,%lf", &o.static_snap_px, &o.neighbour_radius_m, &hold,
-                                 &o.seen_still_px, &o.seen_still_tolerance, &o.hidden_still_px);
-    if (read != 3 && read != 6) {
-      throw lt3d::InvalidArgument("CUE: expected SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX] (e.g. 0.5,0.2,1 or "
-                                  "0.5,0.2,1,1.5,0.004,4), got " + cue);
+    char preset[16] = "";
+    const int read = std::sscanf(cue.c_str(), "%lf,%lf,%d,%lf,%lf,%lf,%15s", &o.static_snap_px, &o.neighbour_radius_m,
+                                 &hold, &o.seen_still_px, &o.seen_still_tolerance, &o.hidden_still_px, preset);
+    if (read != 3 && read != 6 && read != 7) {
+      throw lt3d::InvalidArgument("CUE: expected SNAP_PX,RADIUS_M,HOLD[,SEEN_PX,SEEN_TOL,HIDDEN_PX[,DIS_PRESET]] (e.g. "
+                                  "0.5,0.2,1 or 0.5,0.2,1,1.5,0.004,4,medium), got " + cue);
     }
+    if (read == 7) o.dis_preset = lt3d::ParseDisPreset(preset);
     o.hold_unseen = hold != 0;
   }
   tracker::TrackOptions chain_options = track_options;

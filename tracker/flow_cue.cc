@@ -14,6 +14,7 @@ namespace lt3d::tracker {
 
 FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* store)
     : sequence_(sequence), options_(options), store_(store) {
+  options_.dis_preset = ResolveDisPreset(options_.dis_preset, sequence.width, sequence.height);
   LT3D_CHECK_INPUT(options_.max_fb_error_px > 0 && options_.visible_tolerance > 0 && options_.max_disagreement_m > 0,
                    InvalidArgument,
                    "flow cue: max_fb_error_px, visible_tolerance and max_disagreement_m must be > 0 (got {}, {} and {})",
@@ -61,12 +62,19 @@ cv::Mat FlowCue::Depth(int t) {
   return depth;
 }
 
+bool FlowCue::StoreHoldsOurFlows() {
+  if (!store_) return false;
+  if (!store_->flows_preset) store_->flows_preset = options_.dis_preset;
+  return *store_->flows_preset == options_.dis_preset;
+}
+
 const cv::Mat& FlowCue::Flow(int from, int to) {
   const std::pair<int, int> key{from, to};
   for (const auto& [pair, flow] : flows_) {
     if (pair == key) return flow;
   }
-  if (store_) {
+  const bool stored = StoreHoldsOurFlows();
+  if (stored) {
     auto kept = store_->flows.find(key);
     if (kept != store_->flows.end()) {
       if (flows_.size() >= kKeep) flows_.erase(flows_.begin());
@@ -74,15 +82,14 @@ const cv::Mat& FlowCue::Flow(int from, int to) {
       return flows_.back().second;
     }
   }
-  // DIS medium, as the dis baseline (baselines/dense_flow.h).
-  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+  const cv::Ptr<cv::DISOpticalFlow> dis = MakeDisFlow(options_.dis_preset);
   const cv::Mat grey_from = Images(from).grey;  // shares the pixels; Images may evict
   const cv::Mat grey_to = Images(to).grey;
   cv::Mat flow;
   dis->calc(grey_from, grey_to, flow);
   ++flows_computed_;
   const size_t bytes = flow.total() * flow.elemSize();
-  if (store_ && store_->bytes + bytes <= store_->max_bytes) {
+  if (stored && store_->bytes + bytes <= store_->max_bytes) {
     store_->flows.emplace(key, flow);
     store_->bytes += bytes;
   }

@@ -7,7 +7,7 @@
 //   1. project x into the camera of `from`: pixel p, camera depth z;
 //   2. the query must be the surface seen there: the depth map at p (nearest pixel) within
 //      `visible_tolerance` (relative) of z, else no proposal (an occluded query has no 2D flow);
-//   3. dense DIS optical flow from `from` to `to` at p (bilinear) gives p'; the flow back from `to`
+//   3. dense DIS optical flow (`dis_preset`) from `from` to `to` at p (bilinear) gives p'; the flow back from `to`
 //      at p' must return within `max_fb_error_px` of p and p' must lie in the image, else no proposal;
 //   4. the depth of `to` at p' (edge-aware, the side nearest z) back-projected by the camera of
 //      `to` is the proposal (CueKind::kFlow);
@@ -36,11 +36,13 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "baselines/dense_flow.h"
 #include "core/sequence.h"
 
 namespace lt3d::tracker {
@@ -62,6 +64,9 @@ struct FlowCueOptions {
   double seen_still_px = 1.5;
   double seen_still_tolerance = 0.004;
   double hidden_still_px = 4.0;
+  // The DIS parameters of 3. (baselines/dense_flow.h; the cue resolves kAuto for its video's frame
+  // size); kAuto since the fourteenth session, kMedium before (models/cpu/README.md).
+  DisPreset dis_preset = DisPreset::kAuto;
 };
 
 // What the cue found for a query (out_xyz is set for kFlow, kNeighbours and kStill).
@@ -75,6 +80,7 @@ struct FlowStore {
   size_t max_bytes = size_t{256} << 20;
   size_t bytes = 0;
   std::map<std::pair<int, int>, cv::Mat> flows;  // (from, to) -> CV_32FC2
+  std::optional<DisPreset> flows_preset;         // the preset of `flows` (a cue with another keeps none)
   std::map<int, cv::Mat> depths;                 // frame -> CV_32FC1 (a cue with every flow kept reads no frame)
 };
 
@@ -94,6 +100,7 @@ class FlowCue {
 
  private:
   const cv::Mat& Flow(int from, int to);
+  bool StoreHoldsOurFlows();  // the store's flows are of this cue's preset (claims an empty store)
 
   const Sequence& sequence_;
   FlowCueOptions options_;
