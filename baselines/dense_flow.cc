@@ -17,10 +17,11 @@ DisPreset ParseDisPreset(const std::string& name) {
   if (name == "ultrafast") return DisPreset::kUltrafast;
   if (name == "fast") return DisPreset::kFast;
   if (name == "medium") return DisPreset::kMedium;
+  if (name == "medium-full") return DisPreset::kMediumFull;
   if (name == "fine") return DisPreset::kFine;
   if (name == "auto") return DisPreset::kAuto;
   throw InvalidArgument(
-      fmt::format("unknown DIS preset '{}' (expected ultrafast, fast, medium, fine or auto)", name));
+      fmt::format("unknown DIS preset '{}' (expected ultrafast, fast, medium, medium-full, fine or auto)", name));
 }
 
 std::string DisPresetName(DisPreset preset) {
@@ -31,6 +32,8 @@ std::string DisPresetName(DisPreset preset) {
       return "fast";
     case DisPreset::kMedium:
       return "medium";
+    case DisPreset::kMediumFull:
+      return "medium-full";
     case DisPreset::kFine:
       return "fine";
     case DisPreset::kAuto:
@@ -41,7 +44,9 @@ std::string DisPresetName(DisPreset preset) {
 
 DisPreset ResolveDisPreset(DisPreset preset, int width, int height) {
   if (preset != DisPreset::kAuto) return preset;
-  return int64_t{width} * height <= kDisFineMaxPixels ? DisPreset::kFine : DisPreset::kMedium;
+  const int64_t pixels = int64_t{width} * height;
+  if (pixels <= kDisFineMaxPixels) return DisPreset::kFine;
+  return pixels <= kDisMediumFullMaxPixels ? DisPreset::kMediumFull : DisPreset::kMedium;
 }
 
 cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset) {
@@ -52,15 +57,18 @@ cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset) {
       return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_FAST);
     case DisPreset::kMedium:
       return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+    case DisPreset::kMediumFull:
     case DisPreset::kFine:
       break;
     case DisPreset::kAuto:
       LT3D_ASSERT(!"MakeDisFlow: resolve kAuto first (ResolveDisPreset)");
   }
   cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
-  dis->setFinestScale(0);
-  dis->setPatchSize(4);
-  dis->setPatchStride(1);
+  dis->setFinestScale(0);  // both run to full resolution
+  if (preset == DisPreset::kFine) {
+    dis->setPatchSize(4);
+    dis->setPatchStride(1);
+  }
   return dis;
 }
 

@@ -58,13 +58,13 @@ TEST_CASE("KLT follows a translating texture within 0.5 px, forward and backward
   }
 }
 
-TEST_CASE("DIS flow chaining follows a translating texture within 1 px (medium and fine presets)") {
+TEST_CASE("DIS flow chaining follows a translating texture within 1 px (medium, medium-full and fine presets)") {
   const int num_frames = 8;
   const float dx = 1.3f, dy = -0.7f;
   const Sequence seq = MakeSequence(TranslatingFrames(num_frames, dx, dy));
   const TrackSet queries = RandomQueries(40, num_frames, 6);
   for (const auto& [preset, bound] : std::vector<std::pair<DisPreset, float>>{
-           {DisPreset::kFine, 1.0f}, {DisPreset::kMedium, 1.0f}, {DisPreset::kFast, 1.5f}}) {
+           {DisPreset::kFine, 1.0f}, {DisPreset::kMediumFull, 1.0f}, {DisPreset::kMedium, 1.0f}, {DisPreset::kFast, 1.5f}}) {
     DisOptions options;
     options.preset = preset;
     const TrackSet tracks = DisFlowTracker(options).Track(seq, queries);
@@ -138,20 +138,28 @@ TEST_CASE("KLT loses a query whose patch gets covered and keeps its last positio
   }
 }
 
-TEST_CASE("DIS presets: names, and auto picks fine on small frames and medium on large ones") {
-  for (const DisPreset preset : {DisPreset::kUltrafast, DisPreset::kFast, DisPreset::kMedium, DisPreset::kFine, DisPreset::kAuto})
+TEST_CASE("DIS presets: names, and auto picks fine on small frames, medium-full on mid-sized and medium on large ones") {
+  for (const DisPreset preset : {DisPreset::kUltrafast, DisPreset::kFast, DisPreset::kMedium, DisPreset::kMediumFull,
+                                 DisPreset::kFine, DisPreset::kAuto})
     CHECK(ParseDisPreset(DisPresetName(preset)) == preset);
-  CHECK_THROWS_WITH(ParseDisPreset("slow"), Catch::Contains("expected ultrafast, fast, medium, fine or auto"));
+  CHECK_THROWS_WITH(ParseDisPreset("slow"), Catch::Contains("expected ultrafast, fast, medium, medium-full, fine or auto"));
   CHECK(ResolveDisPreset(DisPreset::kAuto, 256, 256) == DisPreset::kFine);  // kubric
   CHECK(ResolveDisPreset(DisPreset::kAuto, 316, 316) == DisPreset::kFine);  // 99,856 pixels
-  CHECK(ResolveDisPreset(DisPreset::kAuto, 317, 316) == DisPreset::kMedium);
-  CHECK(ResolveDisPreset(DisPreset::kAuto, 480, 270) == DisPreset::kMedium);  // pointodyssey-like
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 317, 316) == DisPreset::kMediumFull);
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 480, 270) == DisPreset::kMediumFull);  // pointodyssey-like
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 500, 400) == DisPreset::kMediumFull);  // 200,000 pixels
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 501, 400) == DisPreset::kMedium);
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 960, 540) == DisPreset::kMedium);  // flyingthings, lsfodyssey
   CHECK(ResolveDisPreset(DisPreset::kMedium, 64, 64) == DisPreset::kMedium);
   const cv::Ptr<cv::DISOpticalFlow> fine = MakeDisFlow(DisPreset::kFine);
   CHECK(fine->getFinestScale() == 0);
   CHECK(fine->getPatchSize() == 4);
   CHECK(fine->getPatchStride() == 1);
   CHECK(MakeDisFlow(DisPreset::kMedium)->getFinestScale() == 1);
+  const cv::Ptr<cv::DISOpticalFlow> medium_full = MakeDisFlow(DisPreset::kMediumFull);
+  CHECK(medium_full->getFinestScale() == 0);
+  CHECK(medium_full->getPatchSize() == 8);
+  CHECK(medium_full->getPatchStride() == 3);
 }
 
 TEST_CASE("DIS flow chaining marks points covered by a moving occluder occluded") {
@@ -171,7 +179,7 @@ TEST_CASE("DIS flow chaining marks points covered by a moving occluder occluded"
   TrackSet queries(2, num_frames);
   queries.query_frame = {0, 0};
   queries.query_uv = {60, 80, 150, 80};
-  for (const DisPreset preset : {DisPreset::kFine, DisPreset::kMedium}) {
+  for (const DisPreset preset : {DisPreset::kFine, DisPreset::kMediumFull, DisPreset::kMedium}) {
     CAPTURE(DisPresetName(preset));
     DisOptions options;
     options.preset = preset;
