@@ -124,7 +124,7 @@ void SetupBaseline(CLI::App& app) {
   app.add_option(
          "--coords", args->coords, "external: .npz coordinates: pixel, raster or normalized")
       ->capture_default_str();
-  app.add_option("--dis-preset", args->dis_preset, "dis: auto (fine on frames of at most 100,000 pixels, medium-full up to 200,000, medium above), fine (OpenCV's "
+  app.add_option("--dis-preset", args->dis_preset, "dis: auto (fine on frames of at most 100,000 pixels, medium-full above), fine (OpenCV's "
                  "medium at full resolution with 4 x 4 patches), medium-full (OpenCV's medium at full resolution), medium, "
                  "fast or ultrafast (baselines/dense_flow.h)")
       ->capture_default_str();

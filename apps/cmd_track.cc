@@ -55,9 +55,9 @@ void SetupTrack(CLI::App& app) {
                "Move the queries the gate judges moving by the network's motion only, not by the 2D-flow cue "
                "(tracker/flow_cue.h; the cue's ablation on the same weights)");
   app.add_option("--flow-preset", args->flow_preset,
-                 "The flow cue's DIS parameters: auto (fine on frames of at most 100,000 pixels, medium-full up to "
-                 "200,000, medium above), fine, medium-full, medium, fast or ultrafast (baselines/dense_flow.h; medium "
-                 "is the cue before the fourteenth session)")
+                 "The flow cue's DIS parameters: auto (fine on frames of at most 100,000 pixels, medium-full above), "
+                 "fine, medium-full, medium, fast or ultrafast (baselines/dense_flow.h; medium is the cue before the "
+                 "fourteenth session; on long 960 x 540 videos medium takes about 40% of medium-full's flow time)")
       ->capture_default_str();
   app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
       ->check(CLI::IsMember({"cpu", "cuda"}))

@@ -44,9 +44,7 @@ std::string DisPresetName(DisPreset preset) {
 
 DisPreset ResolveDisPreset(DisPreset preset, int width, int height) {
   if (preset != DisPreset::kAuto) return preset;
-  const int64_t pixels = int64_t{width} * height;
-  if (pixels <= kDisFineMaxPixels) return DisPreset::kFine;
-  return pixels <= kDisMediumFullMaxPixels ? DisPreset::kMediumFull : DisPreset::kMedium;
+  return int64_t{width} * height <= kDisFineMaxPixels ? DisPreset::kFine : DisPreset::kMediumFull;
 }
 
 cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset) {

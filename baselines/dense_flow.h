@@ -21,16 +21,15 @@ namespace lt3d {
 // OpenCV's three presets, lt3d's `medium-full`: OpenCV's medium preset run down to full
 // resolution (finest scale 0, where medium stops at half; its 8 x 8 patches at stride 3), `fine`:
 // the same with 4 x 4 patches at stride 1, and `auto`: fine on frames of at most
-// kDisFineMaxPixels pixels, medium-full up to kDisMediumFullMaxPixels, medium on larger ones. On
+// kDisFineMaxPixels pixels, medium-full on larger ones (medium there before the fifteenth session). On
 // the 256 x 256 kubric validation videos (seeds 1000000-1000007, edge-aware depth) fine lifts DIS
 // chaining's 3D δavg on moving points from 0.196 (medium) to 0.411 (medium-full 0.311): at these
 // sizes medium's half-resolution field with its 8-pixel patches blurs the motion of small
-// objects. Fine costs about 9-16 times medium's time (one thread, a 480 x 270 pair: medium 23 ms,
-// medium-full 43 ms, fine 201-348 ms), which `auto` spends only where frames are small
-// (models/cpu/README.md).
+// objects. Fine costs about 9-16 times medium's time, medium-full about 2-2.6 times (one thread, a
+// 480 x 270 pair: medium 23 ms, medium-full 43 ms, fine 201-348 ms; 960 x 540: 55, 141 and about
+// 1,400 ms), so `auto` spends fine only where frames are small (models/cpu/README.md).
 enum class DisPreset { kUltrafast, kFast, kMedium, kMediumFull, kFine, kAuto };
 inline constexpr int kDisFineMaxPixels = 100000;
-inline constexpr int kDisMediumFullMaxPixels = 200000;
 
 // "ultrafast", "fast", "medium", "medium-full", "fine" or "auto"; InvalidArgument naming the accepted values otherwise.
 DisPreset ParseDisPreset(const std::string& name);

@@ -138,7 +138,7 @@ TEST_CASE("KLT loses a query whose patch gets covered and keeps its last positio
   }
 }
 
-TEST_CASE("DIS presets: names, and auto picks fine on small frames, medium-full on mid-sized and medium on large ones") {
+TEST_CASE("DIS presets: names, and auto picks fine on small frames and medium-full on larger ones") {
   for (const DisPreset preset : {DisPreset::kUltrafast, DisPreset::kFast, DisPreset::kMedium, DisPreset::kMediumFull,
                                  DisPreset::kFine, DisPreset::kAuto})
     CHECK(ParseDisPreset(DisPresetName(preset)) == preset);
@@ -147,9 +147,7 @@ TEST_CASE("DIS presets: names, and auto picks fine on small frames, medium-full 
   CHECK(ResolveDisPreset(DisPreset::kAuto, 316, 316) == DisPreset::kFine);  // 99,856 pixels
   CHECK(ResolveDisPreset(DisPreset::kAuto, 317, 316) == DisPreset::kMediumFull);
   CHECK(ResolveDisPreset(DisPreset::kAuto, 480, 270) == DisPreset::kMediumFull);  // pointodyssey-like
-  CHECK(ResolveDisPreset(DisPreset::kAuto, 500, 400) == DisPreset::kMediumFull);  // 200,000 pixels
-  CHECK(ResolveDisPreset(DisPreset::kAuto, 501, 400) == DisPreset::kMedium);
-  CHECK(ResolveDisPreset(DisPreset::kAuto, 960, 540) == DisPreset::kMedium);  // flyingthings, lsfodyssey
+  CHECK(ResolveDisPreset(DisPreset::kAuto, 960, 540) == DisPreset::kMediumFull);  // flyingthings, lsfodyssey
   CHECK(ResolveDisPreset(DisPreset::kMedium, 64, 64) == DisPreset::kMedium);
   const cv::Ptr<cv::DISOpticalFlow> fine = MakeDisFlow(DisPreset::kFine);
   CHECK(fine->getFinestScale() == 0);
