@@ -25,7 +25,7 @@ namespace lt3d {
 // the 256 x 256 kubric validation videos (seeds 1000000-1000007, edge-aware depth) fine lifts DIS
 // chaining's 3D δavg on moving points from 0.196 (medium) to 0.411 (medium-full 0.311): at these
 // sizes medium's half-resolution field with its 8-pixel patches blurs the motion of small
-// objects. Fine costs about 9-16 times medium's time, medium-full about 2-2.6 times (one thread, a
+// objects. Fine costs about 9-33 times medium's time, medium-full about 2-2.6 times (one thread, a
 // 480 x 270 pair: medium 23 ms, medium-full 43 ms, fine 201-348 ms; 960 x 540: 55, 141 and about
 // 1,400 ms), so `auto` spends fine only where frames are small (models/cpu/README.md).
 enum class DisPreset { kUltrafast, kFast, kMedium, kMediumFull, kFine, kAuto };
