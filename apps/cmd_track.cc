@@ -23,6 +23,7 @@ struct TrackArgs {
   tracker::TrackOptions options;
   bool no_static_gate = false;
   bool no_flow_cue = false;
+  bool no_refind = false;
   std::string flow_preset = "auto";
 };
 
@@ -32,6 +33,7 @@ void RunTrack(TrackArgs& args) {
   args.options.static_gate = !args.no_static_gate;
   args.options.flow_cue = !args.no_flow_cue;
   args.options.flow_cue_options.dis_preset = ParseDisPreset(args.flow_preset);
+  if (args.no_refind) args.options.flow_cue_options.refind_min_ncc = 0;
   tracker::Tracker model(args.options);
   tracker::TrackStats stats;
   const Prediction prediction = model.Track(sequence, &stats);
@@ -54,6 +56,9 @@ void SetupTrack(CLI::App& app) {
   app.add_flag("--no-flow-cue", args->no_flow_cue,
                "Move the queries the gate judges moving by the network's motion only, not by the 2D-flow cue "
                "(tracker/flow_cue.h; the cue's ablation on the same weights)");
+  app.add_flag("--no-refind", args->no_refind,
+               "Never put a query back at its query point where the camera sees it there and its first appearance "
+               "matches (the flow cue's step 10., tracker/flow_cue.h; its ablation on the same weights)");
   app.add_option("--flow-preset", args->flow_preset,
                  "The flow cue's DIS parameters: auto (fine on frames of at most 100,000 pixels, medium-full above), "
                  "fine, medium-full, medium, fast or ultrafast (baselines/dense_flow.h; medium is the cue before the "

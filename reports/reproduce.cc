@@ -494,6 +494,7 @@ void RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCac
                             {"query_steps_cue_neighbours", stats.steps_cue_neighbours},
                             {"query_steps_cue_still", stats.steps_cue_still},
                             {"query_steps_cue_unseen_held", stats.steps_cue_held},
+                            {"query_steps_refound", stats.steps_refound},
                             {"compression_ratio_per_level", stats.compression_ratio}};
   WriteFileAtomic(stats_path, j.dump(2) + "\n");
   Hdf5WriteOptions wo;

@@ -27,6 +27,14 @@ FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* st
   LT3D_CHECK_INPUT(options_.seen_still_px >= 0 && options_.seen_still_tolerance >= 0 && options_.hidden_still_px >= 0,
                    InvalidArgument, "flow cue: seen_still_px, seen_still_tolerance and hidden_still_px must be >= 0 (got {}, {} and {})",
                    options_.seen_still_px, options_.seen_still_tolerance, options_.hidden_still_px);
+  LT3D_CHECK_INPUT(options_.refind_min_ncc >= 0 && options_.refind_min_ncc <= 1 && options_.refind_margin >= 0 &&
+                       options_.refind_tolerance > 0 && options_.refind_half_px >= 1 && options_.refind_half_px <= 16 &&
+                       options_.refind_min_std >= 0,
+                   InvalidArgument,
+                   "flow cue: refind_min_ncc must be in [0, 1], refind_margin and refind_min_std >= 0, refind_tolerance > 0 "
+                   "and refind_half_px in [1, 16] (got {}, {}, {}, {} and {})",
+                   options_.refind_min_ncc, options_.refind_margin, options_.refind_min_std, options_.refind_tolerance,
+                   options_.refind_half_px);
 }
 
 const FlowCue::FrameImages& FlowCue::Images(int t) {
@@ -60,6 +68,83 @@ cv::Mat FlowCue::Depth(int t) {
     store_->bytes += bytes;
   }
   return depth;
+}
+
+bool FlowCue::Patch(const cv::Mat& grey, const Eigen::Vector2d& p, float* out) const {
+  const int h = options_.refind_half_px;
+  if (!(p.x() >= h && p.y() >= h && p.x() <= grey.cols - 1 - h && p.y() <= grey.rows - 1 - h)) return false;
+  const int x0 = std::min(static_cast<int>(std::floor(p.x())), grey.cols - 2);
+  const int y0 = std::min(static_cast<int>(std::floor(p.y())), grey.rows - 2);
+  const double ax = p.x() - x0, ay = p.y() - y0;
+  double sum = 0;
+  int k = 0;
+  for (int dy = -h; dy <= h; ++dy) {
+    for (int dx = -h; dx <= h; ++dx) {
+      // Bilinear at p + (dx, dy); the 2 x 2 block stays inside the image (p is h from each side).
+      const int x = std::clamp(x0 + dx, 0, grey.cols - 2), y = std::clamp(y0 + dy, 0, grey.rows - 2);
+      const uint8_t* r0 = grey.ptr<uint8_t>(y);
+      const uint8_t* r1 = grey.ptr<uint8_t>(y + 1);
+      const double value = (1 - ay) * ((1 - ax) * r0[x] + ax * r0[x + 1]) + ay * ((1 - ax) * r1[x] + ax * r1[x + 1]);
+      out[k++] = static_cast<float>(value);
+      sum += value;
+    }
+  }
+  const double mean = sum / k;
+  double norm2 = 0;
+  for (int i = 0; i < k; ++i) norm2 += (out[i] - mean) * (out[i] - mean);
+  if (!(std::sqrt(norm2 / k) >= std::max(options_.refind_min_std, 1e-6))) return false;
+  const double scale = 1 / std::sqrt(norm2);
+  for (int i = 0; i < k; ++i) out[i] = static_cast<float>((out[i] - mean) * scale);
+  return true;
+}
+
+std::vector<float> FlowCue::Appearances(int t, const float* xyz, int64_t n) {
+  const int size = PatchSize();
+  std::vector<float> out(static_cast<size_t>(n) * size, 0.f);
+  const Camera& cam = sequence_.cameras.at(t);
+  const cv::Mat grey = Images(t).grey;
+  for (int64_t k = 0; k < n; ++k) {
+    const Eigen::Vector3d x_in_cam = cam.cam_from_world * Eigen::Vector3d(xyz[3 * k], xyz[3 * k + 1], xyz[3 * k + 2]);
+    float* patch = out.data() + k * size;
+    if (!(x_in_cam.z() > 0) || !Patch(grey, cam.intrinsics.Project(x_in_cam), patch)) std::fill_n(patch, size, 0.f);
+  }
+  return out;
+}
+
+void FlowCue::Refind(int t, const float* query_xyz, const float* xyz, const float* appearance, int64_t n,
+                     uint8_t* refound) {
+  std::fill_n(refound, n, uint8_t{0});
+  if (!(options_.refind_min_ncc > 0) || n == 0) return;
+  const int size = PatchSize();
+  const Camera& cam = sequence_.cameras.at(t);
+  const cv::Mat grey = Images(t).grey;
+  const cv::Mat depth = Depth(t);
+  std::vector<float> patch(size);
+  auto ncc = [&](const float* a) {
+    double dot = 0;
+    for (int i = 0; i < size; ++i) dot += a[i] * patch[i];
+    return dot;
+  };
+  for (int64_t k = 0; k < n; ++k) {
+    const float* first = appearance + k * size;
+    if (std::all_of(first, first + size, [](float a) { return a == 0.f; })) continue;  // no first appearance
+    const Eigen::Vector3d q(query_xyz[3 * k], query_xyz[3 * k + 1], query_xyz[3 * k + 2]);
+    const Eigen::Vector3d x(xyz[3 * k], xyz[3 * k + 1], xyz[3 * k + 2]);
+    if ((x - q).squaredNorm() < 1e-12) continue;  // at its query point already
+    const Eigen::Vector3d q_in_cam = cam.cam_from_world * q;
+    if (!(q_in_cam.z() > 0)) continue;
+    const Eigen::Vector2d s = cam.intrinsics.Project(q_in_cam);
+    if (!Patch(grey, s, patch.data())) continue;
+    const cv::Point pixel(static_cast<int>(std::lround(s.x())), static_cast<int>(std::lround(s.y())));
+    const float seen = depth.at<float>(pixel);
+    if (!(std::isfinite(seen) && std::abs(seen - q_in_cam.z()) <= options_.refind_tolerance * q_in_cam.z())) continue;
+    const double at_query = ncc(first);
+    if (at_query < options_.refind_min_ncc) continue;
+    double at_current = -1;
+    const Eigen::Vector3d x_in_cam = cam.cam_from_world * x;
+    if (x_in_cam.z() > 0 && Patch(grey, cam.intrinsics.Project(x_in_cam), patch.data())) at_current = ncc(first);
+    if (at_query >= at_current + options_.refind_margin) refound[k] = 1;
+  }
 }
 
 bool FlowCue::StoreHoldsOurFlows() {

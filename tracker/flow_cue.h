@@ -26,9 +26,17 @@
 //      more than the tolerance (x would be hidden at `to` were it still) and p' does not land on
 //      that nearer surface, the flow at p was dragged by what comes to hide x: CueKind::kUnseen.
 //      (A query on the surface that comes nearer lands on it and keeps its flow.)
-// The tracker applies it to the queries its static gate judges moving (TrackOptions::flow_cue),
-// and holds those kStill and, with `hold_unseen`, kUnseen (models/cpu/README.md: what each part
-// measured on validation videos).
+//  10. Refind (the sixteenth session's; `lt3d track --no-refind` turns it off), for a query the
+//      tracker has moved off its query point q: where q, seen by the camera of `to`, lies on the surface
+//      the depth map shows there (within `refind_tolerance`, relative) and the grey patch around
+//      it matches the query's first appearance (its patch at the query frame, zero-mean normalised
+//      cross-correlation) by at least `refind_min_ncc` and by `refind_margin` more than the patch
+//      around the query's current position does, the query is back at q: a static point the
+//      chain let drift, found again where it is seen.
+// The tracker applies 1.-9. to the queries its static gate judges moving (TrackOptions::flow_cue),
+// and holds those kStill and, with `hold_unseen`, kUnseen; it applies 10. (Refind) after every
+// step to every query, the gate's holds included (models/cpu/README.md: what each part measured
+// on validation videos).
 // Flows are computed once per ordered frame pair; the cue keeps the last few frames and flows it
 // used (the tracker walks the video in order), so its memory does not grow with the video, plus
 // what a FlowStore it is given holds.
@@ -40,6 +48,7 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "baselines/dense_flow.h"
@@ -64,6 +73,14 @@ struct FlowCueOptions {
   double seen_still_px = 1.5;
   double seen_still_tolerance = 0.004;
   double hidden_still_px = 4.0;
+  // 10.: 0 for refind_min_ncc turns it off. Patches are (2 refind_half_px + 1)^2 grey pixels; a
+  // first appearance flatter than `refind_min_std` grey levels (standard deviation) is never
+  // re-found.
+  double refind_min_ncc = 0.9;
+  double refind_margin = 0.1;
+  double refind_tolerance = 0.01;
+  int refind_half_px = 4;
+  double refind_min_std = 2.0;
   // The DIS parameters of 3. (baselines/dense_flow.h; the cue resolves kAuto for its video's frame
   // size); kAuto since the fourteenth session, kMedium before (models/cpu/README.md).
   DisPreset dis_preset = DisPreset::kAuto;
@@ -94,6 +111,16 @@ class FlowCue {
   // kNeighbours or kStill (left untouched elsewhere).
   void Propose(int from, int to, const float* xyz, int64_t n, float* out_xyz, CueKind* kind);
 
+  // 10.: the first appearances of n queries, world positions xyz[3k..] at frame t (their query
+  // frame): (2 refind_half_px + 1)^2 floats each, zero-mean and of unit norm; all zero where the
+  // patch leaves the image, lies behind the camera or is flatter than refind_min_std.
+  std::vector<float> Appearances(int t, const float* xyz, int64_t n);
+  // 10.: for n queries at frame t, query points query_xyz[3k..], current positions xyz[3k..] and
+  // first appearances appearance[k * PatchSize()..]: refound[k] = 1 where the query is back at its
+  // query point, else 0.
+  void Refind(int t, const float* query_xyz, const float* xyz, const float* appearance, int64_t n, uint8_t* refound);
+  int PatchSize() const { return (2 * options_.refind_half_px + 1) * (2 * options_.refind_half_px + 1); }
+
   const FlowCueOptions& Options() const { return options_; }
   // Flow fields this cue computed (not those it took from the store).
   int FlowsComputed() const { return flows_computed_; }
@@ -109,6 +136,9 @@ class FlowCue {
   };
   const FrameImages& Images(int t);
   cv::Mat Depth(int t);  // from the store when it holds it
+  // The grey patch around pixel p of `grey`, zero-mean and of unit norm, into out (PatchSize());
+  // false where it leaves the image or its standard deviation is below refind_min_std.
+  bool Patch(const cv::Mat& grey, const Eigen::Vector2d& p, float* out) const;
   // Most recent last; at most kKeep each.
   static constexpr size_t kKeep = 4;
   std::vector<std::pair<std::pair<int, int>, cv::Mat>> flows_;

@@ -1,7 +1,7 @@
 // Tests of tracker::FlowCue (tracker/flow_cue.h): from GT positions at frame t, its proposals for
 // frame t + 1 follow the moving points, leave the static ones where they are (most of them found
-// still), it proposes nothing for points occluded at t, and the surface around a point moves it
-// where its own pixel has no depth.
+// still), it proposes nothing for points occluded at t, the surface around a point moves it
+// where its own pixel has no depth, and a drifted static query is found again at its query point.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -274,6 +274,87 @@ TEST_CASE("flow_cue_store_shares_flows_with_the_bits_of_computing_them_again", "
   CHECK(small.flows.empty());
 }
 
+TEST_CASE("flow_cue_refinds_a_drifted_static_query_where_it_is_seen_and_no_moving_one", "[tracker]") {
+  const Sequence seq = Video(4247, 12, 512);
+  const TrackSet& gt = *seq.gt;
+  // Queries: the tracks seen at frame 0, their first appearances read there.
+  std::vector<int> track;
+  std::vector<float> query;
+  for (int i = 0; i < gt.num_tracks; ++i) {
+    if (!gt.valid[gt.Index(i, 0)] || gt.Occluded(i, 0)) continue;
+    track.push_back(i);
+    for (int k = 0; k < 3; ++k) query.push_back(gt.Xyz(i, 0)[k]);
+  }
+  const auto n = static_cast<int64_t>(track.size());
+  struct Counts {
+    long static_seen = 0, static_refound = 0, static_hidden = 0, hidden_refound = 0, moving = 0, moving_refound = 0;
+    long at_query_refound = 0, with_appearance = 0;
+  };
+  auto measure = [&](const FlowCueOptions& options) {
+    FlowCue cue(seq, options);
+    const std::vector<float> first = cue.Appearances(0, query.data(), n);
+    Counts c;
+    for (int64_t r = 0; r < n; ++r) {
+      c.with_appearance += std::any_of(first.begin() + r * cue.PatchSize(), first.begin() + (r + 1) * cue.PatchSize(),
+                                       [](float a) { return a != 0.f; });
+    }
+    for (int t = 1; t < seq.NumFrames(); ++t) {
+      // Static queries 15 cm off their query point (a chain that drifted), moving ones at their GT
+      // position (tracked right), each once at its query point too.
+      std::vector<float> xyz(3 * n);
+      std::vector<int> role(n, 0);  // 1 static seen, 2 static hidden, 3 moving seen
+      for (int64_t r = 0; r < n; ++r) {
+        const int i = track[r];
+        const double shift = (gt.Xyz(i, t) - gt.Xyz(i, 0)).cast<double>().norm();
+        const bool seen = gt.valid[gt.Index(i, t)] && !gt.Occluded(i, t);
+        for (int k = 0; k < 3; ++k) xyz[3 * r + k] = gt.Xyz(i, t)[k];
+        if (shift < 0.001) {
+          xyz[3 * r] += 0.15f;
+          role[r] = seen ? 1 : 2;
+        } else if (shift > 0.05 && seen) {
+          role[r] = 3;
+        }
+      }
+      std::vector<uint8_t> refound(n), at_query(n);
+      cue.Refind(t, query.data(), xyz.data(), first.data(), n, refound.data());
+      cue.Refind(t, query.data(), query.data(), first.data(), n, at_query.data());
+      for (int64_t r = 0; r < n; ++r) {
+        c.at_query_refound += at_query[r];
+        if (role[r] == 1) ++c.static_seen, c.static_refound += refound[r];
+        if (role[r] == 2) ++c.static_hidden, c.hidden_refound += refound[r];
+        if (role[r] == 3) ++c.moving, c.moving_refound += refound[r];
+      }
+    }
+    return c;
+  };
+  const Counts c = measure({});
+  INFO("of " << n << " queries " << c.with_appearance << " have a first appearance; re-found: static seen "
+             << c.static_refound << " of " << c.static_seen << ", static hidden " << c.hidden_refound << " of "
+             << c.static_hidden << ", moving (tracked right) " << c.moving_refound << " of " << c.moving);
+  REQUIRE(c.with_appearance > n / 2);
+  REQUIRE(c.static_seen > 1000);
+  REQUIRE(c.moving > 1000);
+  // A static query the chain moved off its point is found again where the camera sees it
+  // (measured: 900 of 2105; 49 at 2 cm off, 1337 at 60 cm: the patch where it went must match its
+  // first appearance worse by the 0.1 margin, which a smooth texture a few pixels off does not);
+  // one that never moved is left alone.
+  CHECK(c.static_refound > 0.3 * c.static_seen);
+  CHECK(c.at_query_refound == 0);
+  // A moving query tracked right stays where it is (measured 3 of 2052): its query point shows
+  // another surface, or the same one shifted, which matches its first appearance worse than where
+  // it went. Pulling every query back, or none, fails one of these.
+  CHECK(c.moving_refound < 0.05 * c.moving);
+  // A static query hidden at t is not re-found through what hides it (measured 0 of 139).
+  REQUIRE(c.static_hidden > 50);
+  CHECK(c.hidden_refound < 0.1 * c.static_hidden);
+  // Off (refind_min_ncc 0), nothing is re-found.
+  FlowCueOptions off;
+  off.refind_min_ncc = 0;
+  const Counts o = measure(off);
+  CHECK(o.static_refound == 0);
+  CHECK(o.moving_refound == 0);
+}
+
 TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[tracker]") {
   const Sequence seq = Video(4243, 2, 8);
   FlowCue cue(seq);
@@ -295,6 +376,12 @@ TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[
   FlowCueOptions negative;
   negative.neighbour_radius_m = -1;
   CHECK_THROWS_AS(FlowCue(seq, negative), InvalidArgument);
+  FlowCueOptions bad_refind;
+  bad_refind.refind_min_ncc = 1.5;
+  CHECK_THROWS_AS(FlowCue(seq, bad_refind), InvalidArgument);
+  bad_refind.refind_min_ncc = 0.9;
+  bad_refind.refind_half_px = 0;
+  CHECK_THROWS_AS(FlowCue(seq, bad_refind), InvalidArgument);
   FlowCueOptions negative_hidden;
   negative_hidden.hidden_still_px = -1;
   CHECK_THROWS_AS(FlowCue(seq, negative_hidden), InvalidArgument);

@@ -186,6 +186,37 @@ void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, c
   moved->motions = motions.to(moved->motions.device());
 }
 
+// Flow-cue step 10. (tracker/flow_cue.h) at frame t for the `active` queries (rows of `moved`):
+// those back at their query point go there, their last motion zero.
+void RefindQueries(FlowCue& cue, int t, const TrackSet& gt, const std::vector<int64_t>& active,
+                   const std::vector<float>& appearance, QueryState* moved, TrackStats* counts) {
+  torch::Tensor position = moved->position.to(torch::kCPU).contiguous().clone();
+  float* p = position.data_ptr<float>();
+  const auto m = static_cast<int64_t>(active.size());
+  const int size = cue.PatchSize();
+  std::vector<float> query(3 * m), first(static_cast<size_t>(m) * size);
+  for (int64_t a = 0; a < m; ++a) {
+    std::copy_n(&gt.query_xyz[3 * active[a]], 3, query.data() + 3 * a);
+    std::copy_n(appearance.data() + active[a] * size, size, first.data() + a * size);
+  }
+  std::vector<uint8_t> refound(m);
+  cue.Refind(t, query.data(), p, first.data(), m, refound.data());
+  if (std::none_of(refound.begin(), refound.end(), [](uint8_t r) { return r != 0; })) return;
+  torch::Tensor motions = moved->motions.to(torch::kCPU).contiguous().clone();
+  float* v = motions.data_ptr<float>();
+  const int64_t h = motions.size(1);
+  for (int64_t a = 0; a < m; ++a) {
+    if (!refound[a]) continue;
+    ++counts->steps_refound;
+    for (int c = 0; c < 3; ++c) {
+      p[3 * a + c] = query[3 * a + c];
+      v[(a * h + h - 1) * 3 + c] = 0.f;
+    }
+  }
+  moved->position = position.to(moved->position.device());
+  moved->motions = motions.to(moved->motions.device());
+}
+
 }  // namespace
 
 std::filesystem::path DefaultCheckpoint() { return std::filesystem::path(LT3D_MODELS_DIR) / "cpu" / "track.pt"; }
@@ -343,6 +374,24 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
     const int t0 = std::clamp(gt.query_frame[i], 0, num_frames - 1);
     prediction.tracks.Xyz(i, t0) = Eigen::Map<const Eigen::Vector3f>(&gt.query_xyz[3 * i]);
   }
+  // Flow-cue step 10. (tracker/flow_cue.h): each query's first appearance, read at its query frame.
+  const bool gated = fusion && impl_->options.static_gate;
+  const bool refind = gated && impl_->options.flow_cue && cue.Options().refind_min_ncc > 0;
+  std::vector<float> appearance;
+  if (refind) {
+    appearance.assign(static_cast<size_t>(n) * cue.PatchSize(), 0.f);
+    std::map<int, std::vector<int>> by_frame;
+    for (int i = 0; i < n; ++i) by_frame[std::clamp(gt.query_frame[i], 0, num_frames - 1)].push_back(i);
+    for (const auto& [t, tracks] : by_frame) {
+      std::vector<float> xyz;
+      for (int i : tracks) xyz.insert(xyz.end(), &gt.query_xyz[3 * i], &gt.query_xyz[3 * i] + 3);
+      const std::vector<float> patches = cue.Appearances(t, xyz.data(), static_cast<int64_t>(tracks.size()));
+      const size_t size = cue.PatchSize();
+      for (size_t j = 0; j < tracks.size(); ++j) {
+        std::copy_n(patches.data() + j * size, size, appearance.data() + static_cast<size_t>(tracks[j]) * size);
+      }
+    }
+  }
   std::unique_ptr<Progress> progress;
   if (impl_->options.progress && !IsQuiet()) progress = std::make_unique<Progress>("track " + sequence.name, 2L * num_frames);
   // direction +1: frames t0..end; -1: frames t0..0 (the time-reversed pass).
@@ -394,11 +443,11 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
                        state.appearance0.index_select(0, idx), state.ring.index_select(0, idx),
                        state.age.index_select(0, idx)};
         QueryState moved;
-        const bool gated = fusion && impl_->options.static_gate;
         const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved, gated);
         if (gated && impl_->options.flow_cue && out.moving.defined()) {
           ApplyFlowCue(cue, time_of[s], time_of[s + 1], sub.position, out.moving, &moved, &cue_counts);
         }
+        if (refind) RefindQueries(cue, time_of[s + 1], gt, active, appearance, &moved, &cue_counts);
         state.position.index_copy_(0, idx, moved.position);
         state.motions.index_copy_(0, idx, moved.motions);
         state.appearance0.index_copy_(0, idx, moved.appearance0);
@@ -440,6 +489,7 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
     stats->steps_cue_neighbours = cue_counts.steps_cue_neighbours;
     stats->steps_cue_still = cue_counts.steps_cue_still;
     stats->steps_cue_held = cue_counts.steps_cue_held;
+    stats->steps_refound = cue_counts.steps_refound;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats->compression_ratio.assign(ratio_sum.size(), 0.0);
     for (size_t l = 0; l < ratio_sum.size(); ++l) stats->compression_ratio[l] = ratio_frames ? ratio_sum[l] / ratio_frames : 0.0;

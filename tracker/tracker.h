@@ -160,6 +160,8 @@ struct TrackStats {
   // own flow, moved by the surface around it, held as still, held as unseen (the rest took the
   // network's motion).
   int64_t steps_moving = 0, steps_flow_cue = 0, steps_cue_neighbours = 0, steps_cue_still = 0, steps_cue_held = 0;
+  // Query steps after which the cue's step 10. put a query back at its query point.
+  int64_t steps_refound = 0;
 };
 
 // Frames of one video as the backbone encoded them, kept for reuse: by the time-reversed pass of a
