@@ -409,17 +409,23 @@ std::vector<Table> BuildPaperTables(const HarnessSummaries& s, const TableContex
                                                             {{"delta_avg_occluded", "3D δ occ"}, "seed3d"}},
                                                            "3D ");
     Table t = MakeTable("ablations", "Ablations of the tracker", "kubric", cols, ctx);
-    const std::vector<std::tuple<std::string, std::string, Values>> rows = {
-        {"multiple appearances + motion prior", "tracker", {93.4, 87.0, 60.8, 73.1, 44.0}},
-        {"multiple appearances, no motion prior", "tracker-no-motion-prior", {92.9, 86.0, 57.9, 71.6, 40.5}},
-        {"single appearance", "tracker-single-appearance", {91.3, 83.5, 52.7, 61.6, 29.8}},
-        {"without smoothness loss", "tracker-no-smoothness", {92.4, 83.0, 55.3, 55.3, 30.0}},
-        {"with rigidity + isometry losses", "tracker", {93.4, 86.8, 60.9, 73.1, 44.4}}};
-    for (const auto& [label, id, values] : rows) t.rows.push_back(MakeRow(label, label, values, id, "kubric", cols, s, ctx));
-    // lt3d's own addition (models/cpu/README.md): the paper has no such row.
-    t.rows.push_back(MakeRow("without the 2D-flow cue (lt3d's addition; same weights)", "", {}, "tracker-no-flow-cue",
-                             "kubric", cols, s, ctx));
-    t.rows.push_back(MakeRow("without the static gate or the flow cue (lt3d's additions; the paper's design)", "", {},
+    // The paper's switches on the network alone: every lt3d row of this block runs without lt3d's
+    // 2D-flow cue (the paper has none), so the first row is the full model's weights without it
+    // (tracker-no-flow-cue) and each ablation compares with it.
+    const std::vector<std::tuple<std::string, std::string, std::string, Values>> rows = {
+        {"multiple appearances + motion prior", "multiple appearances + motion prior (network alone, no flow cue)",
+         "tracker-no-flow-cue", {93.4, 87.0, 60.8, 73.1, 44.0}},
+        {"multiple appearances, no motion prior", "multiple appearances, no motion prior (network alone)",
+         "tracker-no-motion-prior", {92.9, 86.0, 57.9, 71.6, 40.5}},
+        {"single appearance", "single appearance (network alone)", "tracker-single-appearance", {91.3, 83.5, 52.7, 61.6, 29.8}},
+        {"without smoothness loss", "without smoothness loss (network alone)", "tracker-no-smoothness",
+         {92.4, 83.0, 55.3, 55.3, 30.0}},
+        {"with rigidity + isometry losses", "with rigidity + isometry losses (network alone: lt3d's full model)",
+         "tracker-no-flow-cue", {93.4, 86.8, 60.9, 73.1, 44.4}}};
+    for (const auto& [paper, label, id, values] : rows) t.rows.push_back(MakeRow(label, paper, values, id, "kubric", cols, s, ctx));
+    // lt3d's own additions (models/cpu/README.md): the paper has no such rows.
+    t.rows.push_back(MakeRow("the shipped tracker: the full model with lt3d's 2D-flow cue", "", {}, "tracker", "kubric", cols, s, ctx));
+    t.rows.push_back(MakeRow("without the static gate (lt3d's addition; the paper's design, so no flow cue either)", "", {},
                              "tracker-no-static-gate", "kubric", cols, s, ctx));
     for (const auto& m : ctx.methods_3d) {
       if (m == "static") t.rows.push_back(MakeRow(MethodLabel(m), "", {}, m, "kubric", cols, s, ctx));

@@ -997,10 +997,17 @@ Plan MakePlan(const ReproduceOptions& options, const Sharing& sharing) {
           if (role == "lsfodyssey") tracker_jobs.push_back({kTrackerNoFlowCue, checkpoint, false, d, false});
         }
       }
+      // The paper's stage-2 ablations run as the network alone, without the 2D-flow cue: the paper
+      // has no cue, and with it the network's motion decides only the steps the cue proposes
+      // nothing for (models/cpu/README.md); they compare with tracker-no-flow-cue, the same
+      // inference on the full model's weights.
+      auto with_cue = [&](const std::string& m) {
+        if (m == kTrackerNoFlowCue) return false;
+        return std::none_of(TrackerAblations().begin(), TrackerAblations().end(),
+                            [&](const TrackerAblation& a) { return a.method == m; });
+      };
       for (const auto& d : by_role["kubric"]) {
-        for (const auto& m : tracker_methods) {
-          tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d, m != kTrackerNoFlowCue});
-        }
+        for (const auto& m : tracker_methods) tracker_jobs.push_back({m, checkpoints[m], m == "chain-model", d, with_cue(m)});
       }
     }
   }

@@ -68,7 +68,8 @@ void ScaleFlow(const fs::path& run_dir, double fraction, const fs::path& out) {
 TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of a one-thread run",
           "[tracker_golden]") {
   const fs::path dir = test::ScratchDir("reproduce_tracker");
-  // An "ablation" holding the shipped model itself: found, run, and scored like the tracker.
+  // An "ablation" holding the shipped model itself: found, run, and scored like the tracker
+  // without its flow cue.
   const fs::path ablations = dir / "ablations";
   fs::create_directories(ablations / "single-appearance");
   for (const char* file : {"config.json", "track.pt"}) {
@@ -152,7 +153,10 @@ TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of 
   INFO("stage-1 EPE3D " << epe << " m, zero flow " << zero_epe << " m, half flow " << half_epe << " m");
   CHECK(std::abs(epe - zero_epe) > 2 * epe_tolerance);
   CHECK(std::abs(epe - half_epe) > 2 * epe_tolerance);
-  CHECK(m["tracker-single-appearance"]["kubric"]["seed3d"] == m["tracker"]["kubric"]["seed3d"]);
+  // The paper's ablations run as the network alone (no flow cue): the shipped weights under that
+  // name score what tracker-no-flow-cue scores, not what the tracker does.
+  CHECK(m["tracker-single-appearance"]["kubric"]["seed3d"] == m["tracker-no-flow-cue"]["kubric"]["seed3d"]);
+  CHECK(m["tracker-single-appearance"]["kubric"]["seed3d"] != m["tracker"]["kubric"]["seed3d"]);
   CHECK(m["tracker"].contains("odyssey"));
   // The long videos: the tracker and its stage-1 chaining (the reference of every window), not the ablations.
   CHECK(m["chain-model"].contains("odyssey"));
