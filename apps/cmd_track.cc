@@ -59,6 +59,11 @@ void SetupTrack(CLI::App& app) {
   app.add_flag("--no-refind", args->no_refind,
                "Never put a query back at its query point where the camera sees it there and its first appearance "
                "matches (the flow cue's step 10., tracker/flow_cue.h; its ablation on the same weights)");
+  app.add_option("--confirm-after", args->options.flow_cue_options.confirm_after_held,
+                 "A query held this many steps in a row moves by the flow cue only when the next step confirms the "
+                 "move (tracker/flow_cue.h; 0 turns it off, the ablation on the same weights)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--flow-preset", args->flow_preset,
                  "The flow cue's DIS parameters: auto (fine on frames of at most 100,000 pixels, medium-full above), "
                  "fine, medium-full, medium, fast or ultrafast (baselines/dense_flow.h; medium is the cue before the "

@@ -81,7 +81,7 @@ std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
 }
 
 int Eval(int videos, const std::filesystem::path& dir, int first, int points, int iterations, const std::string& cue,
-         const std::string& refind) {
+         const std::string& refind, int confirm_after) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
   track_options.checkpoint = dir / "track.pt";
@@ -110,6 +110,8 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
       throw lt3d::InvalidArgument("REFIND: expected NCC[,MARGIN,TOLERANCE] (e.g. 0 or 0.9,0.1,0.01), got " + refind);
     }
   }
+  // CONFIRM: FlowCueOptions::confirm_after_held (-1: its default; 0 turns it off).
+  if (confirm_after >= 0) track_options.flow_cue_options.confirm_after_held = confirm_after;
   tracker::TrackOptions chain_options = track_options;
   chain_options.checkpoint = dir / "sceneflow.pt";
   chain_options.chain = true;
@@ -159,10 +161,11 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
     if (has_gate) add_split("tracker_no_gate", ungated.Track(sequence).tracks);
     if (has_gate) add_split("tracker_no_flow_cue", cueless.Track(sequence).tracks);
     std::printf("  %s: of %ld query steps judged moving, the flow cue moved %ld by their flow, %ld by the surface "
-                "around, held %ld still and %ld unseen; %ld steps re-found a query at its query point\n",
+                "around, held %ld still and %ld unseen; %ld steps re-found a query at its query point, %ld deferred a move\n",
                 sequence.name.c_str(), static_cast<long>(stats.steps_moving), static_cast<long>(stats.steps_flow_cue),
                 static_cast<long>(stats.steps_cue_neighbours), static_cast<long>(stats.steps_cue_still),
-                static_cast<long>(stats.steps_cue_held), static_cast<long>(stats.steps_refound));
+                static_cast<long>(stats.steps_cue_held), static_cast<long>(stats.steps_refound),
+                static_cast<long>(stats.steps_move_deferred));
     counts_model += r.counts;
     counts_chain += rc.counts;
     std::printf("  %s: tracker delta_avg %.4f occ %.4f | chain delta_avg %.4f occ %.4f\n", sequence.name.c_str(),
@@ -407,7 +410,8 @@ int main(int argc, char** argv) {
       return Eval(argc > 2 ? std::stoi(argv[2]) : 20,
                   argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
                   argc > 4 ? std::stoi(argv[4]) : 0, argc > 5 ? std::stoi(argv[5]) : 0,
-                  argc > 6 ? std::stoi(argv[6]) : 0, argc > 7 ? argv[7] : "", argc > 8 ? argv[8] : "");
+                  argc > 6 ? std::stoi(argv[6]) : 0, argc > 7 ? argv[7] : "", argc > 8 ? argv[8] : "",
+                  argc > 9 ? std::stoi(argv[9]) : -1);
     }
     if (mode == "speed") {
       return Speed(argc > 2 ? std::stoi(argv[2]) : 2,
@@ -429,7 +433,7 @@ int main(int argc, char** argv) {
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0,
                     argc > 6 ? std::stoi(argv[6]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] [REFIND_NCC[,MARGIN,TOL]] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] [REFIND_NCC[,MARGIN,TOL]] [CONFIRM] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

@@ -495,6 +495,7 @@ void RunTrackerJob(const TrackerJob& job, const Sequence& seq, tracker::FrameCac
                             {"query_steps_cue_still", stats.steps_cue_still},
                             {"query_steps_cue_unseen_held", stats.steps_cue_held},
                             {"query_steps_refound", stats.steps_refound},
+                            {"query_steps_move_deferred", stats.steps_move_deferred},
                             {"compression_ratio_per_level", stats.compression_ratio}};
   WriteFileAtomic(stats_path, j.dump(2) + "\n");
   Hdf5WriteOptions wo;

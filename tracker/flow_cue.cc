@@ -12,6 +12,31 @@
 
 namespace lt3d::tracker {
 
+MoveConfirmer::MoveConfirmer(int num_tracks, int after)
+    : after_(after), held_(num_tracks, 0), pending_(num_tracks, 0), pending_xyz_(3 * static_cast<size_t>(num_tracks), 0.f) {
+  LT3D_CHECK_INPUT(num_tracks >= 0 && after >= 0, InvalidArgument,
+                   "move confirmer: num_tracks and after must be >= 0 (got {} and {})", num_tracks, after);
+}
+
+const float* MoveConfirmer::From(int i, const float* position) const {
+  return pending_.at(i) ? &pending_xyz_[3 * static_cast<size_t>(i)] : position;
+}
+
+bool MoveConfirmer::Take(int i, const float* proposed) {
+  if (pending_.at(i)) {
+    pending_[i] = 0;
+    return true;
+  }
+  if (after_ == 0 || held_[i] < after_) return true;
+  pending_[i] = 1;
+  std::copy_n(proposed, 3, &pending_xyz_[3 * static_cast<size_t>(i)]);
+  return false;
+}
+
+void MoveConfirmer::Drop(int i) { pending_.at(i) = 0; }
+
+void MoveConfirmer::Moved(int i, bool moved) { held_.at(i) = moved ? 0 : held_[i] + 1; }
+
 FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* store)
     : sequence_(sequence), options_(options), store_(store) {
   options_.dis_preset = ResolveDisPreset(options_.dis_preset, sequence.width, sequence.height);
@@ -35,6 +60,8 @@ FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* st
                    "and refind_half_px in [1, 16] (got {}, {}, {}, {} and {})",
                    options_.refind_min_ncc, options_.refind_margin, options_.refind_min_std, options_.refind_tolerance,
                    options_.refind_half_px);
+  LT3D_CHECK_INPUT(options_.confirm_after_held >= 0, InvalidArgument, "flow cue: confirm_after_held must be >= 0 (got {})",
+                   options_.confirm_after_held);
 }
 
 const FlowCue::FrameImages& FlowCue::Images(int t) {

@@ -34,8 +34,9 @@
 //      around the query's current position does, the query is back at q: a static point the
 //      chain let drift, found again where it is seen.
 // The tracker applies 1.-9. to the queries its static gate judges moving (TrackOptions::flow_cue),
-// and holds those kStill and, with `hold_unseen`, kUnseen; it applies 10. (Refind) after every
-// step to every query, the gate's holds included (models/cpu/README.md: what each part measured
+// and holds those kStill and, with `hold_unseen`, kUnseen; a query long held moves only on a
+// second step's confirmation (`confirm_after_held`); it applies 10. (Refind) after every step to
+// every query, the gate's holds included (models/cpu/README.md: what each part measured
 // on validation videos).
 // Flows are computed once per ordered frame pair; the cue keeps the last few frames and flows it
 // used (the tracker walks the video in order), so its memory does not grow with the video, plus
@@ -81,6 +82,12 @@ struct FlowCueOptions {
   double refind_tolerance = 0.01;
   int refind_half_px = 4;
   double refind_min_std = 2.0;
+  // How the tracker takes the proposals (sixteenth session; 0 turns it off): a query whose position
+  // stayed the same for `confirm_after_held` steps in a row moves by a proposal only when the
+  // next step's proposal, made from where this one would put it, is taken too (then it moves both
+  // steps at once); a single step of flow off a still query, as a flat surface's or an occluder's
+  // drag gives, is not taken.
+  int confirm_after_held = 8;
   // The DIS parameters of 3. (baselines/dense_flow.h; the cue resolves kAuto for its video's frame
   // size); kAuto since the fourteenth session, kMedium before (models/cpu/README.md).
   DisPreset dis_preset = DisPreset::kAuto;
@@ -99,6 +106,33 @@ struct FlowStore {
   std::map<std::pair<int, int>, cv::Mat> flows;  // (from, to) -> CV_32FC2
   std::optional<DisPreset> flows_preset;         // the preset of `flows` (a cue with another keeps none)
   std::map<int, cv::Mat> depths;                 // frame -> CV_32FC1 (a cue with every flow kept reads no frame)
+};
+
+// How the tracker takes the cue's proposals for tracks long held (FlowCueOptions::
+// confirm_after_held): a track whose position stayed the same `after` steps in a row does not
+// move by its first proposal; the proposal waits, the next step's cue proposes from it, and the
+// track moves (both steps at once) only if that proposal is taken too. after = 0: every proposal
+// moves its track at once.
+class MoveConfirmer {
+ public:
+  MoveConfirmer(int num_tracks, int after);
+  // Where the cue proposes from for track i at this step: its pending position, else `position`.
+  const float* From(int i, const float* position) const;
+  // Track i's proposal was taken: true if the track moves there now, false if it stays (the
+  // proposal pending for the next step).
+  bool Take(int i, const float* proposed);
+  // Track i takes no proposal this step: a pending one is dropped.
+  void Drop(int i);
+  // After each step: whether track i's position changed.
+  void Moved(int i, bool moved);
+  bool Pending(int i) const { return pending_[i] != 0; }
+  int After() const { return after_; }
+
+ private:
+  int after_;
+  std::vector<int> held_;  // steps in a row without a change of position
+  std::vector<uint8_t> pending_;
+  std::vector<float> pending_xyz_;
 };
 
 class FlowCue {

@@ -355,6 +355,44 @@ TEST_CASE("flow_cue_refinds_a_drifted_static_query_where_it_is_seen_and_no_movin
   CHECK(o.moving_refound == 0);
 }
 
+TEST_CASE("move_confirmer_holds_a_long_still_track_until_a_second_step_confirms_its_move", "[tracker]") {
+  const float at[3] = {1.f, 2.f, 3.f}, first[3] = {1.1f, 2.f, 3.f}, second[3] = {1.2f, 2.f, 3.f};
+  MoveConfirmer confirm(2, 3);
+  // Held fewer than 3 steps: a proposal moves the track at once.
+  confirm.Moved(0, false);
+  confirm.Moved(0, false);
+  CHECK(confirm.Take(0, first));
+  CHECK_FALSE(confirm.Pending(0));
+  // Held 3 steps: the first proposal waits; the cue then proposes from it.
+  for (int step = 0; step < 3; ++step) confirm.Moved(1, false);
+  CHECK_FALSE(confirm.Take(1, first));
+  CHECK(confirm.Pending(1));
+  CHECK(std::equal(first, first + 3, confirm.From(1, at)));
+  CHECK(confirm.From(0, at) == at);
+  confirm.Moved(1, false);
+  // The next step's proposal is taken: the track moves (both steps at once), nothing pending.
+  CHECK(confirm.Take(1, second));
+  CHECK_FALSE(confirm.Pending(1));
+  CHECK(confirm.From(1, at) == at);
+  confirm.Moved(1, true);
+  // Having moved, its next proposal moves it at once.
+  CHECK(confirm.Take(1, first));
+  // A pending move the next step does not take (held still, unseen, no proposal, the gate's hold)
+  // is dropped, and the track waits again on its next proposal.
+  for (int step = 0; step < 3; ++step) confirm.Moved(0, false);
+  CHECK_FALSE(confirm.Take(0, first));
+  confirm.Drop(0);
+  CHECK_FALSE(confirm.Pending(0));
+  CHECK(confirm.From(0, at) == at);
+  confirm.Moved(0, false);
+  CHECK_FALSE(confirm.Take(0, second));
+  // Off (after 0): every proposal moves its track.
+  MoveConfirmer off(1, 0);
+  for (int step = 0; step < 100; ++step) off.Moved(0, false);
+  CHECK(off.Take(0, first));
+  CHECK_THROWS_AS(MoveConfirmer(1, -1), InvalidArgument);
+}
+
 TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[tracker]") {
   const Sequence seq = Video(4243, 2, 8);
   FlowCue cue(seq);
@@ -382,6 +420,9 @@ TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[
   bad_refind.refind_min_ncc = 0.9;
   bad_refind.refind_half_px = 0;
   CHECK_THROWS_AS(FlowCue(seq, bad_refind), InvalidArgument);
+  FlowCueOptions bad_confirm;
+  bad_confirm.confirm_after_held = -1;
+  CHECK_THROWS_AS(FlowCue(seq, bad_confirm), InvalidArgument);
   FlowCueOptions negative_hidden;
   negative_hidden.hidden_still_px = -1;
   CHECK_THROWS_AS(FlowCue(seq, negative_hidden), InvalidArgument);

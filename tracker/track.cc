@@ -137,8 +137,11 @@ namespace {
 // `before` (frame `from`), in place of the network's motion (`moved`'s position and last motion),
 // unless the proposal is farther than FlowCueOptions::max_disagreement_m from the network's; those
 // the cue finds still, and (FlowCueOptions::hold_unseen) those it cannot see, stay at `before`.
+// With `confirm` (rows of `moved` are the tracks `active`), a track long held moves only when the
+// next step confirms the move (MoveConfirmer).
 void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, const torch::Tensor& moving,
-                  QueryState* moved, TrackStats* counts) {
+                  QueryState* moved, TrackStats* counts, MoveConfirmer* confirm = nullptr,
+                  const std::vector<int64_t>* active = nullptr) {
   const torch::Tensor is_moving = (moving > 0).to(torch::kCPU).contiguous();
   const bool* m = is_moving.data_ptr<bool>();
   const int64_t count = is_moving.size(0);
@@ -152,6 +155,13 @@ void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, c
   const float* x0 = start.data_ptr<float>();
   std::vector<float> xyz(3 * rows.size()), proposed(3 * rows.size());
   for (size_t r = 0; r < rows.size(); ++r) std::copy(x0 + 3 * rows[r], x0 + 3 * rows[r] + 3, xyz.begin() + 3 * r);
+  const bool confirming = confirm != nullptr && confirm->After() > 0;
+  if (confirming) {
+    for (size_t r = 0; r < rows.size(); ++r) {
+      const auto i = static_cast<int>((*active)[rows[r]]);
+      std::copy_n(confirm->From(i, &xyz[3 * r]), 3, &xyz[3 * r]);
+    }
+  }
   std::vector<CueKind> kind(rows.size(), CueKind::kNone);
   cue.Propose(from, to, xyz.data(), static_cast<int64_t>(rows.size()), proposed.data(), kind.data());
   torch::Tensor position = moved->position.to(torch::kCPU).clone();
@@ -163,8 +173,10 @@ void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, c
   const double max_diff = options.max_disagreement_m;
   for (size_t r = 0; r < rows.size(); ++r) {
     const int64_t a = rows[r];
+    const int track = confirming ? static_cast<int>((*active)[a]) : -1;
     const bool hold = kind[r] == CueKind::kStill || (kind[r] == CueKind::kUnseen && options.hold_unseen);
     if (hold) {
+      if (confirming) confirm->Drop(track);
       ++(kind[r] == CueKind::kStill ? counts->steps_cue_still : counts->steps_cue_held);
       for (int c = 0; c < 3; ++c) {
         p[3 * a + c] = x0[3 * a + c];
@@ -172,10 +184,21 @@ void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, c
       }
       continue;
     }
-    if (kind[r] != CueKind::kFlow && kind[r] != CueKind::kNeighbours) continue;
+    const bool proposes = kind[r] == CueKind::kFlow || kind[r] == CueKind::kNeighbours;
     double diff2 = 0;
-    for (int c = 0; c < 3; ++c) diff2 += std::pow(proposed[3 * r + c] - p[3 * a + c], 2);
-    if (diff2 > max_diff * max_diff) continue;
+    for (int c = 0; c < 3 && proposes; ++c) diff2 += std::pow(proposed[3 * r + c] - p[3 * a + c], 2);
+    if (!proposes || diff2 > max_diff * max_diff) {
+      if (confirming) confirm->Drop(track);
+      continue;
+    }
+    if (confirming && !confirm->Take(track, &proposed[3 * r])) {
+      ++counts->steps_move_deferred;  // held; the move waits for the next step
+      for (int c = 0; c < 3; ++c) {
+        p[3 * a + c] = x0[3 * a + c];
+        v[(a * h + h - 1) * 3 + c] = 0.f;
+      }
+      continue;
+    }
     ++(kind[r] == CueKind::kFlow ? counts->steps_flow_cue : counts->steps_cue_neighbours);
     for (int c = 0; c < 3; ++c) {
       p[3 * a + c] = proposed[3 * r + c];
@@ -392,10 +415,12 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
       }
     }
   }
+  const int confirm_after = gated && impl_->options.flow_cue ? cue.Options().confirm_after_held : 0;
   std::unique_ptr<Progress> progress;
   if (impl_->options.progress && !IsQuiet()) progress = std::make_unique<Progress>("track " + sequence.name, 2L * num_frames);
   // direction +1: frames t0..end; -1: frames t0..0 (the time-reversed pass).
   for (int direction : {1, -1}) {
+    MoveConfirmer confirm(n, confirm_after);
     std::vector<int> time_of(num_frames);  // step index -> frame
     for (int s = 0; s < num_frames; ++s) time_of[s] = direction > 0 ? s : num_frames - 1 - s;
     std::vector<int> start_step(n);
@@ -445,9 +470,24 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
         QueryState moved;
         const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved, gated);
         if (gated && impl_->options.flow_cue && out.moving.defined()) {
-          ApplyFlowCue(cue, time_of[s], time_of[s + 1], sub.position, out.moving, &moved, &cue_counts);
+          if (confirm.After() > 0) {  // the gate's holds take no proposal
+            const torch::Tensor is_moving = (out.moving > 0).to(torch::kCPU).contiguous();
+            for (size_t a = 0; a < active.size(); ++a) {
+              if (!is_moving.data_ptr<bool>()[a]) confirm.Drop(static_cast<int>(active[a]));
+            }
+          }
+          ApplyFlowCue(cue, time_of[s], time_of[s + 1], sub.position, out.moving, &moved, &cue_counts, &confirm, &active);
         }
         if (refind) RefindQueries(cue, time_of[s + 1], gt, active, appearance, &moved, &cue_counts);
+        if (confirm.After() > 0) {
+          const torch::Tensor was = sub.position.to(torch::kCPU).contiguous();
+          const torch::Tensor now = moved.position.to(torch::kCPU).contiguous();
+          const float* b0 = was.data_ptr<float>();
+          const float* b1 = now.data_ptr<float>();
+          for (size_t a = 0; a < active.size(); ++a) {
+            confirm.Moved(static_cast<int>(active[a]), !std::equal(b0 + 3 * a, b0 + 3 * a + 3, b1 + 3 * a));
+          }
+        }
         state.position.index_copy_(0, idx, moved.position);
         state.motions.index_copy_(0, idx, moved.motions);
         state.appearance0.index_copy_(0, idx, moved.appearance0);
@@ -490,6 +530,7 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
     stats->steps_cue_still = cue_counts.steps_cue_still;
     stats->steps_cue_held = cue_counts.steps_cue_held;
     stats->steps_refound = cue_counts.steps_refound;
+    stats->steps_move_deferred = cue_counts.steps_move_deferred;
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     stats->compression_ratio.assign(ratio_sum.size(), 0.0);
     for (size_t l = 0; l < ratio_sum.size(); ++l) stats->compression_ratio[l] = ratio_frames ? ratio_sum[l] / ratio_frames : 0.0;

@@ -162,6 +162,8 @@ struct TrackStats {
   int64_t steps_moving = 0, steps_flow_cue = 0, steps_cue_neighbours = 0, steps_cue_still = 0, steps_cue_held = 0;
   // Query steps after which the cue's step 10. put a query back at its query point.
   int64_t steps_refound = 0;
+  // Query steps whose move waited for the next step to confirm it (FlowCueOptions::confirm_after_held).
+  int64_t steps_move_deferred = 0;
 };
 
 // Frames of one video as the backbone encoded them, kept for reuse: by the time-reversed pass of a
