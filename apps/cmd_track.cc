@@ -62,7 +62,7 @@ void SetupTrack(CLI::App& app) {
   app.add_option("--confirm-after", args->options.flow_cue_options.confirm_after_held,
                  "A query held this many steps in a row moves by the flow cue only when the next step confirms the "
                  "move (tracker/flow_cue.h; 0 turns it off, the ablation on the same weights)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   app.add_option("--flow-preset", args->flow_preset,
                  "The flow cue's DIS parameters: auto (fine on frames of at most 100,000 pixels, medium-full above), "

@@ -243,6 +243,11 @@ TEST_CASE("train and track: a tiny model trained two steps per stage tracks a vi
                       (dir / "bad").string() + " --steps 1"),
               (dir / "bad.json").string());
   CHECK(RunLt3d("train --stage no-such-stage --out " + (dir / "bad").string()).exit_code == 2);
+  // The cue's confirmation of moves takes a step count: a negative one is refused, nothing written.
+  const auto negative = RunLt3d("track --data " + video.string() + " --confirm-after -1 --out " + (dir / "y.h5").string());
+  CHECK(negative.exit_code == 2);
+  CHECK(negative.output.find("--confirm-after") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "y.h5"));
 }
 #endif
 
