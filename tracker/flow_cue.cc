@@ -161,10 +161,13 @@ void FlowCue::Refind(int t, const float* query_xyz, const float* xyz, const floa
     const Eigen::Vector3d q_in_cam = cam.cam_from_world * q;
     if (!(q_in_cam.z() > 0)) continue;
     const Eigen::Vector2d s = cam.intrinsics.Project(q_in_cam);
-    if (!Patch(grey, s, patch.data())) continue;
-    const cv::Point pixel(static_cast<int>(std::lround(s.x())), static_cast<int>(std::lround(s.y())));
+    if (!cam.intrinsics.InImage(s.x(), s.y())) continue;
+    // The depth test first (one lookup), then the patch (which also keeps s away from the border).
+    const cv::Point pixel(std::clamp(static_cast<int>(std::lround(s.x())), 0, depth.cols - 1),
+                          std::clamp(static_cast<int>(std::lround(s.y())), 0, depth.rows - 1));
     const float seen = depth.at<float>(pixel);
     if (!(std::isfinite(seen) && std::abs(seen - q_in_cam.z()) <= options_.refind_tolerance * q_in_cam.z())) continue;
+    if (!Patch(grey, s, patch.data())) continue;
     const double at_query = ncc(first);
     if (at_query < options_.refind_min_ncc) continue;
     double at_current = -1;

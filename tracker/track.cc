@@ -147,7 +147,11 @@ void ApplyFlowCue(FlowCue& cue, int from, int to, const torch::Tensor& before, c
   const int64_t count = is_moving.size(0);
   std::vector<int64_t> rows;
   for (int64_t a = 0; a < count; ++a) {
-    if (m[a]) rows.push_back(a);
+    if (m[a]) {
+      rows.push_back(a);
+    } else if (confirm != nullptr) {
+      confirm->Drop(static_cast<int>((*active)[a]));  // the gate's hold takes no proposal
+    }
   }
   counts->steps_moving += static_cast<int64_t>(rows.size());
   if (rows.empty()) return;
@@ -470,12 +474,6 @@ Prediction Tracker::Track(const Sequence& sequence, TrackStats* stats, FrameCach
         QueryState moved;
         const StepOutput out = net->Step(current, next_frame, sub, fusion, &moved, gated);
         if (gated && impl_->options.flow_cue && out.moving.defined()) {
-          if (confirm.After() > 0) {  // the gate's holds take no proposal
-            const torch::Tensor is_moving = (out.moving > 0).to(torch::kCPU).contiguous();
-            for (size_t a = 0; a < active.size(); ++a) {
-              if (!is_moving.data_ptr<bool>()[a]) confirm.Drop(static_cast<int>(active[a]));
-            }
-          }
           ApplyFlowCue(cue, time_of[s], time_of[s + 1], sub.position, out.moving, &moved, &cue_counts, &confirm, &active);
         }
         if (refind) RefindQueries(cue, time_of[s + 1], gt, active, appearance, &moved, &cue_counts);
