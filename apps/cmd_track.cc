@@ -24,6 +24,7 @@ struct TrackArgs {
   bool no_static_gate = false;
   bool no_flow_cue = false;
   bool no_refind = false;
+  bool no_rigid_fit = false;
   std::string flow_preset = "auto";
 };
 
@@ -34,6 +35,7 @@ void RunTrack(TrackArgs& args) {
   args.options.flow_cue = !args.no_flow_cue;
   args.options.flow_cue_options.dis_preset = ParseDisPreset(args.flow_preset);
   if (args.no_refind) args.options.flow_cue_options.refind_min_ncc = 0;
+  if (args.no_rigid_fit) args.options.flow_cue_options.rigid_radius_m = 0;
   tracker::Tracker model(args.options);
   tracker::TrackStats stats;
   const Prediction prediction = model.Track(sequence, &stats);
@@ -59,6 +61,9 @@ void SetupTrack(CLI::App& app) {
   app.add_flag("--no-refind", args->no_refind,
                "Never put a query back at its query point where the camera sees it there and its first appearance "
                "matches (the flow cue's step 10., tracker/flow_cue.h; its ablation on the same weights)");
+  app.add_flag("--no-rigid-fit", args->no_rigid_fit,
+               "Move a query by its own pixel's flow, not by the rigid motion fitted to the surface around it (the flow "
+               "cue's step 11., tracker/flow_cue.h; its ablation on the same weights)");
   app.add_option("--confirm-after", args->options.flow_cue_options.confirm_after_held,
                  "A query held this many steps in a row moves by the flow cue only when the next step confirms the "
                  "move (tracker/flow_cue.h; 0 turns it off, the ablation on the same weights)")

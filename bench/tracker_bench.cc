@@ -9,6 +9,9 @@
 //        parts (tracker::FlowCueOptions static_snap_px, neighbour_radius_m, hold_unseen, seen_still_px,
 //        seen_still_tolerance, hidden_still_px, dis_preset; 0,0,0,0,0,0,medium is the eleventh
 //        session's cue, 0.5,0.2,1,1.5,0.004,4,medium the thirteenth's).
+//        Then REFIND (NCC[,MARGIN,TOLERANCE]), CONFIRM (steps) and RIGID (RADIUS_M[,FLOW_PX]): the
+//        cue's steps 10. and 11. and the confirmation of moves; 0 turns each off; "-" for any
+//        argument keeps its default.
 //   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker,
 //        of the tracker without its 2D-flow cue, and of its stage-1 chaining (the in-process reference)
 //        at 2048 and 8192 points a frame, on 1 and 2 LibTorch threads, 256 queries, best of REPEATS.
@@ -81,7 +84,7 @@ std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
 }
 
 int Eval(int videos, const std::filesystem::path& dir, int first, int points, int iterations, const std::string& cue,
-         const std::string& refind, int confirm_after) {
+         const std::string& refind, int confirm_after, const std::string& rigid) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
   track_options.checkpoint = dir / "track.pt";
@@ -112,6 +115,12 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
   }
   // CONFIRM: FlowCueOptions::confirm_after_held (-1: its default; 0 turns it off).
   if (confirm_after >= 0) track_options.flow_cue_options.confirm_after_held = confirm_after;
+  if (!rigid.empty()) {
+    // RADIUS_M[,FLOW_PX]: the cue's step 11. (tracker::FlowCueOptions; 0 turns it off).
+    tracker::FlowCueOptions& o = track_options.flow_cue_options;
+    const int read = std::sscanf(rigid.c_str(), "%lf,%lf", &o.rigid_radius_m, &o.rigid_flow_px);
+    if (read != 1 && read != 2) throw lt3d::InvalidArgument("RIGID: expected RADIUS_M[,FLOW_PX] (e.g. 0 or 0.2,2), got " + rigid);
+  }
   tracker::TrackOptions chain_options = track_options;
   chain_options.checkpoint = dir / "sceneflow.pt";
   chain_options.chain = true;
@@ -407,11 +416,11 @@ int main(int argc, char** argv) {
     lt3d::SetNumThreads(1);
     const std::string mode = argc > 1 ? argv[1] : "eval";
     if (mode == "eval") {
-      return Eval(argc > 2 ? std::stoi(argv[2]) : 20,
-                  argc > 3 ? std::filesystem::path(argv[3]) : lt3d::tracker::DefaultCheckpoint().parent_path(),
-                  argc > 4 ? std::stoi(argv[4]) : 0, argc > 5 ? std::stoi(argv[5]) : 0,
-                  argc > 6 ? std::stoi(argv[6]) : 0, argc > 7 ? argv[7] : "", argc > 8 ? argv[8] : "",
-                  argc > 9 ? std::stoi(argv[9]) : -1);
+      // "-" for an argument keeps its default.
+      auto text = [&](int i) { return argc > i && std::string(argv[i]) != "-" ? std::string(argv[i]) : std::string(); };
+      auto number = [&](int i, int fallback) { return text(i).empty() ? fallback : std::stoi(text(i)); };
+      return Eval(number(2, 20), text(3).empty() ? lt3d::tracker::DefaultCheckpoint().parent_path() : std::filesystem::path(text(3)),
+                  number(4, 0), number(5, 0), number(6, 0), text(7), text(8), number(9, -1), text(10));
     }
     if (mode == "speed") {
       return Speed(argc > 2 ? std::stoi(argv[2]) : 2,
@@ -433,7 +442,7 @@ int main(int argc, char** argv) {
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0,
                     argc > 6 ? std::stoi(argv[6]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] [REFIND_NCC[,MARGIN,TOL]] [CONFIRM] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] [REFIND_NCC[,MARGIN,TOL]] [CONFIRM] [RIGID_M[,FLOW_PX]] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -60,6 +62,10 @@ FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* st
                    "and refind_half_px in [1, 16] (got {}, {}, {}, {} and {})",
                    options_.refind_min_ncc, options_.refind_margin, options_.refind_min_std, options_.refind_tolerance,
                    options_.refind_half_px);
+  LT3D_CHECK_INPUT(options_.rigid_radius_m >= 0 && options_.rigid_flow_px > 0 && options_.rigid_min_samples >= 3,
+                   InvalidArgument,
+                   "flow cue: rigid_radius_m must be >= 0, rigid_flow_px > 0 and rigid_min_samples >= 3 (got {}, {} and {})",
+                   options_.rigid_radius_m, options_.rigid_flow_px, options_.rigid_min_samples);
   LT3D_CHECK_INPUT(options_.confirm_after_held >= 0, InvalidArgument, "flow cue: confirm_after_held must be >= 0 (got {})",
                    options_.confirm_after_held);
 }
@@ -251,6 +257,63 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
     std::nth_element(values.begin(), mid, values.end());
     return *mid;
   };
+  // The visible surface within `r` of x at `from` (a window of the projected radius, about 13 x 13
+  // samples; where `flow` is given, only the pixels whose flow lies within rigid_flow_px of it),
+  // each pixel moved as in 3.-4.: src (world, at `from`) and dst (world, at `to`).
+  std::vector<Eigen::Vector3d> src, dst;
+  auto moved_surface = [&](int px, int py, const Eigen::Vector3d& x_in_cam, double r, const cv::Point2f* flow) {
+    const int half = std::clamp(static_cast<int>(std::ceil(focal * r / x_in_cam.z())), 1, 48);
+    const int stride = std::max(1, half / 6);
+    src.clear();
+    dst.clear();
+    Eigen::Vector3d landed;
+    for (int qy = std::max(0, py - half); qy <= std::min(depth_from.rows - 1, py + half); qy += stride) {
+      for (int qx = std::max(0, px - half); qx <= std::min(depth_from.cols - 1, px + half); qx += stride) {
+        const float d = depth_from.at<float>(qy, qx);
+        if (!(std::isfinite(d) && d > 0)) continue;
+        const Eigen::Vector3d q_in_cam = cam_from.intrinsics.Unproject(qx, qy, d);
+        if ((q_in_cam - x_in_cam).squaredNorm() > r * r) continue;
+        const cv::Point2f fq = forward.at<cv::Point2f>(qy, qx);
+        if (flow != nullptr && std::hypot(fq.x - flow->x, fq.y - flow->y) > options_.rigid_flow_px) continue;
+        if (!move_pixel(static_cast<float>(qx), static_cast<float>(qy), fq, d, &landed)) continue;
+        src.push_back(world_from_from * q_in_cam);
+        dst.push_back(landed);
+      }
+    }
+  };
+  // 11.: the rigid motion (rotation and translation) taking src to dst, fitted again without the
+  // pixels whose residual exceeds 2.5 times the median (and 5 mm), applied to x into *out. False
+  // where fewer than rigid_min_samples pixels take part.
+  std::vector<double> residuals;
+  auto rigid_move = [&](const Eigen::Vector3d& x, Eigen::Vector3d* out) {
+    auto fit = [&](const std::vector<int>* use) {
+      const size_t m = use ? use->size() : src.size();
+      Eigen::Matrix3Xd a(3, m), b(3, m);
+      for (size_t j = 0; j < m; ++j) {
+        a.col(static_cast<Eigen::Index>(j)) = src[use ? (*use)[j] : j];
+        b.col(static_cast<Eigen::Index>(j)) = dst[use ? (*use)[j] : j];
+      }
+      return Eigen::Matrix4d(Eigen::umeyama(a, b, false));
+    };
+    const auto min_samples = static_cast<size_t>(options_.rigid_min_samples);
+    if (src.size() < min_samples) return false;
+    Eigen::Matrix4d motion = fit(nullptr);
+    residuals.resize(src.size());
+    for (size_t j = 0; j < src.size(); ++j) {
+      residuals[j] = (motion.topLeftCorner<3, 3>() * src[j] + motion.topRightCorner<3, 1>() - dst[j]).norm();
+    }
+    std::vector<double> sorted = residuals;
+    const double cut = std::max(2.5 * median(sorted), 0.005);
+    std::vector<int> kept;
+    for (size_t j = 0; j < src.size(); ++j) {
+      if (residuals[j] <= cut) kept.push_back(static_cast<int>(j));
+    }
+    if (kept.size() < min_samples) return false;
+    motion = fit(&kept);
+    *out = motion.topLeftCorner<3, 3>() * x + motion.topRightCorner<3, 1>();
+    return true;
+  };
+  const bool rigid = options_.rigid_radius_m > 0;
   for (int64_t k = 0; k < n; ++k) {
     kind[k] = CueKind::kUnseen;
     const Eigen::Vector3d x = Eigen::Vector3d(xyz[3 * k], xyz[3 * k + 1], xyz[3 * k + 2]);
@@ -269,6 +332,12 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
     if (seen_valid && std::abs(seen - x_in_cam.z()) <= options_.visible_tolerance * x_in_cam.z() &&
         move_pixel(u, v, f, x_in_cam.z(), &moved)) {
       const Eigen::Vector3d x_in_to = cam_to.cam_from_world * x;
+      Eigen::Vector3d fitted;
+      bool have_fit = false;
+      if (rigid) {
+        moved_surface(px, py, x_in_cam, options_.rigid_radius_m, &f);
+        have_fit = rigid_move(x, &fitted);
+      }
       if (x_in_to.z() > 0) {
         // Where x would be at `to` were it still (steps 5., 8. and 9.), and the depth map there.
         const Eigen::Vector2d still = cam_to.intrinsics.Project(x_in_to);
@@ -283,8 +352,16 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
             continue;
           }
         }
-        const bool is_still = residual < options_.static_snap_px ||
-                              (residual < options_.seen_still_px && there_valid &&
+        // 11.: still only where the fitted motion puts x within the thresholds too.
+        double still_residual = residual;
+        if (have_fit) {
+          const Eigen::Vector3d fitted_in_to = cam_to.cam_from_world * fitted;
+          if (fitted_in_to.z() > 0) {
+            still_residual = std::max(residual, (cam_to.intrinsics.Project(fitted_in_to) - still).norm());
+          }
+        }
+        const bool is_still = still_residual < options_.static_snap_px ||
+                              (still_residual < options_.seen_still_px && there_valid &&
                                std::abs(there - z_to) <= options_.seen_still_tolerance * z_to);  // 5. and 8.
         if (is_still) {
           for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = xyz[3 * k + c];
@@ -292,29 +369,27 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
           continue;
         }
       }
+      if (have_fit) moved = fitted;
       for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = static_cast<float>(moved[c]);
       kind[k] = CueKind::kFlow;
       continue;
     }
     if (!(radius > 0)) continue;
-    // The visible surface within `radius` of x: a window of the projected radius, about 13 x 13 samples.
-    const int half = std::clamp(static_cast<int>(std::ceil(focal * radius / x_in_cam.z())), 1, 48);
-    const int stride = std::max(1, half / 6);
+    moved_surface(px, py, x_in_cam, radius, nullptr);
+    Eigen::Vector3d fitted;
+    if (rigid && rigid_move(x, &fitted)) {  // 11. in place of the median, where it has enough pixels
+      for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = static_cast<float>(fitted[c]);
+      kind[k] = CueKind::kNeighbours;
+      continue;
+    }
     mx.clear();
     my.clear();
     mz.clear();
-    for (int qy = std::max(0, py - half); qy <= std::min(depth_from.rows - 1, py + half); qy += stride) {
-      for (int qx = std::max(0, px - half); qx <= std::min(depth_from.cols - 1, px + half); qx += stride) {
-        const float d = depth_from.at<float>(qy, qx);
-        if (!(std::isfinite(d) && d > 0)) continue;
-        const Eigen::Vector3d q_in_cam = cam_from.intrinsics.Unproject(qx, qy, d);
-        if ((q_in_cam - x_in_cam).squaredNorm() > radius * radius) continue;
-        if (!move_pixel(static_cast<float>(qx), static_cast<float>(qy), forward.at<cv::Point2f>(qy, qx), d, &moved)) continue;
-        const Eigen::Vector3d motion = moved - world_from_from * q_in_cam;
-        mx.push_back(motion.x());
-        my.push_back(motion.y());
-        mz.push_back(motion.z());
-      }
+    for (size_t j = 0; j < src.size(); ++j) {
+      const Eigen::Vector3d motion = dst[j] - src[j];
+      mx.push_back(motion.x());
+      my.push_back(motion.y());
+      mz.push_back(motion.z());
     }
     if (static_cast<int>(mx.size()) < options_.neighbour_min_samples) continue;
     const Eigen::Vector3d motion(median(mx), median(my), median(mz));

@@ -33,7 +33,16 @@
 //      cross-correlation) by at least `refind_min_ncc` and by `refind_margin` more than the patch
 //      around the query's current position does, the query is back at q: a static point the
 //      chain let drift, found again where it is seen.
-// The tracker applies 1.-9. to the queries its static gate judges moving (TrackOptions::flow_cue),
+//  11. Rigid fit (the seventeenth session's; `lt3d track --no-rigid-fit` turns it off): a proposal
+//      by x's own flow (4.) becomes the rigid motion (rotation and translation) of the visible
+//      surface within `rigid_radius_m` of x whose flow lies within `rigid_flow_px` of x's, fitted
+//      to those pixels each moved as in 3.-4. (Umeyama, without scale; fitted again without the
+//      pixels whose residual exceeds 2.5 times the median), applied to x: one pixel's flow errs by
+//      a fraction of a pixel, the surface's motion by less. x is found still (5., 8.) only where
+//      the fitted motion puts it within the same distance of s too. 6. takes the same fit (of the
+//      surface within `neighbour_radius_m`, any flow) in place of its median motion, where at
+//      least `rigid_min_samples` pixels take part.
+// The tracker applies 1.-9. and 11. to the queries its static gate judges moving (TrackOptions::flow_cue),
 // and holds those kStill and, with `hold_unseen`, kUnseen; a query long held moves only on a
 // second step's confirmation (`confirm_after_held`); it applies 10. (Refind) after every step to
 // every query, the gate's holds included (models/cpu/README.md: what each part measured
@@ -82,6 +91,10 @@ struct FlowCueOptions {
   double refind_tolerance = 0.01;
   int refind_half_px = 4;
   double refind_min_std = 2.0;
+  // 11.: 0 for rigid_radius_m turns it off.
+  double rigid_radius_m = 0.2;
+  double rigid_flow_px = 2.0;
+  int rigid_min_samples = 10;
   // How the tracker takes the proposals (sixteenth session; 0 turns it off): a query whose position
   // stayed the same for `confirm_after_held` steps in a row moves by a proposal only when the
   // next step's proposal, made from where this one would put it, is taken too (then it moves both

@@ -1,7 +1,8 @@
 // Tests of tracker::FlowCue (tracker/flow_cue.h): from GT positions at frame t, its proposals for
 // frame t + 1 follow the moving points, leave the static ones where they are (most of them found
 // still), it proposes nothing for points occluded at t, the surface around a point moves it
-// where its own pixel has no depth, and a drifted static query is found again at its query point.
+// where its own pixel has no depth, a drifted static query is found again at its query point, and
+// the rigid motion fitted to the surface around a moving point errs less than its own pixel's flow.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -118,8 +119,9 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   CHECK(c.moving > 200);
   CHECK(c.occluded > 100);
   // Held still, a moving point's error is its shift, and moved half-way half of it: the cue must
-  // recover most of it (measured: 0.033 m against a median shift of 0.149 m; 0.026 against 0.128
-  // without the surface around the points that fail their own check).
+  // recover most of it (measured: 0.0088 m against a median shift of 0.160 m with the rigid fit
+  // of 11.; before it 0.033 m against 0.149 m, and 0.026 against 0.128 without the surface around
+  // the points that fail their own check).
   CHECK(moving_error < 0.4 * moving_shift);
   CHECK(c.moving_proposed > 0.5 * c.moving);
   // A static point stays within millimetres (measured: a median of 0, most being found still, and
@@ -128,16 +130,17 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   CHECK(static_error < 0.008);
   // The images find most static points still (their flow lands within half a pixel of where the
   // camera of t + 1 sees them, or within 1.5 px where the depth map there still shows their
-  // surface: measured 1449 of 1475; 1415 with the half pixel alone), and few moving ones
-  // (measured 95 of 1621, 26 with the half pixel alone: the cost of 8.); a cue that called every
-  // point still, or none, fails one of the two.
+  // surface, the fit of 11. agreeing: measured 1435 of 1475; before 11., 1449, and 1415 with the
+  // half pixel alone), and few moving ones (measured 78 of 1621; before 11. 95, and 26 with the
+  // half pixel alone: the cost of 8.); a cue that called every point still, or none, fails one of
+  // the two.
   CHECK(c.static_still > 0.5 * c.static_points);
   CHECK(c.moving_still < 0.1 * c.moving);
   // A point occluded at t is not the surface its pixel shows: no proposal from its own flow, up to
-  // occluders within the 3% depth tolerance (measured 16 of 339; without the depth check, every
-  // one). Most are unseen, the surface nearer than the point (measured 252; the tracker holds
-  // them); the rest, where the depth map has nothing or lies behind the point, may take the
-  // surface around them (37).
+  // occluders within the 3% depth tolerance (measured 11 of 339, 16 before 11.; without the depth
+  // check, every one). Most are unseen, the surface nearer than the point (measured 252; the
+  // tracker holds them); the rest, where the depth map has nothing or lies behind the point, may
+  // take the surface around them.
   CHECK(c.occluded_own < 0.1 * c.occluded);
   CHECK(c.occluded_unseen > 0.6 * c.occluded);
   CHECK(cue.FlowsComputed() == 2 * (seq.NumFrames() - 1));
@@ -170,13 +173,15 @@ TEST_CASE("flow_cue_holds_static_points_its_flow_errs_on_and_those_about_to_be_h
                               << b.hiding_unseen << "), moved by their flow " << c.hiding_flow << " (" << b.hiding_flow << ")");
   REQUIRE(b.hiding_flow > 10);
   // 8.: a static point whose flow misses the half-pixel test by under 1.5 px, where the depth map
-  // still shows its surface, is found still (measured 4010 of 4113 static points, 3895 without
-  // 8.); a moving point rarely (100 of 4725, 24 without).
+  // still shows its surface, is found still (measured 3989 of 4113 static points, 3953 without 8.
+  // and 9.; before the fit of 11., 4010 and 3895); a moving point rarely (78 of 4725, 4 without;
+  // before 11., 100 and 24).
   CHECK(c.static_still > b.static_still);
   CHECK(c.moving_still < 0.05 * c.moving);
   // 9.: a static point that a nearer surface hides at t + 1 is unseen, not moved by the flow that
-  // surface dragged (measured: of 47 such points, 4 moved by their flow and 19 unseen, against 23
-  // and 0 without 9.; the others are found still or get no proposal).
+  // surface dragged (measured: of 47 such points, 3 moved by their flow and 11 unseen, against 13
+  // and 0 without 9.; before 11., 4 and 19 against 23 and 0; the others are found still or get
+  // no proposal).
   CHECK(b.hiding_unseen == 0);
   CHECK(c.hiding_flow < 0.5 * b.hiding_flow);
   CHECK(c.hiding_unseen > c.hiding_flow);
@@ -226,12 +231,14 @@ TEST_CASE("flow_cue_moves_a_point_without_depth_by_the_surface_around_it", "[tra
   };
   long neighbours = 0;
   const auto [error, shift] = measure({}, &neighbours);
-  INFO(neighbours << " of " << holes.size() << " holed moving points moved by their neighbours");
+  INFO(neighbours << " of " << holes.size() << " holed moving points moved by their neighbours, median error "
+                  << Median(error) << " m against a median shift of " << Median(shift) << " m");
   REQUIRE(holes.size() > 100);
   CHECK(neighbours > 0.5 * static_cast<double>(holes.size()));
   // Held still the error would be the shift; the surface around a point moves with it (one
   // object), so its motion recovers most of the shift, as the point's own flow does (measured: a
-  // median error of 0.027 m against a median shift of 0.096 m, 728 of the 733 points moved).
+  // median error of 0.011 m against a median shift of 0.097 m, 732 of the 733 points moved, with
+  // the rigid fit of 11. in place of the median motion; 0.027 m and 728 with the median).
   CHECK(Median(error) < 0.4 * Median(shift));
   // Without the neighbours the holed points get no proposal.
   FlowCueOptions bare;
@@ -393,6 +400,34 @@ TEST_CASE("move_confirmer_holds_a_long_still_track_until_a_second_step_confirms_
   CHECK_THROWS_AS(MoveConfirmer(1, -1), InvalidArgument);
 }
 
+TEST_CASE("flow_cue_rigid_fit_errs_less_on_moving_points_and_holds_static_ones", "[tracker]") {
+  const Sequence seq = Video(4242, 8, 512);
+  // 11.: the surface's fitted motion against each point's own flow, from GT positions at t.
+  FlowCue fitted(seq);
+  FlowCueOptions own;
+  own.rigid_radius_m = 0;
+  FlowCue plain(seq, own);
+  const CueCounts c = Measure(seq, fitted);
+  const CueCounts b = Measure(seq, plain);
+  const double fitted_error = Median(c.moving_error), own_error = Median(b.moving_error);
+  INFO("moving: median error " << fitted_error << " m fitted, " << own_error << " m by their own flow (median shift "
+                               << Median(c.moving_shift) << " m), found still " << c.moving_still << " and "
+                               << b.moving_still << " of " << c.moving << "; static: median error "
+                               << Median(c.static_error) << " and " << Median(b.static_error) << " m, found still "
+                               << c.static_still << " and " << b.static_still << " of " << c.static_points);
+  REQUIRE(c.moving > 200);
+  // Measured: 0.0088 m against 0.0107 m, for a median shift of 0.160 m. A fit that took the wrong
+  // surface's motion (the floor under a moving object, or the mean of both) would err by a share
+  // of the shift; one no better than the point's own pixel would not pass.
+  CHECK(fitted_error < 0.9 * own_error);
+  // x is found still only where the fit agrees: no more moving points (measured 78 against 84 of
+  // 1621), the static ones held within millimetres as before (median error 0 both ways; 1435
+  // against 1436 of 1475 found still).
+  CHECK(c.moving_still <= b.moving_still);
+  CHECK(Median(c.static_error) < 0.008);
+  CHECK(c.static_still > 0.5 * c.static_points);
+}
+
 TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[tracker]") {
   const Sequence seq = Video(4243, 2, 8);
   FlowCue cue(seq);
@@ -423,6 +458,12 @@ TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[
   FlowCueOptions bad_confirm;
   bad_confirm.confirm_after_held = -1;
   CHECK_THROWS_AS(FlowCue(seq, bad_confirm), InvalidArgument);
+  FlowCueOptions bad_rigid;
+  bad_rigid.rigid_min_samples = 2;
+  CHECK_THROWS_AS(FlowCue(seq, bad_rigid), InvalidArgument);
+  bad_rigid.rigid_min_samples = 10;
+  bad_rigid.rigid_radius_m = -0.1;
+  CHECK_THROWS_AS(FlowCue(seq, bad_rigid), InvalidArgument);
   FlowCueOptions negative_hidden;
   negative_hidden.hidden_still_px = -1;
   CHECK_THROWS_AS(FlowCue(seq, negative_hidden), InvalidArgument);
