@@ -334,10 +334,11 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
       const Eigen::Vector3d x_in_to = cam_to.cam_from_world * x;
       Eigen::Vector3d fitted;
       bool have_fit = false;
-      if (rigid) {
+      auto fit = [&] {  // 11., once 9. has kept the proposal (a query unseen there needs no fit)
+        if (!rigid) return;
         moved_surface(px, py, x_in_cam, options_.rigid_radius_m, &f);
         have_fit = rigid_move(x, &fitted);
-      }
+      };
       if (x_in_to.z() > 0) {
         // Where x would be at `to` were it still (steps 5., 8. and 9.), and the depth map there.
         const Eigen::Vector2d still = cam_to.intrinsics.Project(x_in_to);
@@ -352,6 +353,7 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
             continue;
           }
         }
+        fit();
         // 11.: still only where the fitted motion puts x within the thresholds too.
         double still_residual = residual;
         if (have_fit) {
@@ -368,6 +370,8 @@ void FlowCue::Propose(int from, int to, const float* xyz, int64_t n, float* out_
           kind[k] = CueKind::kStill;
           continue;
         }
+      } else {
+        fit();
       }
       if (have_fit) moved = fitted;
       for (int c = 0; c < 3; ++c) out_xyz[3 * k + c] = static_cast<float>(moved[c]);
