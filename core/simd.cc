@@ -10,15 +10,23 @@ namespace lt3d::simd {
 
 namespace {
 
-// LT3D_SIMD: unset, empty or "avx2" (the best the CPU has), or "sse2".
+Level BestAvailable() {
+  if (Avx512Available()) return Level::kAvx512;
+  return Avx2Available() ? Level::kAvx2 : Level::kSse2;
+}
+
+// LT3D_SIMD: unset, empty or "avx512" (the best the CPU has), "avx2" (at most AVX2) or "sse2".
 Level LevelFromEnvironment() {
   const char* env = std::getenv("LT3D_SIMD");
   const std::string name = env ? env : "";
-  LT3D_CHECK_INPUT(name.empty() || name == "avx2" || name == "sse2",
+  LT3D_CHECK_INPUT(name.empty() || name == "avx512" || name == "avx2" || name == "sse2",
                    InvalidArgument,
-                   "environment variable LT3D_SIMD='{}': expected sse2 or avx2 (or unset)",
+                   "environment variable LT3D_SIMD='{}': expected sse2, avx2 or avx512 (or unset)",
                    name);
-  return name == "sse2" || !Avx2Available() ? Level::kSse2 : Level::kAvx2;
+  const Level best = BestAvailable();
+  if (name == "sse2") return Level::kSse2;
+  if (name == "avx2" && best == Level::kAvx512) return Level::kAvx2;
+  return best;
 }
 
 // -1: the environment's level; else SetLevel's.
@@ -38,6 +46,22 @@ bool Avx2Available() {
 #endif
 }
 
+bool Avx512Available() {
+#if defined(__x86_64__)
+  // __builtin_cpu_supports reports an AVX-512 feature only where the operating system saves the
+  // mask and 512-bit registers (XCR0), as it does AVX2's only with the YMM state.
+  static const bool available = [] {
+    __builtin_cpu_init();
+    return Avx2Available() && __builtin_cpu_supports("avx512f") &&
+           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+           __builtin_cpu_supports("avx512dq");
+  }();
+  return available;
+#else
+  return false;
+#endif
+}
+
 Level ActiveLevel() {
   const int chosen = level_override.load(std::memory_order_relaxed);
   if (chosen >= 0) return static_cast<Level>(chosen);
@@ -50,6 +74,9 @@ Level SetLevel(Level level) {
   LT3D_CHECK_INPUT(level != Level::kAvx2 || Avx2Available(),
                    InvalidArgument,
                    "simd::SetLevel: this CPU has no AVX2");
+  LT3D_CHECK_INPUT(level != Level::kAvx512 || Avx512Available(),
+                   InvalidArgument,
+                   "simd::SetLevel: this CPU has no AVX-512 (F, BW, VL and DQ)");
   level_override.store(static_cast<int>(level), std::memory_order_relaxed);
   return previous;
 }

@@ -363,7 +363,7 @@ bool KernelPathAvailable(KernelPath path) {
 
 bool RunsAvx2(KernelPath path) {
   return path == KernelPath::kAvx2 ||
-         (path == KernelPath::kAuto && simd::ActiveLevel() == simd::Level::kAvx2);
+         (path == KernelPath::kAuto && simd::ActiveLevel() >= simd::Level::kAvx2);
 }
 
 void SampleBilinear(const DepthView& depth,

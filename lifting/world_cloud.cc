@@ -112,7 +112,7 @@ __attribute__((target("avx2"))) void RowPointsAvx2(
 void DenseRowPoints(const RowGeometry& g, const float* z, int width, float* xyz) {
   int x = 0;
 #if defined(__x86_64__)
-  if (simd::ActiveLevel() == simd::Level::kAvx2) {
+  if (simd::ActiveLevel() >= simd::Level::kAvx2) {
     // One pixel at a time up to a 16-byte boundary of the output, then four at a time.
     for (; x < width && reinterpret_cast<uintptr_t>(xyz + 3 * x) % 16 != 0; ++x) {
       g.Point(x, z[x], xyz + 3 * x);

@@ -343,7 +343,7 @@ TEST_CASE("seed3d: moving and static points, hand-made", "[seed3d]") {
   CHECK(r.delta_by_motion[kMoving][1] == 0.0);
   CHECK(r.delta_by_motion[kMoving][2] == 1.0);
   CHECK(r.delta_avg_by_motion[kMoving] == Approx(0.6));
-  CHECK(r.delta_avg_occluded_by_motion[kMoving] == 0.0);  // 50 cm passes nothing
+  CHECK(r.delta_avg_occluded_by_motion[kMoving] == 0.0);       // 50 cm passes nothing
   CHECK(std::isnan(r.delta_avg_occluded_by_motion[kStatic]));  // no occluded static point
   // The unsplit delta over the three visible points: (1/3 + 2/3 + 1 + 1 + 1) / 5.
   CHECK(r.delta_avg == Approx(0.8));
@@ -562,8 +562,8 @@ void CheckExponentThresholds() {
   };
   // Depth 2, focal 1: m2 = 4, thresholds x^2 * 4 on d2 = dx^2 (dx exact powers of two).
   for (Real x : {Real(1), Real(2), Real(4), Real(8), Real(16), Real(32)}) {
-    for (Real dx : {Real(2) * x, std::nextafter(Real(2) * x, Real(0)),
-                    std::nextafter(Real(2) * x, inf)}) {
+    for (Real dx :
+         {Real(2) * x, std::nextafter(Real(2) * x, Real(0)), std::nextafter(Real(2) * x, inf)}) {
       add(Real(2), dx);
     }
   }
@@ -579,8 +579,16 @@ void CheckExponentThresholds() {
   add(Real(5), Real(7));
   // GT depths outside the bit form's range, each in its own group of 4 and mixed with normal ones.
   const Real max_root = std::sqrt(Limits::max());
-  for (Real gz : {Real(0), Limits::denorm_min(), Limits::min(), std::sqrt(Limits::min()) / 2, nan,
-                  inf, max_root, max_root / 8, max_root / 32, -Real(3)}) {
+  for (Real gz : {Real(0),
+                  Limits::denorm_min(),
+                  Limits::min(),
+                  std::sqrt(Limits::min()) / 2,
+                  nan,
+                  inf,
+                  max_root,
+                  max_root / 8,
+                  max_root / 32,
+                  -Real(3)}) {
     add(gz, Real(0));
     add(gz, gz / 4);
     add(Real(2), Real(1));
@@ -628,8 +636,9 @@ TEST_CASE("tapvid3d: vector threshold counts equal the comparisons on edge value
   // Each kernel the CPU can run: AVX2's groups of 8 points hold two of the groups of 4 above.
   std::vector<simd::Level> levels = {simd::Level::kSse2};
   if (simd::Avx2Available()) levels.push_back(simd::Level::kAvx2);
+  if (simd::Avx512Available()) levels.push_back(simd::Level::kAvx512);
   for (simd::Level level : levels) {
-    INFO("AVX2 " << (level == simd::Level::kAvx2));
+    INFO("level (0 SSE2, 1 AVX2, 2 AVX-512) " << static_cast<int>(level));
     SimdLevelGuard guard(level);
     CheckExponentThresholds<float>();
     CheckExponentThresholds<double>();
@@ -796,9 +805,15 @@ TEST_CASE("tapvid3d: neighbours share the centre track's scale and weight", "[ta
 template <typename Real>
 Real EdgeCoordinate(std::mt19937& rng, Real ordinary) {
   using Limits = std::numeric_limits<Real>;
-  const Real edges[] = {Limits::quiet_NaN(), -Limits::quiet_NaN(), Limits::infinity(),
-                        -Limits::infinity(), Real(0), Limits::denorm_min(), Limits::min(),
-                        std::sqrt(Limits::max()), Limits::max()};
+  const Real edges[] = {Limits::quiet_NaN(),
+                        -Limits::quiet_NaN(),
+                        Limits::infinity(),
+                        -Limits::infinity(),
+                        Real(0),
+                        Limits::denorm_min(),
+                        Limits::min(),
+                        std::sqrt(Limits::max()),
+                        Limits::max()};
   std::uniform_int_distribution<int> pick(0, 59);
   const int k = pick(rng);
   return k < static_cast<int>(std::size(edges)) ? edges[k] : ordinary;
@@ -877,12 +892,44 @@ void CheckAvx2LikeSse2() {
         avx2 = AllOutputs(in);
       }
       RequireSameBits(sse2, avx2);
+      if (simd::Avx512Available()) {
+        SimdLevelGuard level(simd::Level::kAvx512);
+        RequireSameBits(sse2, AllOutputs(in));
+      }
       // The edge values reach the metrics: some scale or value is NaN and some is not.
       CHECK(std::any_of(sse2.begin(), sse2.end(), [](double x) { return std::isnan(x); }));
       CHECK(std::any_of(sse2.begin(), sse2.end(), [](double x) { return x > 0; }));
     }
   }
 }
+
+// What a window pass over the first `done` points of xyz must give, from the per-point
+// definition: the kept points that are not NaN, those below lo, and the values in [lo, hi] in
+// index order.
+template <typename Real>
+struct ExpectedWindow {
+  size_t kept = 0, below = 0;
+  std::vector<Real> window;
+
+  ExpectedWindow(const Real* xyz,
+                 const Tapvid3dInput<Real>& in,
+                 const uint8_t* valid,
+                 int done,
+                 Real lo,
+                 Real hi) {
+    for (int k = 0; k < done; ++k) {
+      const Real* x = xyz + 3 * k;
+      const Real s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+      const Real f = s < Real(1e-12) ? Real(1e-12) : s;
+      if ((valid && !valid[k]) || in.gt_occluded[k] || in.pred_occluded[k] || std::isnan(f)) {
+        continue;
+      }
+      ++kept;
+      below += f < lo;
+      if (f >= lo && f <= hi) window.push_back(f);
+    }
+  }
+};
 
 // The AVX2 window pass against the per-point definition: count, below count and the values
 // inside [lo, hi] in index order; on runs of every length up to a chunk's, so that the 64- and
@@ -901,32 +948,100 @@ void CheckAvx2WindowRun() {
       const Real lo = 6, hi = 12;
       size_t kept = 0, below = 0, inside = 0;
       const uint8_t* valid = with_valid ? in.valid : nullptr;
-      const int done =
-          simd::WindowRunAvx2(in.gt_xyz, valid, in.gt_occluded, in.pred_occluded, n, lo, hi,
-                              norm2.data(), &kept, &below, window.data(), &inside);
+      const int done = simd::WindowRunAvx2(in.gt_xyz,
+                                           valid,
+                                           in.gt_occluded,
+                                           in.pred_occluded,
+                                           n,
+                                           lo,
+                                           hi,
+                                           norm2.data(),
+                                           &kept,
+                                           &below,
+                                           window.data(),
+                                           &inside);
       CHECK(done == n - n % 8);
-      size_t expected_kept = 0, expected_below = 0;
-      std::vector<Real> expected_window;
       for (int k = 0; k < done; ++k) {
         const Real* x = in.gt_xyz + 3 * k;
         const Real s = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
         const Real f = s < Real(1e-12) ? Real(1e-12) : s;
         CHECK((std::isnan(f) ? std::isnan(norm2[k]) : f == norm2[k]));
-        if ((valid && !valid[k]) || in.gt_occluded[k] || in.pred_occluded[k] || std::isnan(f)) {
-          continue;
-        }
-        ++expected_kept;
-        expected_below += f < lo;
-        if (f >= lo && f <= hi) expected_window.push_back(f);
       }
+      const ExpectedWindow<Real> expected(in.gt_xyz, in, valid, done, lo, hi);
+      const size_t expected_kept = expected.kept;
+      const std::vector<Real>& expected_window = expected.window;
       CHECK(kept == expected_kept);
-      CHECK(below == expected_below);
+      CHECK(below == expected.below);
       REQUIRE(inside == expected_window.size());
       CHECK(std::equal(expected_window.begin(), expected_window.end(), window.begin()));
       // Runs of 64 points and more hold points inside the window and outside it.
       if (n >= 64) CHECK((inside > 0 && inside < expected_kept));
     }
   }
+}
+
+// The AVX-512 window pass of both sides the same way, each side with its own window, with the
+// 16 slots of slack and the register of 8 or 16 points; the sides' windows differ (GT around 9 m^2,
+// the prediction's around 4), so a pass that mixed them up would fail.
+template <typename Real>
+void CheckAvx512WindowRun() {
+  std::mt19937 rng(47);
+  const int kMax = 256;
+  const EdgeVideo3d<Real> video(rng, 1, kMax);
+  const Tapvid3dInput<Real> in = video.In(true);
+  constexpr int kLanes = 64 / sizeof(Real);
+  for (int n : {0, 7, 8, 9, 15, 16, 17, 31, 32, 40, 63, 64, 65, 127, 200, 255, 256}) {
+    for (bool with_valid : {true, false}) {
+      INFO("n " << n << " valid mask " << with_valid);
+      const Real lo[2] = {6, 2}, hi[2] = {12, 6};
+      // Slots already taken before the call: the pass appends after them.
+      const size_t before = 3;
+      std::vector<Real> windows[2];
+      Real* window_data[2];
+      for (int side = 0; side < 2; ++side) {
+        windows[side].assign(before + kMax + simd::kWindowSlack, Real(-1));
+        window_data[side] = windows[side].data();
+      }
+      size_t kept[2] = {5, 6}, below[2] = {7, 8}, inside[2] = {before, before};
+      const uint8_t* valid = with_valid ? in.valid : nullptr;
+      const int64_t done = simd::WindowRunPairAvx512(in.gt_xyz,
+                                                     in.pred_xyz,
+                                                     valid,
+                                                     in.gt_occluded,
+                                                     in.pred_occluded,
+                                                     n,
+                                                     lo,
+                                                     hi,
+                                                     kept,
+                                                     below,
+                                                     window_data,
+                                                     inside);
+      CHECK(done == n - n % kLanes);
+      const Real* xyz[2] = {in.gt_xyz, in.pred_xyz};
+      for (int side = 0; side < 2; ++side) {
+        INFO("side " << side);
+        const ExpectedWindow<Real> expected(
+            xyz[side], in, valid, static_cast<int>(done), lo[side], hi[side]);
+        CHECK(kept[side] == 5 + side + expected.kept);
+        CHECK(below[side] == 7 + side + expected.below);
+        REQUIRE(inside[side] == before + expected.window.size());
+        const auto& w = windows[side];
+        CHECK(std::all_of(w.begin(), w.begin() + before, [](Real v) { return v == -1; }));
+        CHECK(std::equal(expected.window.begin(), expected.window.end(), w.begin() + before));
+        if (n >= 64) CHECK((expected.window.size() > 0 && expected.window.size() < expected.kept));
+      }
+    }
+  }
+}
+
+TEST_CASE("tapvid3d: AVX-512 kernels give the SSE2 kernels' bits on edge values", "[tapvid3d]") {
+  if (!simd::Avx512Available()) {
+    WARN("this CPU has no AVX-512 (F, BW, VL, DQ): nothing to compare");
+    return;
+  }
+  // CheckAvx2LikeSse2 compares all three levels where the CPU has them; the window pass here.
+  SECTION("float") { CheckAvx512WindowRun<float>(); }
+  SECTION("double") { CheckAvx512WindowRun<double>(); }
 }
 
 TEST_CASE("tapvid3d: AVX2 kernels give the SSE2 kernels' bits on edge values", "[tapvid3d]") {
@@ -944,7 +1059,8 @@ TEST_CASE("tapvid3d: AVX2 kernels give the SSE2 kernels' bits on edge values", "
   }
 }
 
-TEST_CASE("tapvid3d: SIMD levels: SSE2 can be forced, AVX2 only where present", "[tapvid3d]") {
+TEST_CASE("tapvid3d: SIMD levels: SSE2 can be forced, AVX2 and AVX-512 only where present",
+          "[tapvid3d]") {
   const simd::Level before = simd::ActiveLevel();
   {
     SimdLevelGuard level(simd::Level::kSse2);
@@ -956,6 +1072,12 @@ TEST_CASE("tapvid3d: SIMD levels: SSE2 can be forced, AVX2 only where present", 
     CHECK(simd::ActiveLevel() == simd::Level::kAvx2);
   } else {
     CHECK_THROWS_AS(simd::SetLevel(simd::Level::kAvx2), InvalidArgument);
+  }
+  if (simd::Avx512Available()) {
+    SimdLevelGuard level(simd::Level::kAvx512);
+    CHECK(simd::ActiveLevel() == simd::Level::kAvx512);
+  } else {
+    CHECK_THROWS_AS(simd::SetLevel(simd::Level::kAvx512), InvalidArgument);
   }
 }
 
@@ -1081,15 +1203,13 @@ TEST_CASE("aggregate: means, pooled values, seeded bootstrap, source means", "[a
 // made by this script:
 //   import numpy as np
 //   vals = np.array([0.73, 0.11, 0.58, 0.94, 0.27, 0.35, 0.66])
-//   [np.percentile(vals, q) for q in [0, 2.5, 10, 50, 83.3, 97.5, 100]]; np.percentile([0.42], 97.5)
-//   rng = np.random.default_rng(19); V, R = 8, 25
-//   values = np.array([0.61, 0.48, np.nan, 0.83, 0.52, 0.70, 0.39, 0.91])
-//   draws = rng.integers(0, V, size=(R, V))            # printed into kFixedDraws below
-//   means = np.sort([np.nanmean(values[d]) for d in draws])
-//   for conf in [0.95, 0.9]: t = (1 - conf) / 2; np.percentile(means, [100 * t, 100 * (1 - t)])
-//   rng = np.random.default_rng(2026)
-//   v2 = np.array([0.61, 0.48, 0.83, 0.52, 0.70, 0.39, 0.91, 0.45, 0.77, 0.58])
-//   m2 = v2[rng.integers(0, 10, size=(400000, 10))].mean(axis=1)
+//   [np.percentile(vals, q) for q in [0, 2.5, 10, 50, 83.3, 97.5, 100]];
+//   np.percentile([0.42], 97.5) rng = np.random.default_rng(19); V, R = 8, 25 values =
+//   np.array([0.61, 0.48, np.nan, 0.83, 0.52, 0.70, 0.39, 0.91]) draws = rng.integers(0, V,
+//   size=(R, V))            # printed into kFixedDraws below means = np.sort([np.nanmean(values[d])
+//   for d in draws]) for conf in [0.95, 0.9]: t = (1 - conf) / 2; np.percentile(means, [100 * t,
+//   100 * (1 - t)]) rng = np.random.default_rng(2026) v2 = np.array([0.61, 0.48, 0.83, 0.52, 0.70,
+//   0.39, 0.91, 0.45, 0.77, 0.58]) m2 = v2[rng.integers(0, 10, size=(400000, 10))].mean(axis=1)
 //   np.percentile(m2, [2.5, 97.5, 5, 95]); m2.std()
 TEST_CASE("aggregate: Percentile matches numpy.percentile", "[aggregate]") {
   std::vector<double> vals = {0.73, 0.11, 0.58, 0.94, 0.27, 0.35, 0.66};
@@ -1114,16 +1234,17 @@ TEST_CASE("aggregate: Percentile matches numpy.percentile", "[aggregate]") {
 TEST_CASE("aggregate: bootstrap interval on fixed draws matches numpy", "[aggregate]") {
   const std::vector<double> values = {0.61, 0.48, NaN(), 0.83, 0.52, 0.70, 0.39, 0.91};
   const std::vector<int> flat = {
-      4, 3, 2, 7, 3, 2, 7, 0, 3, 2, 0, 5, 7, 6, 2, 4, 6, 2, 3, 7, 1, 7, 5, 3, 6, 3, 2, 4, 7, 5,
-      5, 4, 6, 3, 5, 3, 4, 5, 2, 7, 1, 0, 5, 0, 4, 6, 1, 3, 4, 6, 4, 4, 4, 3, 0, 7, 6, 2, 2, 5,
-      7, 4, 2, 0, 4, 1, 4, 6, 6, 4, 1, 5, 1, 3, 1, 6, 0, 6, 2, 3, 3, 1, 6, 6, 6, 3, 7, 4, 4, 4,
-      4, 0, 6, 4, 1, 0, 7, 0, 6, 6, 4, 1, 3, 5, 0, 3, 3, 4, 6, 4, 2, 1, 4, 0, 0, 5, 4, 0, 0, 0,
-      3, 0, 2, 4, 0, 7, 1, 4, 7, 0, 6, 4, 2, 3, 1, 5, 6, 0, 0, 5, 3, 7, 4, 1, 7, 7, 4, 4, 5, 6,
-      6, 1, 3, 3, 5, 6, 7, 6, 6, 4, 4, 5, 4, 4, 2, 3, 4, 2, 5, 3, 4, 4, 6, 3, 7, 0, 3, 7, 7, 7,
-      4, 5, 5, 1, 1, 6, 2, 2, 3, 0, 0, 1, 2, 6, 1, 6, 2, 7, 6, 6};
+      4, 3, 2, 7, 3, 2, 7, 0, 3, 2, 0, 5, 7, 6, 2, 4, 6, 2, 3, 7, 1, 7, 5, 3, 6, 3, 2, 4, 7,
+      5, 5, 4, 6, 3, 5, 3, 4, 5, 2, 7, 1, 0, 5, 0, 4, 6, 1, 3, 4, 6, 4, 4, 4, 3, 0, 7, 6, 2,
+      2, 5, 7, 4, 2, 0, 4, 1, 4, 6, 6, 4, 1, 5, 1, 3, 1, 6, 0, 6, 2, 3, 3, 1, 6, 6, 6, 3, 7,
+      4, 4, 4, 4, 0, 6, 4, 1, 0, 7, 0, 6, 6, 4, 1, 3, 5, 0, 3, 3, 4, 6, 4, 2, 1, 4, 0, 0, 5,
+      4, 0, 0, 0, 3, 0, 2, 4, 0, 7, 1, 4, 7, 0, 6, 4, 2, 3, 1, 5, 6, 0, 0, 5, 3, 7, 4, 1, 7,
+      7, 4, 4, 5, 6, 6, 1, 3, 3, 5, 6, 7, 6, 6, 4, 4, 5, 4, 4, 2, 3, 4, 2, 5, 3, 4, 4, 6, 3,
+      7, 0, 3, 7, 7, 7, 4, 5, 5, 1, 1, 6, 2, 2, 3, 0, 0, 1, 2, 6, 1, 6, 2, 7, 6, 6};
   REQUIRE(flat.size() == 25 * 8);
   std::vector<std::vector<int>> draws;
-  for (size_t r = 0; r < 25; ++r) draws.emplace_back(flat.begin() + 8 * r, flat.begin() + 8 * r + 8);
+  for (size_t r = 0; r < 25; ++r)
+    draws.emplace_back(flat.begin() + 8 * r, flat.begin() + 8 * r + 8);
 
   const Interval i95 = BootstrapInterval(values, draws, 0.95);
   CHECK_THAT(i95.low, WithinAbs(0.4966666666666667, 1e-12));
@@ -1133,9 +1254,16 @@ TEST_CASE("aggregate: bootstrap interval on fixed draws matches numpy", "[aggreg
   CHECK_THAT(i90.high, WithinAbs(0.7402857142857142, 1e-12));
   // The wrong answers the 1e-12 tolerance rejects: an interval collapsed to the mean (numpy's
   // nanmean 0.634, > 0.1 from both ends) and the other confidence's tails (> 0.007 apart).
-  const double mean = AggregateVideos({{{"a", 0.61}}, {{"a", 0.48}}, {{"a", NaN()}}, {{"a", 0.83}},
-                                       {{"a", 0.52}}, {{"a", 0.70}}, {{"a", 0.39}}, {{"a", 0.91}}},
-                                      {}, AggregateOptions{})
+  const double mean = AggregateVideos({{{"a", 0.61}},
+                                       {{"a", 0.48}},
+                                       {{"a", NaN()}},
+                                       {{"a", 0.83}},
+                                       {{"a", 0.52}},
+                                       {{"a", 0.70}},
+                                       {{"a", 0.39}},
+                                       {{"a", 0.91}}},
+                                      {},
+                                      AggregateOptions{})
                           .metrics.at("a")
                           .mean;
   CHECK_THAT(mean, WithinAbs(0.6342857142857142, 1e-12));

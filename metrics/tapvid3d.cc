@@ -104,19 +104,41 @@ uint32_t RadixBin(Real x, int shift) {
   return static_cast<uint32_t>(bits >> shift) & ((1u << kRadixBits) - 1);
 }
 
-// (sqrt(a) + sqrt(b)) / 2 for the values a and b of ranks rank_lo <= rank_hi (0-based, in
-// increasing order) among values[0..n), which are positive and not NaN.
+// The first radix level's shift for values that all lie in [lo, hi] (positive, not NaN): the bits
+// above the highest one where lo and hi differ are the same in every value, so the first histogram
+// takes the 11 bits from that one down (a window of a few percent around a median then spreads
+// over most of the bins at once, where the top 11 bits would put every value in one bin).
 template <typename Real>
-double MeanRootOfRanks(const Real* values, size_t n, size_t rank_lo, size_t rank_hi) {
+int FirstRadixShift(Real lo, Real hi) {
   using U = typename UintOf<Real>::Type;
+  constexpr int kTop = static_cast<int>(sizeof(U)) * 8 - 1 - kRadixBits;
+  U lo_bits, hi_bits;
+  std::memcpy(&lo_bits, &lo, sizeof(U));
+  std::memcpy(&hi_bits, &hi, sizeof(U));
+  const U differ = lo_bits ^ hi_bits;
+  if (differ == 0) return 0;
+  int top_bit = static_cast<int>(sizeof(U)) * 8 - 1;
+  while (!((differ >> top_bit) & 1)) --top_bit;
+  return std::min(kTop, std::max(0, top_bit + 1 - kRadixBits));
+}
+
+// (sqrt(a) + sqrt(b)) / 2 for the values a and b of ranks rank_lo <= rank_hi (0-based, in
+// increasing order) among values[0..n), which are positive and not NaN, and (when the caller
+// knows it) all within [bound_lo, bound_hi].
+template <typename Real>
+double MeanRootOfRanks(const Real* values,
+                       size_t n,
+                       size_t rank_lo,
+                       size_t rank_hi,
+                       Real bound_lo = 0,
+                       Real bound_hi = std::numeric_limits<Real>::infinity()) {
   constexpr size_t kBins = size_t{1} << kRadixBits;
   std::vector<Real>& middle = ScratchBuffer<Real>(2);
   if (middle.size() < n) middle.resize(n);
   std::vector<uint32_t> lanes(kRadixLanes * kBins);
   const Real* candidates = values;
   size_t count = n;
-  for (int shift = static_cast<int>(sizeof(U)) * 8 - 1 - kRadixBits; shift >= 0;
-       shift -= kRadixBits) {
+  for (int shift = FirstRadixShift(bound_lo, bound_hi); shift >= 0; shift -= kRadixBits) {
     std::fill(lanes.begin(), lanes.end(), 0);
     for (size_t k = 0; k < count; ++k)
       ++lanes[(k % kRadixLanes) * kBins + RadixBin(candidates[k], shift)];
@@ -327,7 +349,8 @@ using simd::AppendInside;
 // The window pass over a run of n <= kChunk points: counts the kept points that are not NaN
 // and those below the window into `counts`, and appends the floored squared norms inside it to
 // window[*in..). Without branches on the flags, 64 points at a time with AVX2 where
-// simd::ActiveLevel() says so, else 16 at a time with SSE2.
+// simd::ActiveLevel() says so, else 16 at a time with SSE2 (at the AVX-512 level the caller has
+// run WindowRunPairAvx512 over all but the last few points, which this takes).
 template <typename Real>
 void WindowRun(const Real* xyz,
                const uint8_t* valid,
@@ -429,23 +452,69 @@ bool WindowedNormRatio(const Tapvid3dInput<Real>& in, double* ratio) {
   }
   std::vector<Real>& gt_buffer = ScratchBuffer<Real>(0);
   std::vector<Real>& pred_buffer = ScratchBuffer<Real>(1);
-  // One more than the points: AppendInside may write one value past those it keeps.
-  if (gt_buffer.size() < NT + 1) gt_buffer.resize(NT + 1);
-  if (pred_buffer.size() < NT + 1) pred_buffer.resize(NT + 1);
+  // More than the points: AppendInside may write one value past those it keeps, the AVX-512
+  // pass a register of them.
+  if (gt_buffer.size() < NT + simd::kWindowSlack) gt_buffer.resize(NT + simd::kWindowSlack);
+  if (pred_buffer.size() < NT + simd::kWindowSlack) pred_buffer.resize(NT + simd::kWindowSlack);
   Real* gt_window = gt_buffer.data();
   Real* pred_window = pred_buffer.data();
   WindowCounts gt_counts, pred_counts;
   size_t gt_in = 0, pred_in = 0;
   Real norm2[kChunk];
-  for (size_t begin = 0; begin < NT; begin += kChunk) {
+  size_t first = 0;
+#if defined(LT3D_HAVE_AVX512_KERNELS)
+  // AVX-512: both sides in one pass over all points (no scratch); the loop below takes the rest.
+  if (simd::ActiveLevel() == simd::Level::kAvx512) {
+    const Real lo[2] = {gt_lo, pred_lo}, hi[2] = {gt_hi, pred_hi};
+    size_t kept[2] = {0, 0}, below[2] = {0, 0}, in_window[2] = {0, 0};
+    Real* const windows[2] = {gt_window, pred_window};
+    first = static_cast<size_t>(simd::WindowRunPairAvx512(in.gt_xyz,
+                                                          in.pred_xyz,
+                                                          in.valid,
+                                                          in.gt_occluded,
+                                                          in.pred_occluded,
+                                                          static_cast<int64_t>(NT),
+                                                          lo,
+                                                          hi,
+                                                          kept,
+                                                          below,
+                                                          windows,
+                                                          in_window));
+    gt_counts.kept = kept[0];
+    pred_counts.kept = kept[1];
+    gt_counts.below = below[0];
+    pred_counts.below = below[1];
+    gt_in = in_window[0];
+    pred_in = in_window[1];
+  }
+#endif
+  for (size_t begin = first; begin < NT; begin += kChunk) {
     const int len = static_cast<int>(std::min<size_t>(kChunk, NT - begin));
     const uint8_t* vc = in.valid ? in.valid + begin : nullptr;
     const uint8_t* goc = in.gt_occluded + begin;
     const uint8_t* poc = in.pred_occluded + begin;
-    WindowRun(in.gt_xyz + 3 * begin, vc, goc, poc, len, gt_lo, gt_hi, norm2, &gt_counts, gt_window,
+    WindowRun(in.gt_xyz + 3 * begin,
+              vc,
+              goc,
+              poc,
+              len,
+              gt_lo,
+              gt_hi,
+              norm2,
+              &gt_counts,
+              gt_window,
               &gt_in);
-    WindowRun(in.pred_xyz + 3 * begin, vc, goc, poc, len, pred_lo, pred_hi, norm2, &pred_counts,
-              pred_window, &pred_in);
+    WindowRun(in.pred_xyz + 3 * begin,
+              vc,
+              goc,
+              poc,
+              len,
+              pred_lo,
+              pred_hi,
+              norm2,
+              &pred_counts,
+              pred_window,
+              &pred_in);
   }
   const size_t gt_n = gt_counts.kept, pred_n = pred_counts.kept;
   const size_t gt_below = gt_counts.below, pred_below = pred_counts.below;
@@ -457,10 +526,18 @@ bool WindowedNormRatio(const Tapvid3dInput<Real>& in, double* ratio) {
     return below <= MiddleRankLo(n) && MiddleRankHi(n) < below + inside;
   };
   if (!holds(gt_n, gt_below, gt_in) || !holds(pred_n, pred_below, pred_in)) return false;
-  *ratio = MeanRootOfRanks(gt_window, gt_in, MiddleRankLo(gt_n) - gt_below,
-                           MiddleRankHi(gt_n) - gt_below) /
-           MeanRootOfRanks(pred_window, pred_in, MiddleRankLo(pred_n) - pred_below,
-                           MiddleRankHi(pred_n) - pred_below);
+  *ratio = MeanRootOfRanks(gt_window,
+                           gt_in,
+                           MiddleRankLo(gt_n) - gt_below,
+                           MiddleRankHi(gt_n) - gt_below,
+                           gt_lo,
+                           gt_hi) /
+           MeanRootOfRanks(pred_window,
+                           pred_in,
+                           MiddleRankLo(pred_n) - pred_below,
+                           MiddleRankHi(pred_n) - pred_below,
+                           pred_lo,
+                           pred_hi);
   return true;
 }
 
@@ -672,6 +749,12 @@ void ThresholdsPassed(const Real* g,
                       const ThresholdBounds<Real>& b,
                       uint8_t* passed) {
   int k = 0;
+#if defined(LT3D_HAVE_AVX512_KERNELS)
+  if (simd::ActiveLevel() == simd::Level::kAvx512) {
+    k = simd::ThresholdsPassedAvx512<kFixed, kPerPointScale>(
+        g, p, n, scale, b.bound, b.mean_focal, passed);
+  }
+#endif
 #if defined(LT3D_HAVE_AVX2_KERNELS)
   if (simd::ActiveLevel() == simd::Level::kAvx2) {
     k = simd::ThresholdsPassedAvx2<kFixed, kPerPointScale>(
@@ -715,30 +798,80 @@ void ThresholdsPassed(const Real* g,
   }
 }
 
-// Adds track i to `hist` in three steps per chunk: thresholds passed, the bin of each point (a
-// byte loop the compiler vectorises), then a histogram of the bins.
+// Adds the n points of a run from point index `first` (track-major, so a track's row or several
+// whole rows) to `hist` in three steps per chunk: thresholds passed, the bin of each point (a byte
+// loop the compiler vectorises), then a histogram of the bins; with AVX-512 and one scale, the
+// counts of all but the last few points come from the comparisons at once.
+template <bool kFixed, bool kPerPointScale, typename Real>
+void AddRunImpl(const Tapvid3dInput<Real>& in,
+                const Thresholds& thr,
+                double scale,
+                size_t first,
+                size_t n,
+                kernels::BinHistogram& hist) {
+  const Real* g = in.gt_xyz + 3 * first;
+  const Real* p = in.pred_xyz + 3 * first;
+  const uint8_t* go = in.gt_occluded + first;
+  const uint8_t* po = in.pred_occluded + first;
+  const uint8_t* v = in.valid ? in.valid + first : nullptr;
+  const auto bounds = ThresholdBounds<Real>::template Make<kFixed>(thr);
+  uint8_t passed[kChunk], bins[kChunk];
+  size_t t0 = 0;
+#if defined(LT3D_HAVE_AVX512_KERNELS)
+  // AVX-512 with one scale: the counts straight from the comparison masks, no bytes between, in
+  // pieces of at most 2^30 points (its lane counters hold 2^32).
+  if constexpr (!kPerPointScale) {
+    if (simd::ActiveLevel() == simd::Level::kAvx512) {
+      constexpr size_t kPiece = size_t{1} << 30;
+      while (t0 < n) {
+        const int len = static_cast<int>(std::min(kPiece, n - t0));
+        const int done = simd::CountBinsAvx512<kFixed>(g + 3 * t0,
+                                                       p + 3 * t0,
+                                                       v ? v + t0 : nullptr,
+                                                       go + t0,
+                                                       po + t0,
+                                                       len,
+                                                       static_cast<Real>(scale),
+                                                       bounds.bound,
+                                                       bounds.mean_focal,
+                                                       hist.lanes[0]);
+        t0 += static_cast<size_t>(done);
+        if (done < len) break;
+      }
+    }
+  }
+#endif
+  for (; t0 < n; t0 += kChunk) {
+    const int len = static_cast<int>(std::min<size_t>(kChunk, n - t0));
+    ThresholdsPassed<kFixed, kPerPointScale>(
+        g + 3 * t0, p + 3 * t0, len, static_cast<Real>(scale), bounds, passed);
+    kernels::MakeBins(passed, go + t0, po + t0, v ? v + t0 : nullptr, len, bins);
+    hist.Add(bins, len);
+  }
+}
+
 template <bool kFixed, bool kPerPointScale, typename Real>
 void AddTrackImpl(const Tapvid3dInput<Real>& in,
                   const Thresholds& thr,
                   double scale,
                   int i,
                   kernels::BinHistogram& hist) {
-  const int T = in.num_frames;
-  const size_t row = static_cast<size_t>(i) * T;
-  const Real* g = in.gt_xyz + 3 * row;
-  const Real* p = in.pred_xyz + 3 * row;
-  const uint8_t* go = in.gt_occluded + row;
-  const uint8_t* po = in.pred_occluded + row;
-  const uint8_t* v = in.valid ? in.valid + row : nullptr;
-  const auto bounds = ThresholdBounds<Real>::template Make<kFixed>(thr);
-  uint8_t passed[kChunk], bins[kChunk];
-  for (int t0 = 0; t0 < T; t0 += kChunk) {
-    const int len = std::min(kChunk, T - t0);
-    ThresholdsPassed<kFixed, kPerPointScale>(
-        g + 3 * t0, p + 3 * t0, len, static_cast<Real>(scale), bounds, passed);
-    kernels::MakeBins(passed, go + t0, po + t0, v ? v + t0 : nullptr, len, bins);
-    hist.Add(bins, len);
-  }
+  const size_t T = static_cast<size_t>(in.num_frames);
+  AddRunImpl<kFixed, kPerPointScale>(in, thr, scale, static_cast<size_t>(i) * T, T, hist);
+}
+
+// Whole rows [begin, end) of one scale at once (no per-track start or tail).
+template <typename Real>
+void AddRows(const Tapvid3dInput<Real>& in,
+             const Thresholds& thr,
+             double scale,
+             int begin,
+             int end,
+             kernels::BinHistogram& hist) {
+  const size_t T = static_cast<size_t>(in.num_frames);
+  const size_t first = static_cast<size_t>(begin) * T, n = static_cast<size_t>(end - begin) * T;
+  return thr.fixed ? AddRunImpl<true, false>(in, thr, scale, first, n, hist)
+                   : AddRunImpl<false, false>(in, thr, scale, first, n, hist);
 }
 
 template <typename Real>
@@ -843,6 +976,16 @@ TapvidResult ComputeTapvid3d(const Tapvid3dInput<Real>& in, const Tapvid3dOption
         // Unweighted counts are integers, so adding the levels before converting them gives
         // the same doubles as adding each track's counts.
         kernels::BinHistogram hist;
+        // Tracks of one video-wide scale (median, mean): their rows in one run.
+        const bool one_scale =
+            !per_point && end > begin &&
+            std::all_of(scales.begin() + begin, scales.begin() + end, [&](double x) {
+              return std::memcmp(&x, &scales[begin], sizeof(double)) == 0;
+            });
+        if (one_scale) {
+          AddRows(in, thr, scales[begin], begin, end, hist);
+          return hist.Levels().Counts(1.0);
+        }
         for (int i = begin; i < end; ++i) {
           AddTrack(in, thr, per_point, per_point ? 1.0 : scales[i], i, hist);
         }

@@ -1,11 +1,13 @@
 // The TAPVid-3D kernels' instruction-set dispatch (internal to lt3d_metrics): AVX2 versions of the
 // window pass and the threshold counts live in tapvid3d_avx2.cc, a translation unit of their own
 // compiled with -mavx2 -mno-fma -ffp-contract=off, and run only where the CPU has AVX2 (and
-// popcnt). Each lane does the SSE2 and scalar code's operations in their order, without FMA, so
-// every result is the same bit for bit on either path; metrics_test.cc compares them.
+// popcnt); AVX-512 versions live in tapvid3d_avx512.cc, compiled the same way with AVX-512 F, BW,
+// VL and DQ, and run only where the CPU has those. Each lane does the SSE2 and scalar code's
+// operations in their order, without FMA, so every result is the same bit for bit on every path;
+// metrics_test.cc compares them.
 //
-// The level is core/simd.h's: AVX2 where the CPU has it, unless LT3D_SIMD=sse2 forces the SSE2
-// path (for comparing the two, or for a CPU whose AVX2 is slow).
+// The level is core/simd.h's: the best the CPU has, unless LT3D_SIMD=avx2 or sse2 caps it (for
+// comparing the paths, or for a CPU whose wide vectors are slow).
 #pragma once
 
 #include <cstddef>
@@ -17,6 +19,7 @@ namespace lt3d::metrics::simd {
 
 using lt3d::simd::ActiveLevel;
 using lt3d::simd::Avx2Available;
+using lt3d::simd::Avx512Available;
 using lt3d::simd::Level;
 using lt3d::simd::SetLevel;
 
@@ -50,6 +53,54 @@ int ThresholdsPassedAvx2(const Real* g,
                          const Real* bound,
                          Real mean_focal,
                          uint8_t* passed);
+
+// The AVX-512 versions: the window pass of GT and prediction at once (side 0 GT, 1 prediction:
+// lo[side], hi[side], kept[side], below[side], window[side], in[side]), each side as
+// WindowRunAvx2 does it but with no norm2 scratch, sharing the kept flags, over the first
+// n - n % 16 (float) or n - n % 8 (double) points; it writes window[side][in..in + 16) at each
+// step, so a window has kWindowSlack slots more than it keeps. The threshold counts as
+// ThresholdsPassedAvx2's, over the first n - n % 16 or n - n % 8 points.
+constexpr size_t kWindowSlack = 16;
+
+template <typename Real>
+int64_t WindowRunPairAvx512(const Real* gt_xyz,
+                            const Real* pred_xyz,
+                            const uint8_t* valid,
+                            const uint8_t* gt_occluded,
+                            const uint8_t* pred_occluded,
+                            int64_t n,
+                            const Real* lo,
+                            const Real* hi,
+                            size_t* kept,
+                            size_t* below,
+                            Real* const* window,
+                            size_t* in);
+
+template <bool kFixed, bool kPerPointScale, typename Real>
+int ThresholdsPassedAvx512(const Real* g,
+                           const Real* p,
+                           int n,
+                           Real scale,
+                           const Real* bound,
+                           Real mean_focal,
+                           uint8_t* passed);
+
+// AVX-512 threshold counts of the first n - n % 16 (float) or n - n % 8 (double) points of a run
+// whose predictions have one scale, added to a histogram in kernels::BinHistogram's bin layout,
+// bins[(2 gt_visible + pred_visible) * 6 + passed], passed as ThresholdsPassedAvx512's; points
+// outside `valid` (where it is not null) count in no bin, and GT-occluded points all count at
+// passed = 0 (TapvidLevels::Counts does not look at their level). Returns the count handled.
+template <bool kFixed, typename Real>
+int CountBinsAvx512(const Real* g,
+                    const Real* p,
+                    const uint8_t* valid,
+                    const uint8_t* gt_occluded,
+                    const uint8_t* pred_occluded,
+                    int n,
+                    Real scale,
+                    const Real* bound,
+                    Real mean_focal,
+                    uint32_t* bins);
 
 // Appends v[k] for the set bits k of `inside` (points of a run of len <= 64) to out[count..), in
 // order, and returns the new count. About a tenth of the points are inside, at random: 8 steps
