@@ -31,6 +31,9 @@ struct BaselineArgs {
   std::string pred2d;
   std::string coords = "pixel";
   std::string dis_preset = "auto";
+  double dis_upscale = DisOptions{}.small_frame_upscale;
+  int dis_variational = DisOptions{}.variational_iterations;
+  int dis_gradient = DisOptions{}.gradient_iterations;
   float sigma_px = Oracle2DOptions{}.sigma_px;
   float slip_probability = Oracle2DOptions{}.slip_probability;
   float flow_sigma_m = OracleFlowOptions{}.sigma_m;
@@ -74,6 +77,9 @@ void RunBaselineCommand(const BaselineArgs& args) {
   options.pred2d = args.pred2d;
   options.coords = ParseCoordConvention(args.coords);
   options.dis.preset = ParseDisPreset(args.dis_preset);
+  options.dis.small_frame_upscale = args.dis_upscale;
+  options.dis.variational_iterations = args.dis_variational;
+  options.dis.gradient_iterations = args.dis_gradient;
   options.oracle2d.sigma_px = args.sigma_px;
   options.oracle2d.slip_probability = args.slip_probability;
   options.oracle2d.seed = args.seed;
@@ -127,6 +133,21 @@ void SetupBaseline(CLI::App& app) {
   app.add_option("--dis-preset", args->dis_preset, "dis: auto (fine on frames of at most 100,000 pixels, medium-full above), fine (OpenCV's "
                  "medium at full resolution with 4 x 4 patches), medium-full (OpenCV's medium at full resolution), medium, "
                  "fast or ultrafast (baselines/dense_flow.h)")
+      ->capture_default_str();
+  app.add_option("--dis-upscale", args->dis_upscale,
+                 "dis: compute the flow of frames of at most 100,000 pixels on the frames upscaled by this factor "
+                 "(bicubic), as the tracker's flow cue does (baselines/dense_flow.h DisFlow); 1 is OpenCV's DIS on "
+                 "the frames themselves")
+      ->check(CLI::Range(1.0, 4.0))
+      ->capture_default_str();
+  app.add_option("--dis-variational", args->dis_variational,
+                 "dis: DIS's variational refinement iterations (0: none, as the tracker's flow cue; -1: the "
+                 "preset's, 5)")
+      ->check(CLI::Range(-1, 1000))
+      ->capture_default_str();
+  app.add_option("--dis-gradient", args->dis_gradient,
+                 "dis: gradient descent iterations of DIS's patch search (-1: the preset's, 25)")
+      ->check(CLI::Range(-1, 1000))
       ->capture_default_str();
   app.add_option("--sigma", args->sigma_px, "oracle2d: Gaussian jitter in pixels")
       ->capture_default_str();

@@ -74,6 +74,23 @@ void SetupTrack(CLI::App& app) {
                  "fine, medium-full, medium, fast or ultrafast (baselines/dense_flow.h; medium is the cue before the "
                  "fourteenth session; on long 960 x 540 videos medium takes about 40% of medium-full's flow time)")
       ->capture_default_str();
+  app.add_option("--flow-upscale", args->options.flow_cue_options.small_frame_upscale,
+                 "The flow cue's DIS runs on frames of at most 100,000 pixels upscaled by this factor (bicubic; the flow "
+                 "brought back to the frame's size), which resolves finer motion; 1, the default, computes it on the "
+                 "frames themselves (baselines/dense_flow.h DisFlow; models/cpu/README.md: 2 lifts moving points, for "
+                 "about 1.5 times the time)")
+      ->check(CLI::Range(1.0, 4.0))
+      ->capture_default_str();
+  app.add_option("--flow-variational", args->options.flow_cue_options.small_frame_variational_iterations,
+                 "Variational refinement iterations of the flow cue's DIS on frames of at most 100,000 pixels (0, the "
+                 "default: none, which keeps a small moving object's flow its own; -1: the preset's, 5, the cue before "
+                 "the eighteenth session; larger frames keep the preset's)")
+      ->check(CLI::Range(-1, 1000))
+      ->capture_default_str();
+  app.add_option("--flow-gradient", args->options.flow_cue_options.dis_gradient_iterations,
+                 "Gradient descent iterations of the flow cue's DIS patch search (-1: the preset's, 25)")
+      ->check(CLI::Range(-1, 1000))
+      ->capture_default_str();
   app.add_option("--device", args->options.device, "cpu, or cuda (a LibTorch build with CUDA and a visible GPU)")
       ->check(CLI::IsMember({"cpu", "cuda"}))
       ->capture_default_str();

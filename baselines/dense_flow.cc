@@ -6,6 +6,7 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
 #include "core/error.h"
@@ -20,8 +21,9 @@ DisPreset ParseDisPreset(const std::string& name) {
   if (name == "medium-full") return DisPreset::kMediumFull;
   if (name == "fine") return DisPreset::kFine;
   if (name == "auto") return DisPreset::kAuto;
-  throw InvalidArgument(
-      fmt::format("unknown DIS preset '{}' (expected ultrafast, fast, medium, medium-full, fine or auto)", name));
+  throw InvalidArgument(fmt::format(
+      "unknown DIS preset '{}' (expected ultrafast, fast, medium, medium-full, fine or auto)",
+      name));
 }
 
 std::string DisPresetName(DisPreset preset) {
@@ -47,7 +49,9 @@ DisPreset ResolveDisPreset(DisPreset preset, int width, int height) {
   return int64_t{width} * height <= kDisFineMaxPixels ? DisPreset::kFine : DisPreset::kMediumFull;
 }
 
-cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset) {
+namespace {
+
+cv::Ptr<cv::DISOpticalFlow> MakePresetDisFlow(DisPreset preset) {
   switch (preset) {
     case DisPreset::kUltrafast:
       return cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_ULTRAFAST);
@@ -70,9 +74,48 @@ cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset) {
   return dis;
 }
 
+}  // namespace
+
+cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset,
+                                        int variational_iterations,
+                                        int gradient_iterations) {
+  cv::Ptr<cv::DISOpticalFlow> dis = MakePresetDisFlow(preset);
+  if (variational_iterations >= 0) dis->setVariationalRefinementIterations(variational_iterations);
+  if (gradient_iterations >= 0) dis->setGradientDescentIterations(gradient_iterations);
+  return dis;
+}
+
+double ResolveDisUpscale(double upscale, int width, int height) {
+  return int64_t{width} * height <= kDisFineMaxPixels ? upscale : 1.0;
+}
+
+cv::Mat DisFlow(cv::DISOpticalFlow& dis, const cv::Mat& from, const cv::Mat& to, double upscale) {
+  LT3D_ASSERT(upscale >= 1);
+  cv::Mat flow;
+  if (upscale == 1) {
+    dis.calc(from, to, flow);
+    return flow;
+  }
+  cv::Mat big_from, big_to, big_flow;
+  cv::resize(from, big_from, cv::Size(), upscale, upscale, cv::INTER_CUBIC);
+  cv::resize(to, big_to, cv::Size(), upscale, upscale, cv::INTER_CUBIC);
+  dis.calc(big_from, big_to, big_flow);
+  cv::resize(big_flow, flow, from.size(), 0, 0, cv::INTER_AREA);
+  flow *= 1.0 / upscale;
+  return flow;
+}
+
 std::string DisOptions::Validate() const {
   if (!(max_fb_error_px > 0))
     return fmt::format("DIS max_fb_error_px must be > 0, got {}", max_fb_error_px);
+  if (!(small_frame_upscale >= 1 && small_frame_upscale <= 4))
+    return fmt::format("DIS small_frame_upscale must be in [1, 4], got {}", small_frame_upscale);
+  if (variational_iterations < -1 || gradient_iterations < -1 || gradient_iterations == 0)
+    return fmt::format(
+        "DIS variational_iterations must be >= 0 (or -1, the preset's) and gradient_iterations >= 1 "
+        "(or -1), got {} and {}",
+        variational_iterations,
+        gradient_iterations);
   return "";
 }
 
@@ -97,15 +140,18 @@ DisFlowTracker::DisFlowTracker(DisOptions options) : options_(std::move(options)
 }
 
 TrackSet DisFlowTracker::Track(const Sequence& seq, const TrackSet& queries) const {
-  const cv::Ptr<cv::DISOpticalFlow> dis = MakeDisFlow(ResolveDisPreset(options_.preset, seq.width, seq.height));
+  const cv::Ptr<cv::DISOpticalFlow> dis =
+      MakeDisFlow(ResolveDisPreset(options_.preset, seq.width, seq.height),
+                  options_.variational_iterations,
+                  options_.gradient_iterations);
+  const double upscale = ResolveDisUpscale(options_.small_frame_upscale, seq.width, seq.height);
   const float max_fb = options_.max_fb_error_px;
   auto step = [&](const cv::Mat& grey_from,
                   const cv::Mat& grey_to,
                   std::vector<cv::Point2f>* points,
                   std::vector<StepStatus>* status) {
-    cv::Mat flow_forward, flow_backward;
-    dis->calc(grey_from, grey_to, flow_forward);
-    dis->calc(grey_to, grey_from, flow_backward);
+    const cv::Mat flow_forward = DisFlow(*dis, grey_from, grey_to, upscale);
+    const cv::Mat flow_backward = DisFlow(*dis, grey_to, grey_from, upscale);
     const float w = static_cast<float>(grey_to.cols), h = static_cast<float>(grey_to.rows);
     ParallelFor(0, static_cast<std::ptrdiff_t>(points->size()), [&](std::ptrdiff_t k) {
       const cv::Point2f p = (*points)[k];

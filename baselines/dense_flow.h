@@ -21,28 +21,51 @@ namespace lt3d {
 // OpenCV's three presets, lt3d's `medium-full`: OpenCV's medium preset run down to full
 // resolution (finest scale 0, where medium stops at half; its 8 x 8 patches at stride 3), `fine`:
 // the same with 4 x 4 patches at stride 1, and `auto`: fine on frames of at most
-// kDisFineMaxPixels pixels, medium-full on larger ones (medium there before the fifteenth session). On
-// the 256 x 256 kubric validation videos (seeds 1000000-1000007, edge-aware depth) fine lifts DIS
-// chaining's 3D δavg on moving points from 0.196 (medium) to 0.411 (medium-full 0.311): at these
-// sizes medium's half-resolution field with its 8-pixel patches blurs the motion of small
+// kDisFineMaxPixels pixels, medium-full on larger ones (medium there before the fifteenth session).
+// On the 256 x 256 kubric validation videos (seeds 1000000-1000007, edge-aware depth) fine lifts
+// DIS chaining's 3D δavg on moving points from 0.196 (medium) to 0.411 (medium-full 0.311): at
+// these sizes medium's half-resolution field with its 8-pixel patches blurs the motion of small
 // objects. Fine costs about 9-33 times medium's time, medium-full about 2-2.6 times (one thread, a
 // 480 x 270 pair: medium 23 ms, medium-full 43 ms, fine 201-348 ms; 960 x 540: 55, 141 and about
 // 1,400 ms), so `auto` spends fine only where frames are small (models/cpu/README.md).
 enum class DisPreset { kUltrafast, kFast, kMedium, kMediumFull, kFine, kAuto };
 inline constexpr int kDisFineMaxPixels = 100000;
 
-// "ultrafast", "fast", "medium", "medium-full", "fine" or "auto"; InvalidArgument naming the accepted values otherwise.
+// "ultrafast", "fast", "medium", "medium-full", "fine" or "auto"; InvalidArgument naming the
+// accepted values otherwise.
 DisPreset ParseDisPreset(const std::string& name);
 std::string DisPresetName(DisPreset preset);
 // The preset itself, or for kAuto the one it picks for frames of width x height.
 DisPreset ResolveDisPreset(DisPreset preset, int width, int height);
 
 // A DIS optical-flow engine with the (resolved) preset's parameters (the dis baseline's and the
-// tracker's flow cue's).
-cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset);
+// tracker's flow cue's), and, where each is >= 0, that many variational refinement iterations
+// (OpenCV's medium, and the presets built on it, take 5; 0 turns the refinement off) and gradient
+// descent iterations of the patch search (medium: 25).
+cv::Ptr<cv::DISOpticalFlow> MakeDisFlow(DisPreset preset,
+                                        int variational_iterations = -1,
+                                        int gradient_iterations = -1);
+
+// Frames of at most kDisFineMaxPixels pixels may be upscaled before DIS (DisOptions::
+// small_frame_upscale, tracker::FlowCueOptions::small_frame_upscale): 1 leaves them as they are.
+// The upscale applied to frames of width x height: `upscale` on small frames, 1 on larger ones.
+double ResolveDisUpscale(double upscale, int width, int height);
+
+// The dense flow from grey frame `from` to `to` (CV_8UC1, the same size) by `dis`: CV_32FC2, the
+// displacement (dx, dy) in pixels of each pixel of `from`. With upscale > 1 both frames are first
+// resized by that factor (bicubic), the flow is computed there, brought back to the frames' size
+// (area average) and divided by the factor: DIS's patches then span a smaller part of the scene,
+// and the flow resolves finer motion (models/cpu/README.md: the flow cue's measurements).
+cv::Mat DisFlow(cv::DISOpticalFlow& dis, const cv::Mat& from, const cv::Mat& to, double upscale);
 
 struct DisOptions {
   DisPreset preset = DisPreset::kAuto;
+  // ResolveDisUpscale's factor for frames of at most kDisFineMaxPixels pixels; 1 (the default of
+  // the `dis` baseline) computes the flow on the frames themselves.
+  double small_frame_upscale = 1.0;
+  // MakeDisFlow's iteration counts; -1 keeps the preset's (the `dis` baseline's default).
+  int variational_iterations = -1;
+  int gradient_iterations = -1;
   float max_fb_error_px = 1.5f;
   std::string progress_label;  // empty = no progress bar
 

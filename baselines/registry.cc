@@ -209,6 +209,10 @@ BaselineResult RunBaseline(const std::string& name,
     dis.progress_label = label;
     tracker = std::make_unique<DisFlowTracker>(dis);
     method = "dis-" + DisPresetName(ResolveDisPreset(dis.preset, seq.width, seq.height));
+    const double upscale = ResolveDisUpscale(dis.small_frame_upscale, seq.width, seq.height);
+    if (upscale != 1) method += fmt::format("-x{:g}", upscale);
+    if (dis.variational_iterations >= 0) method += fmt::format("-v{}", dis.variational_iterations);
+    if (dis.gradient_iterations >= 0) method += fmt::format("-g{}", dis.gradient_iterations);
   } else if (name == "oracle2d") {
     tracker = std::make_unique<Oracle2DTracker>(queries, options.oracle2d);
   } else {

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -158,6 +159,54 @@ TEST_CASE("DIS presets: names, and auto picks fine on small frames and medium-fu
   CHECK(medium_full->getFinestScale() == 0);
   CHECK(medium_full->getPatchSize() == 8);
   CHECK(medium_full->getPatchStride() == 3);
+}
+
+TEST_CASE("DIS on upscaled small frames: the flow at the frames' size, in their pixels, and only where asked") {
+  // Two frames of the translating texture, 1.3 px right and 0.7 px up between them.
+  const float dx = 1.3f, dy = -0.7f;
+  const std::vector<FrameData> frames = TranslatingFrames(2, dx, dy);
+  cv::Mat from, to;
+  cv::cvtColor(frames[0].rgb, from, cv::COLOR_RGB2GRAY);
+  cv::cvtColor(frames[1].rgb, to, cv::COLOR_RGB2GRAY);
+  const cv::Ptr<cv::DISOpticalFlow> dis = MakeDisFlow(DisPreset::kFine);
+  // Upscale 1 is the engine's own flow, bit for bit.
+  cv::Mat direct;
+  dis->calc(from, to, direct);
+  const cv::Mat same = DisFlow(*dis, from, to, 1.0);
+  REQUIRE(same.size() == direct.size());
+  CHECK(cv::norm(same, direct, cv::NORM_INF) == 0);
+  for (const double upscale : {1.0, 1.5, 2.0}) {
+    CAPTURE(upscale);
+    const cv::Mat flow = DisFlow(*dis, from, to, upscale);
+    REQUIRE(flow.type() == CV_32FC2);
+    REQUIRE(flow.size() == from.size());
+    // Median error over the interior (the border pixels see the texture's edge move in): within
+    // 0.1 px of the translation (measured 0.022, 0.026 and 0.039 px at 1, 1.5 and 2: on a smooth
+    // texture moved as a whole, the upscale gains nothing; the synthetic clips' measurements are
+    // in models/cpu/README.md). The nearest wrong answers are a flow not divided by the upscale
+    // (0.74 px off at 1.5, 1.48 px off at 2) and the flow of the upscaled frames sampled at
+    // the wrong pixels (the translation is uniform, so only the first shows here).
+    std::vector<float> errors;
+    for (int y = 16; y < flow.rows - 16; ++y) {
+      for (int x = 16; x < flow.cols - 16; ++x) {
+        const cv::Point2f f = flow.at<cv::Point2f>(y, x);
+        errors.push_back(std::hypot(f.x - dx, f.y - dy));
+      }
+    }
+    std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+    CHECK(errors[errors.size() / 2] < 0.1f);
+  }
+  // Only frames of at most kDisFineMaxPixels pixels are upscaled.
+  CHECK(ResolveDisUpscale(2.0, 256, 256) == 2.0);
+  CHECK(ResolveDisUpscale(2.0, 316, 316) == 2.0);
+  CHECK(ResolveDisUpscale(2.0, 317, 316) == 1.0);
+  CHECK(ResolveDisUpscale(2.0, 480, 270) == 1.0);
+  DisOptions options;
+  CHECK(options.small_frame_upscale == 1.0);  // the dis baseline's default: OpenCV's DIS as it is
+  options.small_frame_upscale = 0.5;
+  CHECK_THAT(options.Validate(), Catch::Contains("small_frame_upscale must be in [1, 4], got 0.5"));
+  options.small_frame_upscale = 5;
+  CHECK_THROWS_WITH(DisFlowTracker(options), Catch::Contains("small_frame_upscale must be in [1, 4], got 5"));
 }
 
 TEST_CASE("DIS flow chaining marks points covered by a moving occluder occluded") {

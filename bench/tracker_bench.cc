@@ -10,8 +10,9 @@
 //        seen_still_tolerance, hidden_still_px, dis_preset; 0,0,0,0,0,0,medium is the eleventh
 //        session's cue, 0.5,0.2,1,1.5,0.004,4,medium the thirteenth's).
 //        Then REFIND (NCC[,MARGIN,TOLERANCE]), CONFIRM (steps) and RIGID (RADIUS_M[,FLOW_PX]): the
-//        cue's steps 10. and 11. and the confirmation of moves; 0 turns each off; "-" for any
-//        argument keeps its default.
+//        cue's steps 10. and 11. and the confirmation of moves; 0 turns each off; then
+//        UPSCALE[,VARIATIONAL[,GRADIENT]], the cue's small_frame_upscale (1 turns it off) and its
+//        DIS's iteration counts (-1: the preset's); "-" for any argument keeps its default.
 //   lt3d_bench_tracker speed [VIDEOS] [DIR] [REPEATS]   inference frames/s and CPU s/frame of the tracker,
 //        of the tracker without its 2D-flow cue, and of its stage-1 chaining (the in-process reference)
 //        at 2048 and 8192 points a frame, on 1 and 2 LibTorch threads, 256 queries, best of REPEATS.
@@ -84,7 +85,7 @@ std::string CountsJson(const lt3d::metrics::Seed3dCounts& c) {
 }
 
 int Eval(int videos, const std::filesystem::path& dir, int first, int points, int iterations, const std::string& cue,
-         const std::string& refind, int confirm_after, const std::string& rigid) {
+         const std::string& refind, int confirm_after, const std::string& rigid, const std::string& upscale) {
   using namespace lt3d;
   tracker::TrackOptions track_options;
   track_options.checkpoint = dir / "track.pt";
@@ -120,6 +121,14 @@ int Eval(int videos, const std::filesystem::path& dir, int first, int points, in
     tracker::FlowCueOptions& o = track_options.flow_cue_options;
     const int read = std::sscanf(rigid.c_str(), "%lf,%lf", &o.rigid_radius_m, &o.rigid_flow_px);
     if (read != 1 && read != 2) throw lt3d::InvalidArgument("RIGID: expected RADIUS_M[,FLOW_PX] (e.g. 0 or 0.2,2), got " + rigid);
+  }
+  if (!upscale.empty()) {
+    // UPSCALE[,VARIATIONAL[,GRADIENT]]: FlowCueOptions::small_frame_upscale (1 turns it off),
+    // small_frame_variational_iterations and dis_gradient_iterations (-1: the preset's).
+    tracker::FlowCueOptions& o = track_options.flow_cue_options;
+    const int read = std::sscanf(upscale.c_str(), "%lf,%d,%d", &o.small_frame_upscale, &o.small_frame_variational_iterations,
+                                 &o.dis_gradient_iterations);
+    if (read < 1) throw lt3d::InvalidArgument("UPSCALE: expected F[,VARIATIONAL[,GRADIENT]] (e.g. 1 or 2,0,12), got " + upscale);
   }
   tracker::TrackOptions chain_options = track_options;
   chain_options.checkpoint = dir / "sceneflow.pt";
@@ -420,7 +429,7 @@ int main(int argc, char** argv) {
       auto text = [&](int i) { return argc > i && std::string(argv[i]) != "-" ? std::string(argv[i]) : std::string(); };
       auto number = [&](int i, int fallback) { return text(i).empty() ? fallback : std::stoi(text(i)); };
       return Eval(number(2, 20), text(3).empty() ? lt3d::tracker::DefaultCheckpoint().parent_path() : std::filesystem::path(text(3)),
-                  number(4, 0), number(5, 0), number(6, 0), text(7), text(8), number(9, -1), text(10));
+                  number(4, 0), number(5, 0), number(6, 0), text(7), text(8), number(9, -1), text(10), text(11));
     }
     if (mode == "speed") {
       return Speed(argc > 2 ? std::stoi(argv[2]) : 2,
@@ -442,7 +451,7 @@ int main(int argc, char** argv) {
                     argc > 4 ? argv[4] : "/tmp/lt3d_tracker_memory", argc > 5 ? std::stoi(argv[5]) : 0,
                     argc > 6 ? std::stoi(argv[6]) : 0);
     }
-    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] [REFIND_NCC[,MARGIN,TOL]] [CONFIRM] [RIGID_M[,FLOW_PX]] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
+    std::fprintf(stderr, "usage: lt3d_bench_tracker eval [VIDEOS] [DIR] [FIRST] [POINTS] [ITERATIONS] [SNAP_PX,RADIUS_M,HOLD] [REFIND_NCC[,MARGIN,TOL]] [CONFIRM] [RIGID_M[,FLOW_PX]] [UPSCALE[,VARIATIONAL[,GRADIENT]]] | speed [VIDEOS] [DIR] [REPEATS] | memory selective|full [STEPS] [DIR] [POINTS] [SIDE] | knn [POINTS] [QUERIES] [REPEATS] | cloud [SCENES] [POINTS] | translation global|object [STEPS] [SCENES] [RADIUS]\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lt3d_bench_tracker: %s\n", e.what());

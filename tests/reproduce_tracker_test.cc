@@ -134,7 +134,8 @@ TEST_CASE("lt3d reproduce runs the tracker's jobs side by side with the bits of 
   CHECK(delta - still > 2 * delta_tolerance);
   CHECK(delta - half > 2 * delta_tolerance);
   // The 2D-flow cue (tracker/flow_cue.h) is what moves the moving points: the same weights without
-  // it are the nearest wrong answer on them (measured 0.2804 against 0.0747).
+  // it are the nearest wrong answer on them (measured 0.2804 against 0.0747 when this check was
+  // written; the tracker's value in the golden run is 0.5616 since the eighteenth session's flow).
   const double moving = m["tracker"]["kubric"]["seed3d"]["delta_avg_moving"]["mean"].get<double>();
   const double moving_no_cue = m["tracker-no-flow-cue"]["kubric"]["seed3d"]["delta_avg_moving"]["mean"].get<double>();
   INFO("tracker 3D delta_avg_moving " << moving << ", without the flow cue " << moving_no_cue);

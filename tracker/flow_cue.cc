@@ -42,6 +42,16 @@ void MoveConfirmer::Moved(int i, bool moved) { held_.at(i) = moved ? 0 : held_[i
 FlowCue::FlowCue(const Sequence& sequence, FlowCueOptions options, FlowStore* store)
     : sequence_(sequence), options_(options), store_(store) {
   options_.dis_preset = ResolveDisPreset(options_.dis_preset, sequence.width, sequence.height);
+  LT3D_CHECK_INPUT(options_.small_frame_upscale >= 1 && options_.small_frame_upscale <= 4, InvalidArgument,
+                   "flow cue: small_frame_upscale must be in [1, 4] (got {})", options_.small_frame_upscale);
+  LT3D_CHECK_INPUT(options_.small_frame_variational_iterations >= -1 && options_.dis_gradient_iterations >= -1 &&
+                       options_.dis_gradient_iterations != 0,
+                   InvalidArgument,
+                   "flow cue: small_frame_variational_iterations must be >= 0 (or -1, the preset's) and dis_gradient_iterations "
+                   ">= 1 (or -1), got {} and {}",
+                   options_.small_frame_variational_iterations, options_.dis_gradient_iterations);
+  options_.small_frame_upscale = ResolveDisUpscale(options_.small_frame_upscale, sequence.width, sequence.height);
+  if (int64_t{sequence.width} * sequence.height > kDisFineMaxPixels) options_.small_frame_variational_iterations = -1;
   LT3D_CHECK_INPUT(options_.max_fb_error_px > 0 && options_.visible_tolerance > 0 && options_.max_disagreement_m > 0,
                    InvalidArgument,
                    "flow cue: max_fb_error_px, visible_tolerance and max_disagreement_m must be > 0 (got {}, {} and {})",
@@ -185,8 +195,12 @@ void FlowCue::Refind(int t, const float* query_xyz, const float* xyz, const floa
 
 bool FlowCue::StoreHoldsOurFlows() {
   if (!store_) return false;
-  if (!store_->flows_preset) store_->flows_preset = options_.dis_preset;
-  return *store_->flows_preset == options_.dis_preset;
+  const std::tuple<DisPreset, double, int, int> ours{options_.dis_preset,
+                                                     options_.small_frame_upscale,
+                                                     options_.small_frame_variational_iterations,
+                                                     options_.dis_gradient_iterations};
+  if (!store_->flows_preset) store_->flows_preset = ours;
+  return *store_->flows_preset == ours;
 }
 
 const cv::Mat& FlowCue::Flow(int from, int to) {
@@ -203,11 +217,11 @@ const cv::Mat& FlowCue::Flow(int from, int to) {
       return flows_.back().second;
     }
   }
-  const cv::Ptr<cv::DISOpticalFlow> dis = MakeDisFlow(options_.dis_preset);
+  const cv::Ptr<cv::DISOpticalFlow> dis = MakeDisFlow(
+      options_.dis_preset, options_.small_frame_variational_iterations, options_.dis_gradient_iterations);
   const cv::Mat grey_from = Images(from).grey;  // shares the pixels; Images may evict
   const cv::Mat grey_to = Images(to).grey;
-  cv::Mat flow;
-  dis->calc(grey_from, grey_to, flow);
+  cv::Mat flow = DisFlow(*dis, grey_from, grey_to, options_.small_frame_upscale);
   ++flows_computed_;
   const size_t bytes = flow.total() * flow.elemSize();
   if (stored && store_->bytes + bytes <= store_->max_bytes) {

@@ -7,8 +7,10 @@
 //   1. project x into the camera of `from`: pixel p, camera depth z;
 //   2. the query must be the surface seen there: the depth map at p (nearest pixel) within
 //      `visible_tolerance` (relative) of z, else no proposal (an occluded query has no 2D flow);
-//   3. dense DIS optical flow (`dis_preset`) from `from` to `to` at p (bilinear) gives p'; the flow back from `to`
-//      at p' must return within `max_fb_error_px` of p and p' must lie in the image, else no proposal;
+//   3. dense DIS optical flow (`dis_preset`; on frames of at most 100,000 pixels computed on the frames
+//      upscaled by `small_frame_upscale`, the eighteenth session's) from `from` to `to` at p (bilinear) gives
+//      p'; the flow back from `to` at p' must return within `max_fb_error_px` of p and p' must lie in the
+//      image, else no proposal;
 //   4. the depth of `to` at p' (edge-aware, the side nearest z) back-projected by the camera of
 //      `to` is the proposal (CueKind::kFlow);
 //   5. where p' lies within `static_snap_px` of x projected by the camera of `to` (where x would be
@@ -55,6 +57,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -104,6 +107,20 @@ struct FlowCueOptions {
   // The DIS parameters of 3. (baselines/dense_flow.h; the cue resolves kAuto for its video's frame
   // size); kAuto since the fourteenth session, kMedium before (models/cpu/README.md).
   DisPreset dis_preset = DisPreset::kAuto;
+  // The eighteenth session's option: frames of at most kDisFineMaxPixels pixels (kubric's 256 x 256)
+  // upscaled by this before DIS (baselines/dense_flow.h DisFlow; `lt3d track --flow-upscale 2`).
+  // 1, the default, computes the flow on the frames themselves: 2 lifts moving points on the
+  // validation videos further, for about 1.5 times the tracker's time there, which `lt3d
+  // reproduce`'s 12 minutes do not hold (models/cpu/README.md).
+  double small_frame_upscale = 1.0;
+  // MakeDisFlow's iteration counts for the cue's DIS (-1 keeps the preset's). On frames of at most
+  // kDisFineMaxPixels pixels the eighteenth session's cue runs without DIS's variational
+  // refinement (0), which smooths the flow of a small moving object into its background's; larger
+  // frames keep the preset's 5, which held more static points on a long validation video (chosen
+  // on validation videos, models/cpu/README.md). The gradient descent iterations apply to every
+  // frame.
+  int small_frame_variational_iterations = 0;
+  int dis_gradient_iterations = -1;
 };
 
 // What the cue found for a query (out_xyz is set for kFlow, kNeighbours and kStill).
@@ -117,7 +134,9 @@ struct FlowStore {
   size_t max_bytes = size_t{256} << 20;
   size_t bytes = 0;
   std::map<std::pair<int, int>, cv::Mat> flows;  // (from, to) -> CV_32FC2
-  std::optional<DisPreset> flows_preset;         // the preset of `flows` (a cue with another keeps none)
+  // The DIS parameters of `flows`: preset, upscale, variational and gradient iterations (a cue
+  // with others keeps none).
+  std::optional<std::tuple<DisPreset, double, int, int>> flows_preset;
   std::map<int, cv::Mat> depths;                 // frame -> CV_32FC1 (a cue with every flow kept reads no frame)
 };
 

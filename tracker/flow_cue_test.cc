@@ -119,8 +119,9 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   CHECK(c.moving > 200);
   CHECK(c.occluded > 100);
   // Held still, a moving point's error is its shift, and moved half-way half of it: the cue must
-  // recover most of it (measured: 0.0088 m against a median shift of 0.160 m with the rigid fit
-  // of 11.; before it 0.033 m against 0.149 m, and 0.026 against 0.128 without the surface around
+  // recover most of it (measured: 0.0068 m against a median shift of 0.160 m with the eighteenth
+  // session's flow, without DIS's variational refinement; 0.0088 m with it and the rigid fit of
+  // 11.; before 11. 0.033 m against 0.149 m, and 0.026 against 0.128 without the surface around
   // the points that fail their own check).
   CHECK(moving_error < 0.4 * moving_shift);
   CHECK(c.moving_proposed > 0.5 * c.moving);
@@ -130,15 +131,16 @@ TEST_CASE("flow_cue_follows_moving_points_and_proposes_nothing_for_occluded_ones
   CHECK(static_error < 0.008);
   // The images find most static points still (their flow lands within half a pixel of where the
   // camera of t + 1 sees them, or within 1.5 px where the depth map there still shows their
-  // surface, the fit of 11. agreeing: measured 1435 of 1475; before 11., 1449, and 1415 with the
-  // half pixel alone), and few moving ones (measured 78 of 1621; before 11. 95, and 26 with the
-  // half pixel alone: the cost of 8.); a cue that called every point still, or none, fails one of
-  // the two.
+  // surface, the fit of 11. agreeing: measured 1383 of 1475; 1435 with DIS's variational
+  // refinement; before 11., 1449, and 1415 with the half pixel alone), and few moving ones
+  // (measured 65 of 1621; 78 with the refinement; before 11. 95, and 26 with the half pixel alone:
+  // the cost of 8.); a cue that called every point still, or none, fails one of the two.
   CHECK(c.static_still > 0.5 * c.static_points);
   CHECK(c.moving_still < 0.1 * c.moving);
   // A point occluded at t is not the surface its pixel shows: no proposal from its own flow, up to
-  // occluders within the 3% depth tolerance (measured 11 of 339, 16 before 11.; without the depth
-  // check, every one). Most are unseen, the surface nearer than the point (measured 252; the
+  // occluders within the 3% depth tolerance (measured 13 of 339; 11 with DIS's variational
+  // refinement, 16 before 11.; without the depth check, every one). Most are unseen, the surface
+  // nearer than the point (measured 252; the
   // tracker holds them); the rest, where the depth map has nothing or lies behind the point, may
   // take the surface around them.
   CHECK(c.occluded_own < 0.1 * c.occluded);
@@ -171,21 +173,24 @@ TEST_CASE("flow_cue_holds_static_points_its_flow_errs_on_and_those_about_to_be_h
                               << c.moving_unseen << " (" << b.moving_unseen << ") of " << c.moving
                               << "; static points hidden at t + 1: " << c.hiding << ", unseen " << c.hiding_unseen << " ("
                               << b.hiding_unseen << "), moved by their flow " << c.hiding_flow << " (" << b.hiding_flow << ")");
-  REQUIRE(b.hiding_flow > 10);
+  REQUIRE(b.hiding_flow >= 8);  // the scene holds such points (measured 10; 13 with DIS's refinement)
   // 8.: a static point whose flow misses the half-pixel test by under 1.5 px, where the depth map
-  // still shows its surface, is found still (measured 3989 of 4113 static points, 3953 without 8.
-  // and 9.; before the fit of 11., 4010 and 3895); a moving point rarely (78 of 4725, 4 without;
-  // before 11., 100 and 24).
+  // still shows its surface, is found still (measured 3733 of 4113 static points, 3482 without 8.
+  // and 9.: without DIS's variational refinement the flow of a static surface errs more, which 8.
+  // catches; with it 3989 and 3953, and before the fit of 11., 4010 and 3895); a moving point
+  // rarely (67 of 4725, 4 without 8. and 9.; with the refinement 78 and 4; before 11., 100 and
+  // 24).
   CHECK(c.static_still > b.static_still);
   CHECK(c.moving_still < 0.05 * c.moving);
   // 9.: a static point that a nearer surface hides at t + 1 is unseen, not moved by the flow that
-  // surface dragged (measured: of 47 such points, 3 moved by their flow and 11 unseen, against 13
-  // and 0 without 9.; before 11., 4 and 19 against 23 and 0; the others are found still or get
-  // no proposal).
+  // surface dragged (measured: of 47 such points, 2 moved by their flow and 8 unseen, against 10
+  // and 0 without 9.; with DIS's variational refinement 3 and 11 against 13 and 0; before 11., 4
+  // and 19 against 23 and 0; the others are found still or get no proposal).
   CHECK(b.hiding_unseen == 0);
   CHECK(c.hiding_flow < 0.5 * b.hiding_flow);
   CHECK(c.hiding_unseen > c.hiding_flow);
-  // A moving point rarely (measured 6 of 4725): those on the surface that comes nearer land on it
+  // A moving point rarely (measured 4 of 4725; 6 with the refinement): those on the surface that
+  // comes nearer land on it
   // and keep their flow.
   CHECK(c.moving_unseen < 0.05 * c.moving);
   CHECK(Median(c.static_error) <= Median(b.static_error));
@@ -237,8 +242,9 @@ TEST_CASE("flow_cue_moves_a_point_without_depth_by_the_surface_around_it", "[tra
   CHECK(neighbours > 0.5 * static_cast<double>(holes.size()));
   // Held still the error would be the shift; the surface around a point moves with it (one
   // object), so its motion recovers most of the shift, as the point's own flow does (measured: a
-  // median error of 0.011 m against a median shift of 0.097 m, 732 of the 733 points moved, with
-  // the rigid fit of 11. in place of the median motion; 0.027 m and 728 with the median).
+  // median error of 0.0090 m against a median shift of 0.097 m, 726 of the 733 points moved,
+  // without DIS's variational refinement; with it 0.011 m and 732 with the rigid fit of 11. in
+  // place of the median motion, 0.027 m and 728 with the median).
   CHECK(Median(error) < 0.4 * Median(shift));
   // Without the neighbours the holed points get no proposal.
   FlowCueOptions bare;
@@ -416,13 +422,14 @@ TEST_CASE("flow_cue_rigid_fit_errs_less_on_moving_points_and_holds_static_ones",
                                << Median(c.static_error) << " and " << Median(b.static_error) << " m, found still "
                                << c.static_still << " and " << b.static_still << " of " << c.static_points);
   REQUIRE(c.moving > 200);
-  // Measured: 0.0088 m against 0.0107 m, for a median shift of 0.160 m. A fit that took the wrong
+  // Measured: 0.0068 m against 0.0113 m, for a median shift of 0.160 m (0.0088 against 0.0107 with
+  // DIS's variational refinement, before the eighteenth session). A fit that took the wrong
   // surface's motion (the floor under a moving object, or the mean of both) would err by a share
   // of the shift; one no better than the point's own pixel would not pass.
   CHECK(fitted_error < 0.9 * own_error);
-  // x is found still only where the fit agrees: no more moving points (measured 78 against 84 of
-  // 1621), the static ones held within millimetres as before (median error 0 both ways; 1435
-  // against 1436 of 1475 found still).
+  // x is found still only where the fit agrees: no more moving points (measured 65 against 69 of
+  // 1621; 78 against 84 with the variational refinement), the static ones held within millimetres
+  // as before (median error 0; 1383 of 1475 found still).
   CHECK(c.moving_still <= b.moving_still);
   CHECK(Median(c.static_error) < 0.008);
   CHECK(c.static_still > 0.5 * c.static_points);
@@ -464,6 +471,20 @@ TEST_CASE("flow_cue_proposes_nothing_outside_the_image_or_behind_the_camera", "[
   bad_rigid.rigid_min_samples = 10;
   bad_rigid.rigid_radius_m = -0.1;
   CHECK_THROWS_AS(FlowCue(seq, bad_rigid), InvalidArgument);
+  bad_rigid.rigid_radius_m = 0.2;
+  bad_rigid.rigid_flow_px = 0;
+  CHECK_THROWS_AS(FlowCue(seq, bad_rigid), InvalidArgument);
+  FlowCueOptions bad_iterations;
+  bad_iterations.dis_gradient_iterations = 0;
+  CHECK_THROWS_WITH(FlowCue(seq, bad_iterations), Catch::Contains("dis_gradient_iterations >= 1"));
+  bad_iterations.dis_gradient_iterations = -1;
+  bad_iterations.small_frame_variational_iterations = -2;
+  CHECK_THROWS_AS(FlowCue(seq, bad_iterations), InvalidArgument);
+  for (const double upscale : {0.5, 4.5}) {
+    FlowCueOptions bad_upscale;
+    bad_upscale.small_frame_upscale = upscale;
+    CHECK_THROWS_WITH(FlowCue(seq, bad_upscale), Catch::Contains("small_frame_upscale must be in [1, 4]"));
+  }
   FlowCueOptions negative_hidden;
   negative_hidden.hidden_still_px = -1;
   CHECK_THROWS_AS(FlowCue(seq, negative_hidden), InvalidArgument);
