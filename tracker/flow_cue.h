@@ -7,10 +7,10 @@
 //   1. project x into the camera of `from`: pixel p, camera depth z;
 //   2. the query must be the surface seen there: the depth map at p (nearest pixel) within
 //      `visible_tolerance` (relative) of z, else no proposal (an occluded query has no 2D flow);
-//   3. dense DIS optical flow (`dis_preset`; on frames of at most 100,000 pixels computed on the frames
-//      upscaled by `small_frame_upscale`, the eighteenth session's) from `from` to `to` at p (bilinear) gives
-//      p'; the flow back from `to` at p' must return within `max_fb_error_px` of p and p' must lie in the
-//      image, else no proposal;
+//   3. dense DIS optical flow (`dis_preset`; on frames of at most 100,000 pixels without DIS's variational
+//      refinement and, as an option, on the frames upscaled by `small_frame_upscale`: the eighteenth
+//      session's) from `from` to `to` at p (bilinear) gives p'; the flow back from `to` at p' must return
+//      within `max_fb_error_px` of p and p' must lie in the image, else no proposal;
 //   4. the depth of `to` at p' (edge-aware, the side nearest z) back-projected by the camera of
 //      `to` is the proposal (CueKind::kFlow);
 //   5. where p' lies within `static_snap_px` of x projected by the camera of `to` (where x would be
