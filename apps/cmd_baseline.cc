@@ -136,12 +136,14 @@ void SetupBaseline(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--dis-upscale", args->dis_upscale,
                  "dis: compute the flow of frames of at most 100,000 pixels on the frames upscaled by this factor "
-                 "(bicubic), as the tracker's flow cue does (baselines/dense_flow.h DisFlow); 1 is OpenCV's DIS on "
+                 "(bicubic), as the tracker's flow cue can (lt3d track --flow-upscale; baselines/dense_flow.h DisFlow); "
+                 "1 is OpenCV's DIS on "
                  "the frames themselves")
       ->check(CLI::Range(1.0, 4.0))
       ->capture_default_str();
   app.add_option("--dis-variational", args->dis_variational,
-                 "dis: DIS's variational refinement iterations (0: none, as the tracker's flow cue; -1: the "
+                 "dis: DIS's variational refinement iterations (0: none, as the tracker's flow cue on frames of at "
+                 "most 100,000 pixels; -1: the "
                  "preset's, 5)")
       ->check(CLI::Range(-1, 1000))
       ->capture_default_str();
