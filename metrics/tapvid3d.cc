@@ -750,9 +750,12 @@ void ThresholdsPassed(const Real* g,
                       uint8_t* passed) {
   int k = 0;
 #if defined(LT3D_HAVE_AVX512_KERNELS)
-  if (simd::ActiveLevel() == simd::Level::kAvx512) {
-    k = simd::ThresholdsPassedAvx512<kFixed, kPerPointScale>(
-        g, p, n, scale, b.bound, b.mean_focal, passed);
+  // With one scale, AddRunImpl gives AVX-512 only the last points of a run, fewer than a register:
+  // the SSE2 loop below takes them.
+  if constexpr (kPerPointScale) {
+    if (simd::ActiveLevel() == simd::Level::kAvx512) {
+      k = simd::ThresholdsPassedPerPointAvx512<kFixed>(g, p, n, b.bound, b.mean_focal, passed);
+    }
   }
 #endif
 #if defined(LT3D_HAVE_AVX2_KERNELS)

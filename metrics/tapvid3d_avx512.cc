@@ -155,6 +155,36 @@ typename Avx512<Real>::Mask KeptMask(const uint8_t* valid,
   return kept;
 }
 
+// Software prefetch of the xyz triples kPrefetchIterations loop steps ahead (6 KiB: both widths
+// read 192 bytes of a side's triples a step), into L1, in CountBinsAvx512 where the triples do not
+// start a cache line (numpy's arrays start 16 bytes into theirs), so that every register load
+// spans two lines. Over 1,024 x 300 double points resident in L3, 16, 32 or 48 bytes off a line
+// it took 0.190-0.198 ms with it against 0.300-0.311 ms without (8 to 32 steps ahead alike, 64
+// slower); on aligned triples 0.177 ms without the prefetch and 0.185-0.204 ms with it,
+// so those go without. The window pass ran the same with or without it from L3 (0.289 ms), and
+// in the Python bench's rounds, where numpy's side has pushed the inputs out to memory, 10 runs
+// with it in both loops (0.92-1.00 ms a call) were no faster than 10 without (0.90-0.99 ms); the
+// loop of ThresholdsPassedPerPointAvx512, which stores a byte per point, ran slower with it
+// (0.627 against 0.578 ms). So those two go without.
+constexpr int kPrefetchIterations = 32;
+
+// Whether x starts a cache line (64 bytes).
+inline bool CacheLineAligned(const void* x) { return reinterpret_cast<uintptr_t>(x) % 64 == 0; }
+
+// Prefetches the three cache lines of the triples that the loop reads kPrefetchIterations steps
+// after the one at x, where those lie before end (the loop's last step start). Always inlined:
+// GCC 12 at -O2 takes a function of prefetches alone for a const one and drops its calls.
+template <typename Real>
+__attribute__((always_inline)) inline void PrefetchTriples(const Real* x, int k, int end) {
+  constexpr int kAhead = kPrefetchIterations * Avx512<Real>::kLanes;
+  if (k + kAhead < end) {
+    const char* ahead = reinterpret_cast<const char*>(x + 3 * kAhead);
+    _mm_prefetch(ahead, _MM_HINT_T0);
+    _mm_prefetch(ahead + 64, _MM_HINT_T0);
+    _mm_prefetch(ahead + 128, _MM_HINT_T0);
+  }
+}
+
 }  // namespace
 
 template <typename Real>
@@ -218,21 +248,16 @@ int64_t WindowRunPairAvx512(const Real* gt_xyz,
   return end;
 }
 
-template <bool kFixed, bool kPerPointScale, typename Real>
-int ThresholdsPassedAvx512(const Real* g,
-                           const Real* p,
-                           int n,
-                           Real scale,
-                           const Real* bound,
-                           Real mean_focal,
-                           uint8_t* passed) {
+template <bool kFixed, typename Real>
+int ThresholdsPassedPerPointAvx512(
+    const Real* g, const Real* p, int n, const Real* bound, Real mean_focal, uint8_t* passed) {
   using A = Avx512<Real>;
   using V = typename A::V;
   constexpr int L = A::kLanes;
   constexpr int kThresholdCount = 5;
   constexpr auto kAll = static_cast<typename A::Mask>(~0u);
   const Sorter<Real> sort;
-  const V s = A::Set1(scale), focal = A::Set1(mean_focal);
+  const V focal = A::Set1(mean_focal);
   V bounds[kThresholdCount];
   for (int j = 0; j < kThresholdCount; ++j) bounds[j] = A::Set1(bound[j]);
   const int end = n - n % L;
@@ -242,25 +267,14 @@ int ThresholdsPassedAvx512(const Real* g,
     const V g0 = A::Load(gk), g1 = A::Load(gk + L), g2 = A::Load(gk + 2 * L);
     const V p0 = A::Load(pk), p1 = A::Load(pk + L), p2 = A::Load(pk + 2 * L);
     const V gz = sort.Coordinate(2, g0, g1, g2);
-    V d2;
-    if constexpr (kPerPointScale) {
-      const V pz = sort.Coordinate(2, p0, p1, p2);
-      const V point_scale = A::Div(gz, pz);
-      const V dx = A::Sub(A::Mul(sort.Coordinate(0, p0, p1, p2), point_scale),
-                          sort.Coordinate(0, g0, g1, g2));
-      const V dy = A::Sub(A::Mul(sort.Coordinate(1, p0, p1, p2), point_scale),
-                          sort.Coordinate(1, g0, g1, g2));
-      const V dz = A::Sub(A::Mul(pz, point_scale), gz);
-      d2 = A::Add(A::Add(A::Mul(dx, dx), A::Mul(dy, dy)), A::Mul(dz, dz));
-    } else {
-      // p * s - g on the interleaved triples: each element the scalar code's dx, dy or dz.
-      const V e0 = A::Sub(A::Mul(p0, s), g0);
-      const V e1 = A::Sub(A::Mul(p1, s), g1);
-      const V e2 = A::Sub(A::Mul(p2, s), g2);
-      const V q0 = A::Mul(e0, e0), q1 = A::Mul(e1, e1), q2 = A::Mul(e2, e2);
-      d2 = A::Add(A::Add(sort.Coordinate(0, q0, q1, q2), sort.Coordinate(1, q0, q1, q2)),
-                  sort.Coordinate(2, q0, q1, q2));
-    }
+    const V pz = sort.Coordinate(2, p0, p1, p2);
+    const V point_scale = A::Div(gz, pz);
+    const V dx =
+        A::Sub(A::Mul(sort.Coordinate(0, p0, p1, p2), point_scale), sort.Coordinate(0, g0, g1, g2));
+    const V dy =
+        A::Sub(A::Mul(sort.Coordinate(1, p0, p1, p2), point_scale), sort.Coordinate(1, g0, g1, g2));
+    const V dz = A::Sub(A::Mul(pz, point_scale), gz);
+    const V d2 = A::Add(A::Add(A::Mul(dx, dx), A::Mul(dy, dy)), A::Mul(dz, dz));
     const V m = A::Div(gz, focal);
     const V m2 = A::Mul(m, m);
     __m512i count = _mm512_setzero_si512();
@@ -312,12 +326,17 @@ int CountBinsAvx512(const Real* g,
     }
   };
   const int end = n - n % L;
+  const bool prefetch = !CacheLineAligned(g) || !CacheLineAligned(p);
   for (int k = 0; k < end; k += L) {
     const Real* gk = g + 3 * k;
     const Real* pk = p + 3 * k;
+    if (prefetch) {
+      PrefetchTriples(gk, k, end);
+      PrefetchTriples(pk, k, end);
+    }
     const V g0 = A::Load(gk), g1 = A::Load(gk + L), g2 = A::Load(gk + 2 * L);
     const V p0 = A::Load(pk), p1 = A::Load(pk + L), p2 = A::Load(pk + 2 * L);
-    // As ThresholdsPassedAvx512 with one scale: p * s - g on the interleaved triples.
+    // p * s - g on the interleaved triples: each element the scalar code's dx, dy or dz.
     const V e0 = A::Sub(A::Mul(p0, s), g0);
     const V e1 = A::Sub(A::Mul(p1, s), g1);
     const V e2 = A::Sub(A::Mul(p2, s), g2);
@@ -411,22 +430,14 @@ template int64_t WindowRunPairAvx512(const double*,
                                      size_t*,
                                      double* const*,
                                      size_t*);
-template int ThresholdsPassedAvx512<false, false>(
-    const float*, const float*, int, float, const float*, float, uint8_t*);
-template int ThresholdsPassedAvx512<false, true>(
-    const float*, const float*, int, float, const float*, float, uint8_t*);
-template int ThresholdsPassedAvx512<true, false>(
-    const float*, const float*, int, float, const float*, float, uint8_t*);
-template int ThresholdsPassedAvx512<true, true>(
-    const float*, const float*, int, float, const float*, float, uint8_t*);
-template int ThresholdsPassedAvx512<false, false>(
-    const double*, const double*, int, double, const double*, double, uint8_t*);
-template int ThresholdsPassedAvx512<false, true>(
-    const double*, const double*, int, double, const double*, double, uint8_t*);
-template int ThresholdsPassedAvx512<true, false>(
-    const double*, const double*, int, double, const double*, double, uint8_t*);
-template int ThresholdsPassedAvx512<true, true>(
-    const double*, const double*, int, double, const double*, double, uint8_t*);
+template int ThresholdsPassedPerPointAvx512<false>(
+    const float*, const float*, int, const float*, float, uint8_t*);
+template int ThresholdsPassedPerPointAvx512<true>(
+    const float*, const float*, int, const float*, float, uint8_t*);
+template int ThresholdsPassedPerPointAvx512<false>(
+    const double*, const double*, int, const double*, double, uint8_t*);
+template int ThresholdsPassedPerPointAvx512<true>(
+    const double*, const double*, int, const double*, double, uint8_t*);
 
 }  // namespace lt3d::metrics::simd
 

@@ -58,8 +58,7 @@ int ThresholdsPassedAvx2(const Real* g,
 // lo[side], hi[side], kept[side], below[side], window[side], in[side]), each side as
 // WindowRunAvx2 does it but with no norm2 scratch, sharing the kept flags, over the first
 // n - n % 16 (float) or n - n % 8 (double) points; it writes window[side][in..in + 16) at each
-// step, so a window has kWindowSlack slots more than it keeps. The threshold counts as
-// ThresholdsPassedAvx2's, over the first n - n % 16 or n - n % 8 points.
+// step, so a window has kWindowSlack slots more than it keeps.
 constexpr size_t kWindowSlack = 16;
 
 template <typename Real>
@@ -76,18 +75,16 @@ int64_t WindowRunPairAvx512(const Real* gt_xyz,
                             Real* const* window,
                             size_t* in);
 
-template <bool kFixed, bool kPerPointScale, typename Real>
-int ThresholdsPassedAvx512(const Real* g,
-                           const Real* p,
-                           int n,
-                           Real scale,
-                           const Real* bound,
-                           Real mean_focal,
-                           uint8_t* passed);
+// The thresholds passed with the per-point scale (ThresholdsPassedAvx2<kFixed, true>'s) over the
+// first n - n % 16 (float) or n - n % 8 (double) points. A run of one scale needs no such bytes:
+// CountBinsAvx512 counts it.
+template <bool kFixed, typename Real>
+int ThresholdsPassedPerPointAvx512(
+    const Real* g, const Real* p, int n, const Real* bound, Real mean_focal, uint8_t* passed);
 
 // AVX-512 threshold counts of the first n - n % 16 (float) or n - n % 8 (double) points of a run
 // whose predictions have one scale, added to a histogram in kernels::BinHistogram's bin layout,
-// bins[(2 gt_visible + pred_visible) * 6 + passed], passed as ThresholdsPassedAvx512's; points
+// bins[(2 gt_visible + pred_visible) * 6 + passed], passed as ThresholdsPassedAvx2's; points
 // outside `valid` (where it is not null) count in no bin, and GT-occluded points all count at
 // passed = 0 (TapvidLevels::Counts does not look at their level). Returns the count handled.
 template <bool kFixed, typename Real>
