@@ -12,13 +12,34 @@ namespace lt3d::python {
 
 namespace {
 
-py::module_ Numpy() { return py::module_::import("numpy"); }
+// numpy, imported once: a call reads several arrays, and each import is a dictionary lookup and
+// a reference count. Never released, so that no destructor runs after the interpreter's end.
+const py::module_& Numpy() {
+  static const auto* numpy = new py::module_(py::module_::import("numpy"));
+  return *numpy;
+}
+
+// Whether `object` is a numpy.ndarray itself (not a subclass, which numpy.asarray would turn
+// into one): such an array needs no conversion.
+bool IsPlainNdarray(py::handle object) {
+  static const auto* ndarray = new py::object(Numpy().attr("ndarray"));
+  return Py_TYPE(object.ptr()) == reinterpret_cast<PyTypeObject*>(ndarray->ptr());
+}
 
 char Kind(const py::array& array) { return array.dtype().kind(); }
 
 std::string DtypeName(const py::array& array) { return py::str(array.dtype()).cast<std::string>(); }
 
 }  // namespace
+
+py::array AsArray(py::handle object, const char* arg) {
+  if (IsPlainNdarray(object)) return py::reinterpret_borrow<py::array>(object);
+  try {
+    return Numpy().attr("asarray")(object);
+  } catch (py::error_already_set& e) {
+    throw py::type_error(fmt::format("{}: cannot be read as an array ({})", arg, e.what()));
+  }
+}
 
 std::string ShapeString(const py::array& array) {
   std::string out = "(";
@@ -54,18 +75,14 @@ std::string ShapeChecker::Describe(const std::vector<Axis>& shape) const {
 
 py::array ShapeChecker::Check(py::handle object, const char* arg, const std::vector<Axis>& shape) {
   if (object.is_none()) throw py::type_error(fmt::format("{}: expected an array, got None", arg));
-  py::array array;
-  try {
-    array = Numpy().attr("asarray")(object);
-  } catch (py::error_already_set& e) {
-    throw py::type_error(fmt::format("{}: cannot be read as an array ({})", arg, e.what()));
-  }
-  const std::string expected = Describe(shape);
+  py::array array = AsArray(object, arg);
+  // sizes_ changes only after every axis matched, so a message built at a throw describes the
+  // shape expected before this argument.
   if (array.ndim() != static_cast<py::ssize_t>(shape.size())) {
     throw py::value_error(fmt::format("{}: shape {} found, expected {} ({} axes, not {})",
                                       arg,
                                       ShapeString(array),
-                                      expected,
+                                      Describe(shape),
                                       shape.size(),
                                       array.ndim()));
   }
@@ -86,7 +103,7 @@ py::array ShapeChecker::Check(py::handle object, const char* arg, const std::vec
     }
     if (found != want) {
       throw py::value_error(
-          fmt::format("{}: shape {} found, expected {}", arg, ShapeString(array), expected));
+          fmt::format("{}: shape {} found, expected {}", arg, ShapeString(array), Describe(shape)));
     }
   }
   for (const auto& [name, size] : new_names) sizes_[name] = size;
@@ -109,8 +126,14 @@ py::array_t<uint8_t, py::array::c_style> ReadFlags(const py::array& array, const
     throw py::type_error(fmt::format(
         "{}: dtype {} found, expected bool, an integer or a floating type", arg, DtypeName(array)));
   }
+  // numpy's bool is one byte holding 0 or 1: a C-contiguous bool array is read in place, through
+  // a uint8 view of its memory (no numpy call).
+  if (kind == 'b' && (array.flags() & py::array::c_style)) {
+    const std::vector<py::ssize_t> shape(array.shape(), array.shape() + array.ndim());
+    return py::array_t<uint8_t, py::array::c_style>(
+        shape, static_cast<const uint8_t*>(array.data()), array);
+  }
   py::array as_bool = kind == 'b' ? array : py::array(Numpy().attr("not_equal")(array, 0));
-  // numpy's bool is one byte holding 0 or 1: a contiguous bool array is read in place.
   py::array contiguous = Numpy().attr("ascontiguousarray")(as_bool);
   return py::array_t<uint8_t, py::array::c_style>::ensure(contiguous.attr("view")("uint8"));
 }
@@ -136,6 +159,9 @@ std::vector<int32_t> ReadFrameIndices(const py::array& array, const char* arg, i
 }
 
 py::array Transposed(const py::array& array, const std::vector<int>& axes) {
+  bool identity = true;
+  for (size_t k = 0; k < axes.size(); ++k) identity = identity && axes[k] == static_cast<int>(k);
+  if (identity) return array;
   return Numpy().attr("transpose")(array, py::cast(axes));
 }
 

@@ -34,7 +34,7 @@ struct Axis {
 // Binds axis names across the arguments of one call.
 class ShapeChecker {
  public:
-  // Converts `object` to an ndarray (numpy.asarray) and checks its rank and sizes against
+  // Converts `object` to an ndarray (AsArray) and checks its rank and sizes against
   // `shape`, binding names on first use. Throws ValueError (py::value_error) on a mismatch.
   py::array Check(py::handle object, const char* arg, const std::vector<Axis>& shape);
   // The size bound to `name` (-1 when unbound).
@@ -45,6 +45,10 @@ class ShapeChecker {
   std::string Describe(const std::vector<Axis>& shape) const;
   std::map<std::string, int64_t> sizes_;
 };
+
+// `object` as an ndarray: itself when it is a numpy.ndarray, else numpy.asarray(object); a
+// TypeError naming `arg` when numpy cannot read it.
+py::array AsArray(py::handle object, const char* arg);
 
 // "(5, 7, 2)".
 std::string ShapeString(const py::array& array);

@@ -35,13 +35,22 @@ py::dict TapvidDict(const std::vector<TapvidResult>& results, const std::vector<
     for (const TapvidResult& r : results) values.push_back(get(r));
     return ToArray(values, shape);
   };
+  // The per-threshold keys, made once (and never released, so that no destructor runs after the
+  // interpreter's end).
+  static const auto* threshold_keys = [] {
+    auto* keys = new std::vector<std::pair<py::str, py::str>>;
+    for (int k = 0; k < kNumThresholds; ++k) {
+      keys->emplace_back(py::str(fmt::format("pts_within_{}", kThresholds[k])),
+                         py::str(fmt::format("jaccard_{}", kThresholds[k])));
+    }
+    return keys;
+  }();
   py::dict out;
   out["occlusion_accuracy"] = column([](const TapvidResult& r) { return r.occlusion_accuracy; });
   for (int k = 0; k < kNumThresholds; ++k) {
-    out[py::str(fmt::format("pts_within_{}", kThresholds[k]))] =
+    out[(*threshold_keys)[k].first] =
         column([k](const TapvidResult& r) { return r.pts_within[k]; });
-    out[py::str(fmt::format("jaccard_{}", kThresholds[k]))] =
-        column([k](const TapvidResult& r) { return r.jaccard[k]; });
+    out[(*threshold_keys)[k].second] = column([k](const TapvidResult& r) { return r.jaccard[k]; });
   }
   out["average_jaccard"] = column([](const TapvidResult& r) { return r.average_jaccard; });
   out["average_pts_within_thresh"] =
@@ -275,7 +284,7 @@ py::dict ComputeTapvid3dMetrics(py::handle gt_occluded,
   call.threads = threads;
 
   // Intrinsics: [fx, fy, cx, cy], one set for every video or (batched) one per video.
-  const py::array intr_array = py::module_::import("numpy").attr("asarray")(intrinsics_params);
+  const py::array intr_array = AsArray(intrinsics_params, "intrinsics_params");
   const py::array intr = batched && intr_array.ndim() == 2
                              ? shapes.Check(intr_array, "intrinsics_params", {"b", 4})
                              : shapes.Check(intr_array, "intrinsics_params", {4});

@@ -171,9 +171,9 @@ def test_golden_detects_one_flipped_point(golden_dir):
 
 
 def test_tapvid3d_orders_strides_and_batches_agree(golden_dir):
-    # The same video given as 't n', as strided views into larger arrays, and as a batch of two
-    # gives the same numbers bit for bit (copies are made only where needed, the kernels are the
-    # same).
+    # The same video given as 't n', as strided views into larger arrays, as a batch of two and
+    # in the forms below gives the same numbers bit for bit (copies are made only where needed,
+    # the kernels are the same).
     case = next(c for c in load_cases(golden_dir, "tapvid_official.json")
                 if c["kind"] == "tapvid3d" and c["scaling"] == "median")
     inputs = case["inputs"]
@@ -193,11 +193,26 @@ def test_tapvid3d_orders_strides_and_batches_agree(golden_dir):
     batched = lt3d.tapvid3d.compute_tapvid3d_metrics(
         np.stack([gt_occ, gt_occ]), np.stack([gt, gt]), np.stack([pred_occ, pred_occ]),
         np.stack([pred, pred]), np.stack([intr, intr]), order="b n t")
+    # ndarray subclasses (read through numpy.asarray), read-only arrays (read in place) and
+    # integer flags (compared with 0) as well.
+    class Subclass(np.ndarray):
+        pass
+
+    subclassed = lt3d.tapvid3d.compute_tapvid3d_metrics(
+        *(a.view(Subclass) for a in (gt_occ, gt, pred_occ, pred)), intr.view(Subclass))
+    frozen_inputs = [a.copy() for a in (gt_occ, gt, pred_occ, pred)]
+    for a in frozen_inputs:
+        a.flags.writeable = False
+    frozen = lt3d.tapvid3d.compute_tapvid3d_metrics(*frozen_inputs, intr)
+    int_flags = lt3d.tapvid3d.compute_tapvid3d_metrics(
+        gt_occ.astype(np.int8), gt, pred_occ.astype(np.int8), pred, intr)
     for name, value in base.items():
         assert transposed[name].tobytes() == value.tobytes(), name
         assert strided[name].tobytes() == value.tobytes(), name
         assert batched[name].shape == (2,)
         assert batched[name].tobytes() == np.repeat(value, 2).tobytes(), name
+        for other in (subclassed, frozen, int_flags):
+            assert other[name].tobytes() == value.tobytes(), name
     assert mismatches(case["expected"], {k: v[0] for k, v in base.items()}) == []
 
 
