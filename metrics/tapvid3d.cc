@@ -853,14 +853,21 @@ void AddRunImpl(const Tapvid3dInput<Real>& in,
   }
 }
 
-template <bool kFixed, bool kPerPointScale, typename Real>
-void AddTrackImpl(const Tapvid3dInput<Real>& in,
-                  const Thresholds& thr,
-                  double scale,
-                  int i,
-                  kernels::BinHistogram& hist) {
-  const size_t T = static_cast<size_t>(in.num_frames);
-  AddRunImpl<kFixed, kPerPointScale>(in, thr, scale, static_cast<size_t>(i) * T, T, hist);
+// A run of n points from index `first`, on the thresholds' kind and the scale's.
+template <typename Real>
+void AddRun(const Tapvid3dInput<Real>& in,
+            const Thresholds& thr,
+            bool per_point_scale,
+            double scale,
+            size_t first,
+            size_t n,
+            kernels::BinHistogram& hist) {
+  if (thr.fixed) {
+    return per_point_scale ? AddRunImpl<true, true>(in, thr, scale, first, n, hist)
+                           : AddRunImpl<true, false>(in, thr, scale, first, n, hist);
+  }
+  return per_point_scale ? AddRunImpl<false, true>(in, thr, scale, first, n, hist)
+                         : AddRunImpl<false, false>(in, thr, scale, first, n, hist);
 }
 
 // Whole rows [begin, end) of one scale at once (no per-track start or tail).
@@ -872,9 +879,13 @@ void AddRows(const Tapvid3dInput<Real>& in,
              int end,
              kernels::BinHistogram& hist) {
   const size_t T = static_cast<size_t>(in.num_frames);
-  const size_t first = static_cast<size_t>(begin) * T, n = static_cast<size_t>(end - begin) * T;
-  return thr.fixed ? AddRunImpl<true, false>(in, thr, scale, first, n, hist)
-                   : AddRunImpl<false, false>(in, thr, scale, first, n, hist);
+  AddRun(in,
+         thr,
+         false,
+         scale,
+         static_cast<size_t>(begin) * T,
+         static_cast<size_t>(end - begin) * T,
+         hist);
 }
 
 template <typename Real>
@@ -884,12 +895,8 @@ void AddTrack(const Tapvid3dInput<Real>& in,
               double scale,
               int i,
               kernels::BinHistogram& hist) {
-  if (thr.fixed) {
-    return per_point_scale ? AddTrackImpl<true, true>(in, thr, scale, i, hist)
-                           : AddTrackImpl<true, false>(in, thr, scale, i, hist);
-  }
-  return per_point_scale ? AddTrackImpl<false, true>(in, thr, scale, i, hist)
-                         : AddTrackImpl<false, false>(in, thr, scale, i, hist);
+  const size_t T = static_cast<size_t>(in.num_frames);
+  AddRun(in, thr, per_point_scale, scale, static_cast<size_t>(i) * T, T, hist);
 }
 
 // The reference's local neighbourhood: track i is scored on every (j, t) whose GT lies within the
